@@ -1,0 +1,256 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Pieces every uuv_smc node shares: QoS profiles, parameter descriptors, frame parameters, main.
+
+QoS choices (contract: state sensor-data or reliable depth 1, commands reliable, latched
+references transient local):
+
+* :func:`state_qos` -- odometry. Reliable, keep last 1 by default (lockstep needs every
+  message); ``best_effort`` connects to a real vehicle's sensor-data publisher too.
+* :data:`COMMAND_QOS` -- ``cmd_wrench``, ``thruster_cmd``: reliable, keep last 10.
+* :data:`LATCHED_QOS` -- ``trajectory``: reliable, transient local, keep last 1, so a
+  controller started after the generator still receives the current plan.
+* :data:`DEBUG_QOS` -- debug topics: reliable, keep last 10.
+"""
+
+import signal
+import sys
+
+from rcl_interfaces.msg import FloatingPointRange
+from rcl_interfaces.msg import IntegerRange
+from rcl_interfaces.msg import ParameterDescriptor
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.qos import DurabilityPolicy
+from rclpy.qos import HistoryPolicy
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
+from rclpy.signals import SignalHandlerOptions
+
+from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.frames import check_convention
+
+COMMAND_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE)
+LATCHED_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.TRANSIENT_LOCAL)
+DEBUG_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE)
+CLOCK_QOS = QoSProfile(
+    history=HistoryPolicy.KEEP_LAST, depth=1, reliability=ReliabilityPolicy.RELIABLE,
+    durability=DurabilityPolicy.VOLATILE)
+
+RELIABILITY_CHOICES = ('reliable', 'best_effort')
+
+#: Default frame ids per convention: REP-103/105 names, and the ``_ned``/``_frd`` suffixes
+#: of REP-105's marine extension for the NED/FRD variant.
+DEFAULT_FRAMES = {
+    'enu_flu': ('odom', 'base_link'),
+    'ned_frd': ('odom_ned', 'base_link_frd'),
+}
+
+
+def state_qos(reliability='reliable'):
+    """
+    Return the QoS profile of vehicle state (odometry) topics.
+
+    Parameters
+    ----------
+    reliability : str
+        ``'reliable'`` (default, depth 1) or ``'best_effort'`` (sensor-data style, matches
+        both reliable and best-effort publishers).
+
+    Returns
+    -------
+    rclpy.qos.QoSProfile
+        The profile.
+
+    """
+    if reliability not in RELIABILITY_CHOICES:
+        raise UuvSmcError(
+            f'odometry reliability must be one of {RELIABILITY_CHOICES}, got {reliability!r}')
+    policy = (ReliabilityPolicy.RELIABLE if reliability == 'reliable'
+              else ReliabilityPolicy.BEST_EFFORT)
+    return QoSProfile(history=HistoryPolicy.KEEP_LAST, depth=1, reliability=policy,
+                      durability=DurabilityPolicy.VOLATILE)
+
+
+def descriptor(description, *, float_range=None, int_range=None, read_only=False,
+               additional_constraints='', dynamic_typing=False, type_=None):
+    """
+    Build a :class:`ParameterDescriptor` in one call.
+
+    Parameters
+    ----------
+    description : str
+        What the parameter does, with its unit.
+    float_range : tuple of float, optional
+        ``(from_value, to_value)`` inclusive bounds of a double parameter (``step`` 0).
+    int_range : tuple of int, optional
+        ``(from_value, to_value)`` inclusive bounds of an integer parameter.
+    read_only : bool
+        Refuse changes after the node started (vehicle geometry and similar).
+    additional_constraints : str
+        Human-readable constraints (allowed strings, array length, ...).
+    dynamic_typing : bool
+        Allow the parameter's type to change.
+    type_ : int, optional
+        An ``rcl_interfaces.msg.ParameterType`` constant, for parameters declared
+        without a default.
+
+    Returns
+    -------
+    rcl_interfaces.msg.ParameterDescriptor
+        The descriptor.
+
+    """
+    desc = ParameterDescriptor(description=description, read_only=read_only,
+                               additional_constraints=additional_constraints,
+                               dynamic_typing=dynamic_typing)
+    if type_ is not None:
+        desc.type = type_
+    if float_range is not None:
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=float(float_range[0]), to_value=float(float_range[1]), step=0.0)]
+    if int_range is not None:
+        desc.integer_range = [IntegerRange(
+            from_value=int(int_range[0]), to_value=int(int_range[1]), step=0)]
+    return desc
+
+
+class FrameConfig:
+    """Frame convention and frame ids of one node (see :func:`declare_frame_parameters`)."""
+
+    __slots__ = ('convention', 'world_frame', 'body_frame')
+
+    def __init__(self, convention, world_frame, body_frame):
+        self.convention = check_convention(convention)
+        self.world_frame = world_frame
+        self.body_frame = body_frame
+
+    def __repr__(self):
+        return (f'FrameConfig({self.convention!r}, world={self.world_frame!r}, '
+                f'body={self.body_frame!r})')
+
+
+def declare_frame_parameters(node):
+    """
+    Declare ``frame_convention``, ``world_frame`` and ``body_frame`` and return them.
+
+    The frame parameters are read-only: a running node does not change conventions.
+    An empty frame id selects the convention's default (:data:`DEFAULT_FRAMES`).
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node to declare the parameters on.
+
+    Returns
+    -------
+    FrameConfig
+        The validated values.
+
+    """
+    convention = node.declare_parameter(
+        'frame_convention', 'enu_flu', descriptor(
+            'Frame convention of every pose, twist and wrench on the ROS side: enu_flu '
+            '(REP-103 world ENU, body FLU) or ned_frd (marine world NED, body FRD)',
+            read_only=True, additional_constraints='one of: enu_flu, ned_frd')).value
+    convention = check_convention(convention)
+    world_default, body_default = DEFAULT_FRAMES[convention]
+    world = node.declare_parameter(
+        'world_frame', '', descriptor(
+            f'World frame id (header.frame_id of odometry and trajectories); empty = '
+            f'{DEFAULT_FRAMES["enu_flu"][0]!r} for enu_flu, '
+            f'{DEFAULT_FRAMES["ned_frd"][0]!r} for ned_frd', read_only=True)).value
+    body = node.declare_parameter(
+        'body_frame', '', descriptor(
+            f'Body frame id (odometry child_frame_id, wrench frame_id); empty = '
+            f'{DEFAULT_FRAMES["enu_flu"][1]!r} for enu_flu, '
+            f'{DEFAULT_FRAMES["ned_frd"][1]!r} for ned_frd', read_only=True)).value
+    return FrameConfig(convention, world or world_default, body or body_default)
+
+
+class _StopFlag:
+    """Set by SIGINT/SIGTERM; polled by the spin loop of :func:`run_node`."""
+
+    def __init__(self):
+        self.requested = False
+        self.signum = None
+
+    def __call__(self, signum, frame):
+        self.requested = True
+        self.signum = signum
+
+
+def run_node(node_class, args=None, spin_period_sec=0.05):
+    """
+    Run one node until SIGINT/SIGTERM, then let it publish its last words and exit.
+
+    rclpy's own signal handler shuts the context down, after which nothing can be
+    published. This helper initialises rclpy with :attr:`SignalHandlerOptions.NO`,
+    installs its own handlers, spins a :class:`SingleThreadedExecutor` with ``spin_once``
+    until a signal arrives, calls ``node.on_shutdown()`` if the node has one (the
+    controller publishes its zero wrench there, the recorder closes its bag), and only
+    then destroys the node and shuts rclpy down.
+
+    Parameters
+    ----------
+    node_class : callable
+        Constructs the node; called with no argument after ``rclpy.init``.
+    args : list of str, optional
+        Command-line arguments for ``rclpy.init`` (``--ros-args ...``).
+    spin_period_sec : float
+        Longest wait of one ``spin_once``: bounds the reaction time to a signal.
+
+    Returns
+    -------
+    int
+        Process exit code: 0 after a normal stop, 2 if the node could not start
+        (invalid parameters or configuration; the reason is printed on one line).
+
+    """
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    stop = _StopFlag()
+    previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    executor = None
+    try:
+        try:
+            node = node_class()
+        except (UuvSmcError, ValueError, TypeError, FileNotFoundError) as exc:
+            name = getattr(node_class, 'DEFAULT_NAME', getattr(node_class, '__name__', 'node'))
+            print(f'[{name}] cannot start: {exc}', file=sys.stderr)
+            return 2
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.requested and rclpy.ok():
+            executor.spin_once(timeout_sec=spin_period_sec)
+        on_shutdown = getattr(node, 'on_shutdown', None)
+        if on_shutdown is not None and rclpy.ok():
+            on_shutdown()
+        return 0
+    finally:
+        if executor is not None:
+            executor.shutdown()
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
