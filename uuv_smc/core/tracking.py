@@ -1,0 +1,152 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Body-frame tracking errors for the controllers (docs/theory.md, section 2).
+
+Definitions (desired minus actual, expressed in the *current* body frame FRD,
+``R = R(q)`` body to world NED, ``q = [w, x, y, z]``):
+
+- position error ``e_p = R^T (p_d - p)`` (theory eq. 2.1);
+- attitude error quaternion ``q_e = conj(q) * q_d = [w_e, eps_e]`` and the
+  attitude error vector ``e_theta = 2 sgn(w_e) eps_e`` (eq. 2.2); ``q`` and ``-q``
+  give the same ``e_theta`` (double cover);
+- desired body velocity ``nu_d = [R^T v_d; R^T w_d]`` and ``nu_tilde = nu_d - nu``
+  (eq. 2.3);
+- exact error kinematics (eq. 2.4)
+  ``e_p_dot = nu_tilde_lin - omega x e_p`` and
+  ``e_theta_dot = sgn(w_e) (w_e I - S(eps_e)) nu_tilde_ang``;
+- desired body acceleration including the rotation-rate terms (eq. 2.5)
+  ``nu_d_dot = [R^T a_d - omega x R^T v_d; R^T alpha_d - omega x R^T w_d]``.
+
+The functions are on the controller's hot path: they work on plain floats and a
+few small arrays, and they do not validate their inputs (the controller's
+callers do).
+"""
+
+from collections import namedtuple
+
+import numpy as np
+
+TrackingErrors = namedtuple('TrackingErrors', ['e', 'e_dot', 'nu_tilde', 'nu_d', 'nu_d_dot'])
+TrackingErrors.__doc__ = """\
+Tracking errors of one instant (all arrays of shape (6,), body frame).
+
+Attributes
+----------
+e : ndarray
+    Pose error ``[e_p (m); e_theta (rad)]``.
+e_dot : ndarray
+    Exact time derivative of ``e`` for the measured state (m/s, rad/s).
+nu_tilde : ndarray
+    Velocity error ``nu_d - nu`` (m/s, rad/s).
+nu_d : ndarray
+    Desired velocity expressed in the current body frame.
+nu_d_dot : ndarray
+    Time derivative of ``nu_d`` along the motion (m/s^2, rad/s^2).
+"""
+
+
+def rotation_matrix(q):
+    """
+    Return ``R(q)`` (body to world) of a unit quaternion ``[w, x, y, z]``.
+
+    Fossen (2021), eq. 2.72. The quaternion is normalised first, so a slightly
+    denormalised measurement still gives an orthonormal matrix.
+    """
+    w, x, y, z = q
+    n = (w * w + x * x + y * y + z * z) ** 0.5
+    w, x, y, z = w / n, x / n, y / n, z / n
+    return np.array((
+        (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)),
+        (2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)),
+        (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)),
+    ))
+
+
+def attitude_error(q, q_d):
+    """
+    Return ``(w_e, eps_e, e_theta)`` for the error quaternion ``conj(q) * q_d``.
+
+    Parameters
+    ----------
+    q, q_d : array_like, shape (4,)
+        Actual and desired attitude ``[w, x, y, z]`` (normalised here).
+
+    Returns
+    -------
+    w_e : float
+        Scalar part of ``q_e`` (its sign is the hemisphere, never used alone).
+    eps_e : ndarray, shape (3,)
+        Vector part of ``q_e`` (current body frame).
+    e_theta : ndarray, shape (3,)
+        ``2 sgn(w_e) eps_e`` (theory eq. 2.2), with ``sgn(0) = +1``.
+
+    """
+    a0, a1, a2, a3 = q
+    b0, b1, b2, b3 = q_d
+    na = (a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3) ** 0.5
+    nb = (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3) ** 0.5
+    # conj(a) * b, Hamilton product
+    w = (a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3) / (na * nb)
+    x = (a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2) / (na * nb)
+    y = (a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1) / (na * nb)
+    z = (a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0) / (na * nb)
+    sgn = 1.0 if w >= 0.0 else -1.0
+    eps = np.array((x, y, z))
+    return w, eps, (2.0 * sgn) * eps
+
+
+def tracking_errors(p, q, nu, desired):
+    """
+    Compute the body-frame tracking errors of theory section 2.
+
+    Parameters
+    ----------
+    p : array_like, shape (3,)
+        Measured position in the world frame NED (m).
+    q : array_like, shape (4,)
+        Measured attitude ``[w, x, y, z]`` body to world.
+    nu : array_like, shape (6,)
+        Measured body velocity ``[u, v, w, p, q, r]``.
+    desired : uuv_smc.core.state.DesiredState
+        Desired pose, velocities and accelerations in the world frame.
+
+    Returns
+    -------
+    TrackingErrors
+        ``e``, ``e_dot``, ``nu_tilde``, ``nu_d``, ``nu_d_dot`` (theory eqs. 2.1-2.5).
+
+    """
+    nu = np.asarray(nu, dtype=float)
+    R = rotation_matrix(q)
+    Rt = R.T
+    omega = nu[3:]
+    e_p = Rt @ (np.asarray(desired.p, dtype=float) - np.asarray(p, dtype=float))
+    w_e, eps, e_th = attitude_error(q, desired.q)
+    vd_b = Rt @ desired.v
+    wd_b = Rt @ desired.w
+    nu_d = np.concatenate((vd_b, wd_b))
+    nu_tilde = nu_d - nu
+    nt_ang = nu_tilde[3:]
+    # e_p_dot = nu_tilde_lin - omega x e_p
+    ep_dot = nu_tilde[:3] - np.cross(omega, e_p)
+    # e_theta_dot = sgn(w_e) (w_e I - S(eps)) nt_ang = sgn(w_e) (w_e nt - eps x nt)
+    sgn = 1.0 if w_e >= 0.0 else -1.0
+    eth_dot = sgn * (w_e * nt_ang - np.cross(eps, nt_ang))
+    nu_d_dot = np.concatenate((Rt @ desired.a - np.cross(omega, vd_b),
+                               Rt @ desired.alpha - np.cross(omega, wd_b)))
+    e = np.concatenate((e_p, e_th))
+    e_dot = np.concatenate((ep_dot, eth_dot))
+    return TrackingErrors(e, e_dot, nu_tilde, nu_d, nu_d_dot)
