@@ -1,0 +1,214 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""bag_recorder: in-process recording and the console script stopped by a signal."""
+
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from conftest import spin_until
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from numpy.testing import assert_allclose
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import DurabilityPolicy
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
+from rosbags.rosbag2 import Reader
+from std_msgs.msg import Float64MultiArray
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
+from uuv_smc.core.errors import BagError
+from uuv_smc.nodes.bag_recorder import BagRecorder
+from uuv_smc.tools import bagio
+import yaml
+
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+
+def _odom(i):
+    msg = Odometry()
+    msg.header.stamp.sec = i
+    msg.header.frame_id = 'odom'
+    msg.child_frame_id = 'base_link'
+    msg.pose.pose.position.x = float(i)
+    msg.pose.pose.position.y = 0.5 * i
+    msg.pose.pose.orientation.w = 1.0
+    msg.twist.twist.angular.z = -0.25 * i
+    return msg
+
+
+def _make_trajectory():
+    from geometry_msgs.msg import Transform
+    from geometry_msgs.msg import Twist
+    msg = MultiDOFJointTrajectory()
+    msg.header.frame_id = 'odom'
+    msg.joint_names = ['base_link']
+    for k in range(3):
+        pt = MultiDOFJointTrajectoryPoint()
+        tr = Transform()
+        tr.translation.x = 2.0 * k
+        tr.rotation.w = 1.0
+        pt.transforms = [tr]
+        pt.velocities = [Twist()]
+        pt.accelerations = [Twist()]
+        pt.time_from_start.sec = k
+        msg.points.append(pt)
+    return msg
+
+
+def _read(path):
+    ts = bagio.typestore()
+    out = {}
+    with Reader(path) as reader:
+        for conn, _, raw in reader.messages():
+            out.setdefault(conn.topic, []).append(ts.deserialize_cdr(raw, conn.msgtype))
+    return out
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_records_topics_in_process(ros_context, executor, tmp_path, storage):
+    # The trajectory is published (latched) before the recorder exists: transient-local
+    # durability must deliver it anyway. Odometry comes from a best-effort publisher.
+    pub_node = Node('publisher', context=ros_context, namespace='/bluerov2')
+    executor.add_node(pub_node)
+    traj_pub = pub_node.create_publisher(MultiDOFJointTrajectory, 'trajectory', LATCHED)
+    traj_pub.publish(_make_trajectory())
+    odom_pub = pub_node.create_publisher(Odometry, 'odom', BEST_EFFORT)
+    wrench_pub = pub_node.create_publisher(WrenchStamped, 'cmd_wrench', 10)
+    s_pub = pub_node.create_publisher(Float64MultiArray,
+                                      'smc_controller/sliding_surface', 10)
+
+    out = tmp_path / 'bag'
+    rec = BagRecorder(context=ros_context, namespace='/bluerov2', parameter_overrides=[
+        Parameter('output', value=str(out)), Parameter('storage', value=storage)])
+    executor.add_node(rec)
+    assert spin_until(executor, lambda: rec.counts['/bluerov2/trajectory'] == 1, 10.0)
+    assert spin_until(
+        executor, lambda: odom_pub.get_subscription_count() > 0
+        and wrench_pub.get_subscription_count() > 0
+        and s_pub.get_subscription_count() > 0, 10.0)
+    spin_until(executor, lambda: False, 0.5)   # the recorder's side of discovery
+    n = 20
+    for i in range(n):
+        odom_pub.publish(_odom(i))
+        w = WrenchStamped()
+        w.header.stamp.sec = i
+        w.wrench.force.x = 3.0 * i
+        wrench_pub.publish(w)
+        s_pub.publish(Float64MultiArray(data=[float(i)] * 6))
+        executor.spin_once(timeout_sec=0.01)
+    assert spin_until(executor, lambda: rec.counts['/bluerov2/odom'] == n
+                      and rec.counts['/bluerov2/cmd_wrench'] == n
+                      and rec.counts['/bluerov2/smc_controller/sliding_surface'] == n, 10.0)
+    rec.close()
+    rec.close()  # idempotent
+    odom_pub.publish(_odom(99))   # after close: ignored, no error
+    executor.spin_once(timeout_sec=0.05)
+
+    msgs = _read(out)
+    odom = msgs['/bluerov2/odom']
+    assert len(odom) == n
+    assert_allclose([m.pose.pose.position.x for m in odom], np.arange(n), atol=0.0)
+    assert_allclose([m.twist.twist.angular.z for m in odom], -0.25 * np.arange(n), atol=0.0)
+    assert [m.header.stamp.sec for m in odom] == list(range(n))
+    assert_allclose([m.wrench.force.x for m in msgs['/bluerov2/cmd_wrench']],
+                    3.0 * np.arange(n), atol=0.0)
+    assert_allclose(msgs['/bluerov2/smc_controller/sliding_surface'][5].data, [5.0] * 6)
+    (traj,) = msgs['/bluerov2/trajectory']
+    assert_allclose([p.transforms[0].translation.x for p in traj.points], [0.0, 2.0, 4.0])
+    with Reader(out) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+    meta = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    assert meta['storage_identifier'] == storage
+    assert types['/bluerov2/odom'] == 'nav_msgs/msg/Odometry'
+    assert types['/bluerov2/trajectory'] == 'trajectory_msgs/msg/MultiDOFJointTrajectory'
+
+
+def test_refuses_existing_output(ros_context, tmp_path):
+    with pytest.raises(BagError, match='exists'):
+        BagRecorder(context=ros_context,
+                    parameter_overrides=[Parameter('output', value=str(tmp_path))])
+
+
+def test_refuses_unknown_storage(ros_context, tmp_path):
+    with pytest.raises(BagError, match='storage'):
+        BagRecorder(context=ros_context, parameter_overrides=[
+            Parameter('output', value=str(tmp_path / 'b')), Parameter('storage', value='zip')])
+    assert not (tmp_path / 'b').exists()
+
+
+def test_unknown_topic_type_from_graph(ros_context, executor, tmp_path):
+    # A topic outside the contract's table: its type is found in the graph once published.
+    from std_msgs.msg import String
+    pub_node = Node('talker', context=ros_context)
+    executor.add_node(pub_node)
+    out = tmp_path / 'bag'
+    rec = BagRecorder(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(out)), Parameter('topics', value=['chatter'])])
+    executor.add_node(rec)
+    pub = pub_node.create_publisher(String, 'chatter', 10)
+    assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 10.0)
+    for i in range(5):
+        pub.publish(String(data=f'hello {i}'))
+    assert spin_until(executor, lambda: rec.counts['/chatter'] == 5, 10.0)
+    rec.close()
+    msgs = _read(out)
+    assert [m.data for m in msgs['/chatter']] == [f'hello {i}' for i in range(5)]
+
+
+@pytest.mark.parametrize('sig', [signal.SIGINT, signal.SIGTERM])
+def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp_path,
+                                             domain_id, sig):
+    exe = Path(sys.executable).parent / 'bag_recorder'
+    out = tmp_path / 'bag'
+    proc = subprocess.Popen(
+        [str(exe), '--ros-args', '-p', f'output:={out}', '-r', '__ns:=/bluerov2'],
+        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        node = Node('publisher', context=ros_context, namespace='/bluerov2')
+        executor.add_node(node)
+        pub = node.create_publisher(Odometry, 'odom', 10)
+        assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 20.0), \
+            'the recorder never subscribed'
+        # Discovery completes on the publisher side first; give the recorder's side time.
+        spin_until(executor, lambda: False, 1.0)
+        n = 30
+        for i in range(n):
+            pub.publish(_odom(i))
+            executor.spin_once(timeout_sec=0.005)
+        time.sleep(1.0)   # let the recorder take everything before the signal
+        proc.send_signal(sig)
+        output, _ = proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, output
+    meta = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
+    counts = {t['topic_metadata']['name']: t['message_count']
+              for t in meta['topics_with_message_count']}
+    assert counts['/bluerov2/odom'] == n
+    assert meta['storage_identifier'] == 'mcap'
+    assert meta['message_count'] >= n
+    msgs = _read(out)
+    assert [m.header.stamp.sec for m in msgs['/bluerov2/odom']] == list(range(n))

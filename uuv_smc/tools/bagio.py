@@ -1,0 +1,732 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Read and write rosbag2 directories with the ``rosbags`` library (no ROS install needed).
+
+Writing: :class:`BagWriter` creates an MCAP (default, as in Jazzy) or sqlite3 bag whose
+connections carry the ROS 2 Jazzy message definitions and type hashes, so ``ros2 bag info``
+and ``ros2 bag play`` open it; the ``make_*`` functions build the contract's messages
+from arrays (tests, benchmarks, the demo).
+
+Reading: :func:`read_bag` finds the contract's topics by basename (``/bluerov2/odom``
+matches ``odom``), deserializes only those, and returns typed numpy arrays in the frame
+convention of the messages (conversion to NED/FRD is the evaluator's job).
+"""
+
+from dataclasses import dataclass
+from dataclasses import field
+from pathlib import Path
+import struct
+
+import numpy as np
+
+from uuv_smc.core.errors import BagError
+
+ODOMETRY = 'nav_msgs/msg/Odometry'
+TRAJECTORY = 'trajectory_msgs/msg/MultiDOFJointTrajectory'
+WRENCH = 'geometry_msgs/msg/WrenchStamped'
+FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
+PATH = 'nav_msgs/msg/Path'
+POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
+CLOCK = 'rosgraph_msgs/msg/Clock'
+
+#: Message type of each contract topic, by basename.
+TOPIC_TYPES = {
+    'odom': ODOMETRY,
+    'trajectory': TRAJECTORY,
+    'cmd_wrench': WRENCH,
+    'thruster_cmd': FLOAT_ARRAY,
+    'waypoints': PATH,
+    'goal_pose': POSE_STAMPED,
+    'clock': CLOCK,
+    'sliding_surface': FLOAT_ARRAY,
+    'tracking_error': FLOAT_ARRAY,
+}
+
+#: Topics recorded by default (relative names, so a node namespace applies).
+DEFAULT_TOPICS = (
+    'odom', 'trajectory', 'cmd_wrench', 'thruster_cmd', 'waypoints', 'goal_pose',
+    'smc_controller/sliding_surface', 'smc_controller/tracking_error',
+)
+
+#: Topics the recorder subscribes to as transient local (latched) so a late start works.
+LATCHED_TOPICS = frozenset({'trajectory', 'waypoints'})
+
+STORAGES = ('mcap', 'sqlite3')
+
+_TYPESTORE = None
+
+
+def typestore():
+    """
+    Return the ROS 2 Jazzy message type store, created on first use.
+
+    Returns
+    -------
+    rosbags.typesys.store.Typestore
+        Message classes, (de)serializers, definitions and hashes of ROS 2 Jazzy.
+
+    """
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        from rosbags.typesys import get_typestore
+        from rosbags.typesys import Stores
+        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+    return _TYPESTORE
+
+
+def topic_basename(topic):
+    """Return the last component of a topic name (``'/bluerov2/odom'`` -> ``'odom'``)."""
+    return str(topic).rstrip('/').rsplit('/', 1)[-1]
+
+
+def storage_plugin(storage):
+    """
+    Map a storage name to the rosbags storage plugin.
+
+    Parameters
+    ----------
+    storage : str
+        ``'mcap'`` or ``'sqlite3'``.
+
+    Returns
+    -------
+    rosbags.rosbag2.StoragePlugin
+        The plugin.
+
+    Raises
+    ------
+    BagError
+        If ``storage`` is not one of :data:`STORAGES`.
+
+    """
+    from rosbags.rosbag2 import StoragePlugin
+    if storage == 'mcap':
+        return StoragePlugin.MCAP
+    if storage == 'sqlite3':
+        return StoragePlugin.SQLITE3
+    raise BagError(f'storage must be one of {STORAGES}, got {storage!r}')
+
+
+def latched_qos(depth=1):
+    """
+    Return the rosbags QoS description of a transient-local (latched) publisher.
+
+    Stored as the connection's offered QoS so that ``ros2 bag play`` latches it again.
+
+    Parameters
+    ----------
+    depth : int
+        History depth.
+
+    Returns
+    -------
+    rosbags.interfaces.Qos
+        The profile.
+
+    """
+    from rosbags.interfaces import Qos
+    from rosbags.interfaces import QosDurability
+    from rosbags.interfaces import QosHistory
+    from rosbags.interfaces import QosLiveliness
+    from rosbags.interfaces import QosReliability
+    from rosbags.interfaces import QosTime
+    zero = QosTime(sec=0, nsec=0)
+    return Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE,
+               QosDurability.TRANSIENT_LOCAL, zero, zero, QosLiveliness.AUTOMATIC,
+               zero, False)
+
+
+class BagWriter:
+    """
+    Create a rosbag2 directory and write messages to it.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Bag directory to create; it must not exist.
+    storage : str
+        ``'mcap'`` (default) or ``'sqlite3'``.
+
+    Raises
+    ------
+    BagError
+        If the directory exists or cannot be created, or ``storage`` is unknown.
+
+    Examples
+    --------
+    >>> with BagWriter('/tmp/run1') as bag:                       # doctest: +SKIP
+    ...     bag.add_topic('/odom', ODOMETRY)
+    ...     bag.write('/odom', 0, make_odometry(0.0, p, q, nu))
+
+    """
+
+    def __init__(self, path, storage='mcap'):
+        from rosbags.rosbag2 import Writer
+        from rosbags.rosbag2 import WriterError
+        self.path = Path(path)
+        self.storage = storage
+        if self.path.exists():
+            raise BagError(f'output {str(self.path)!r} exists already; choose a new '
+                           'bag directory')
+        try:
+            self._writer = Writer(self.path, version=9, storage_plugin=storage_plugin(storage))
+            self._writer.open()
+        except (WriterError, OSError) as exc:
+            raise BagError(f'cannot create bag {str(self.path)!r}: {exc}') from None
+        self._connections = {}
+        self._types = {}
+        self.counts = {}
+        self.closed = False
+
+    def add_topic(self, topic, msgtype, latched=False):
+        """
+        Register a topic; its definition comes from the Jazzy typestore.
+
+        Parameters
+        ----------
+        topic : str
+            Full topic name as it appears in the bag (``'/odom'``).
+        msgtype : str
+            ROS 2 message type (``'nav_msgs/msg/Odometry'``).
+        latched : bool
+            Store a transient-local offered QoS (for ``trajectory``).
+
+        Raises
+        ------
+        BagError
+            If the type is unknown to the typestore.
+
+        """
+        if topic in self._connections:
+            return
+        ts = typestore()
+        if msgtype not in ts.types:
+            raise BagError(f'topic {topic!r}: unknown message type {msgtype!r}')
+        qos = [latched_qos()] if latched else []
+        self._connections[topic] = self._writer.add_connection(
+            topic, msgtype, typestore=ts, offered_qos_profiles=qos)
+        self._types[topic] = msgtype
+        self.counts[topic] = 0
+
+    def write_raw(self, topic, t_ns, data):
+        """Write CDR-serialized bytes ``data`` on ``topic`` with log time ``t_ns`` (ns)."""
+        self._writer.write(self._connections[topic], int(t_ns), data)
+        self.counts[topic] += 1
+
+    def write(self, topic, t_ns, msg):
+        """Serialize message object ``msg`` and write it on ``topic`` at ``t_ns`` (ns)."""
+        data = typestore().serialize_cdr(msg, self._types[topic])
+        self.write_raw(topic, t_ns, data)
+
+    def close(self):
+        """Write the metadata and close the storage (idempotent)."""
+        if not self.closed:
+            self.closed = True
+            self._writer.close()
+
+    def __enter__(self):
+        return self
+
+    def __exit__(self, exc_type, exc, tb):
+        self.close()
+
+
+# --------------------------------------------------------------------------- builders
+
+def _time(t):
+    ts = typestore()
+    ns = int(round(float(t) * 1e9))
+    return ts.types['builtin_interfaces/msg/Time'](sec=ns // 1_000_000_000,
+                                                   nanosec=ns % 1_000_000_000)
+
+
+def _duration(t):
+    ts = typestore()
+    ns = int(round(float(t) * 1e9))
+    return ts.types['builtin_interfaces/msg/Duration'](sec=ns // 1_000_000_000,
+                                                       nanosec=ns % 1_000_000_000)
+
+
+def _header(t, frame_id):
+    return typestore().types['std_msgs/msg/Header'](stamp=_time(t), frame_id=frame_id)
+
+
+def _vector3(v, cls='geometry_msgs/msg/Vector3'):
+    return typestore().types[cls](x=float(v[0]), y=float(v[1]), z=float(v[2]))
+
+
+def _quaternion(q_wxyz):
+    return typestore().types['geometry_msgs/msg/Quaternion'](
+        x=float(q_wxyz[1]), y=float(q_wxyz[2]), z=float(q_wxyz[3]), w=float(q_wxyz[0]))
+
+
+def _twist(lin, ang):
+    return typestore().types['geometry_msgs/msg/Twist'](
+        linear=_vector3(lin), angular=_vector3(ang))
+
+
+def make_odometry(t, p, q_wxyz, nu, frame_id='odom', child_frame_id='base_link'):
+    """
+    Build a ``nav_msgs/msg/Odometry`` message.
+
+    Parameters
+    ----------
+    t : float
+        ``header.stamp`` (s).
+    p : array_like, shape (3,)
+        Position of the body in the world frame (m).
+    q_wxyz : array_like, shape (4,)
+        Attitude quaternion ``[w, x, y, z]`` (body to world).
+    nu : array_like, shape (6,)
+        Body twist ``[v; omega]`` (m/s, rad/s).
+    frame_id, child_frame_id : str
+        World and body frame ids.
+
+    Returns
+    -------
+    object
+        The typestore message.
+
+    """
+    types = typestore().types
+    pose = types['geometry_msgs/msg/PoseWithCovariance'](
+        pose=types['geometry_msgs/msg/Pose'](
+            position=_vector3(p, 'geometry_msgs/msg/Point'), orientation=_quaternion(q_wxyz)),
+        covariance=np.zeros(36))
+    twist = types['geometry_msgs/msg/TwistWithCovariance'](
+        twist=_twist(nu[:3], nu[3:6]), covariance=np.zeros(36))
+    return types[ODOMETRY](header=_header(t, frame_id), child_frame_id=child_frame_id,
+                           pose=pose, twist=twist)
+
+
+def make_trajectory(t0, times, p, q_wxyz, v=None, w=None, a=None, alpha=None,
+                    frame_id='odom', body_frame='base_link'):
+    """
+    Build a ``trajectory_msgs/msg/MultiDOFJointTrajectory`` as the contract defines it.
+
+    Parameters
+    ----------
+    t0 : float
+        ``header.stamp`` (s).
+    times : array_like, shape (M,)
+        ``time_from_start`` of each point (s).
+    p, q_wxyz : array_like, shape (M, 3), (M, 4)
+        Desired pose of the body in the world frame.
+    v, w, a, alpha : array_like, shape (M, 3), optional
+        Desired linear/angular velocity and acceleration in the world frame (zero if
+        omitted).
+    frame_id, body_frame : str
+        World frame (header) and the single joint name.
+
+    Returns
+    -------
+    object
+        The typestore message.
+
+    """
+    types = typestore().types
+    times = np.asarray(times, dtype=float).reshape(-1)
+    m = times.size
+    zeros = np.zeros((m, 3))
+    p = np.asarray(p, dtype=float).reshape(m, 3)
+    q_wxyz = np.asarray(q_wxyz, dtype=float).reshape(m, 4)
+    v, w, a, alpha = (zeros if x is None else np.asarray(x, dtype=float).reshape(m, 3)
+                      for x in (v, w, a, alpha))
+    transform = types['geometry_msgs/msg/Transform']
+    point = types['trajectory_msgs/msg/MultiDOFJointTrajectoryPoint']
+    points = [
+        point(transforms=[transform(translation=_vector3(p[i]),
+                                    rotation=_quaternion(q_wxyz[i]))],
+              velocities=[_twist(v[i], w[i])], accelerations=[_twist(a[i], alpha[i])],
+              time_from_start=_duration(times[i]))
+        for i in range(m)]
+    return types[TRAJECTORY](header=_header(t0, frame_id), joint_names=[body_frame],
+                             points=points)
+
+
+def make_wrench(t, tau, frame_id='base_link'):
+    """Build a ``geometry_msgs/msg/WrenchStamped`` from ``tau = [force; torque]`` (N, N m)."""
+    types = typestore().types
+    wrench = types['geometry_msgs/msg/Wrench'](force=_vector3(tau[:3]),
+                                               torque=_vector3(tau[3:6]))
+    return types[WRENCH](header=_header(t, frame_id), wrench=wrench)
+
+
+def make_float_array(values):
+    """Build a ``std_msgs/msg/Float64MultiArray`` holding ``values`` (empty layout)."""
+    types = typestore().types
+    layout = types['std_msgs/msg/MultiArrayLayout'](dim=[], data_offset=0)
+    return types[FLOAT_ARRAY](layout=layout,
+                              data=np.asarray(values, dtype=np.float64).reshape(-1))
+
+
+# --------------------------------------------------------------------------- reading
+
+@dataclass
+class OdometrySeries:
+    """Odometry arrays in the convention of the messages (one row per message)."""
+
+    t: np.ndarray            #: (N,) header stamps (s)
+    log_t: np.ndarray        #: (N,) receive (log) times (s)
+    p: np.ndarray            #: (N, 3) position (m)
+    q: np.ndarray            #: (N, 4) attitude [w, x, y, z]
+    nu: np.ndarray           #: (N, 6) body twist [v; omega]
+    frame_id: str = ''
+    child_frame_id: str = ''
+    frame_ids: set = field(default_factory=set)   #: every (frame_id, child) pair seen
+
+
+@dataclass
+class TrajectoryMessage:
+    """One trajectory message: absolute point times and world-frame arrays."""
+
+    log_t: float             #: receive (log) time (s)
+    t0: float                #: header stamp (s)
+    t: np.ndarray            #: (M,) absolute time of each point (s)
+    p: np.ndarray            #: (M, 3)
+    q: np.ndarray            #: (M, 4) [w, x, y, z]
+    v: np.ndarray            #: (M, 3)
+    w: np.ndarray            #: (M, 3)
+    a: np.ndarray            #: (M, 3)
+    alpha: np.ndarray        #: (M, 3)
+    frame_id: str = ''
+
+
+@dataclass
+class WrenchSeries:
+    """Commanded wrench arrays in the body frame of the messages."""
+
+    t: np.ndarray            #: (N,) header stamps (s)
+    log_t: np.ndarray        #: (N,) log times (s)
+    tau: np.ndarray          #: (N, 6) [force; torque] (N, N m)
+    frame_id: str = ''
+
+
+@dataclass
+class ArraySeries:
+    """A ``Float64MultiArray`` debug topic: log times and rows of values."""
+
+    log_t: np.ndarray        #: (N,) log times (s)
+    values: np.ndarray       #: (N, k)
+
+
+@dataclass
+class BagData:
+    """What :func:`read_bag` extracted from one bag."""
+
+    path: Path
+    topics: dict                                  #: role -> full topic name used
+    message_count: int                            #: messages in the bag (all topics)
+    odom: OdometrySeries
+    trajectories: list                            #: of TrajectoryMessage, log-time order
+    wrench: WrenchSeries = None
+    sliding_surface: ArraySeries = None
+    tracking_error: ArraySeries = None
+
+
+def _pick_topic(connections, role, namespace, required, path):
+    expected = TOPIC_TYPES[role]
+    found = [c for c in connections if topic_basename(c.topic) == role
+             and (not namespace or c.topic.startswith(namespace))]
+    names = sorted({c.topic for c in found})
+    if not names:
+        if required:
+            have = ', '.join(sorted({c.topic for c in connections})) or 'none'
+            raise BagError(f'{path}: no {role!r} topic ({expected}) in the bag '
+                           f'(topics: {have})')
+        return None, []
+    if len(names) > 1:
+        raise BagError(f'{path}: several {role!r} topics {names}; select one with '
+                       '--namespace')
+    wrong = [c.msgtype for c in found if c.msgtype != expected]
+    if wrong:
+        raise BagError(f'{path}: topic {names[0]!r} has type {wrong[0]}, expected {expected}')
+    return names[0], found
+
+
+class _Progress:
+    """Calls ``callback(done, total)`` about every 1 % of the messages."""
+
+    def __init__(self, callback, total):
+        self.callback = callback
+        self.total = max(int(total), 1)
+        self.step = max(self.total // 100, 1)
+        self.next = self.step
+
+    def __call__(self, done):
+        if self.callback is not None and done >= self.next:
+            self.next = done + self.step
+            self.callback(done, self.total)
+
+    def finish(self, done):
+        if self.callback is not None:
+            self.callback(done, self.total)
+
+
+def _stamp(stamp):
+    return stamp.sec + 1e-9 * stamp.nanosec
+
+
+# Odometry fast path. CDR (little endian, 4-byte encapsulation header, alignment relative
+# to the end of that header): stamp (int32 sec, uint32 nanosec), frame_id (uint32 length
+# incl. NUL, chars), child_frame_id (aligned 4), then 85 float64 (aligned 8): position,
+# orientation (x, y, z, w), 36 covariance, linear, angular, 36 covariance. The doubles
+# end the message, so they start at ``len(raw) - 680`` whatever the frame ids are.
+_ODOM_DOUBLES = 85
+_ODOM_TAIL = 8 * _ODOM_DOUBLES
+_ODOM_FIELDS = np.array([0, 1, 2, 6, 3, 4, 5, 43, 44, 45, 46, 47, 48], dtype=np.int64)
+
+
+def _odom_frames(raw):
+    """Return ``(frame_id, child_frame_id)`` of one serialized odometry message."""
+    (n1,) = struct.unpack_from('<I', raw, 12)
+    frame = bytes(raw[16:16 + n1 - 1]).decode()
+    o = 16 + n1
+    o += (-(o - 4)) % 4
+    (n2,) = struct.unpack_from('<I', raw, o)
+    child = bytes(raw[o + 4:o + 3 + n2]).decode()
+    if o + 4 + n2 > len(raw) - _ODOM_TAIL:
+        raise ValueError('malformed odometry message (frame ids overrun the pose)')
+    return frame, child
+
+
+def _read_odometry_fast(raws):
+    """
+    Decode serialized odometry messages with numpy.
+
+    Equivalent to deserializing each message with rosbags and copying the fields (checked
+    in the tests), about an order of magnitude faster.
+
+    Returns
+    -------
+    tuple
+        ``(stamps (N,), p (N, 3), q (N, 4) [w, x, y, z], nu (N, 6), frames)`` with
+        ``frames`` the set of ``(frame_id, child_frame_id)`` pairs seen.
+
+    """
+    n = len(raws)
+    lengths = np.fromiter((len(r) for r in raws), dtype=np.int64, count=n)
+    if np.any(lengths < 24 + _ODOM_TAIL):
+        raise ValueError('truncated odometry message')
+    starts = np.zeros(n, dtype=np.int64)
+    np.cumsum(lengths[:-1], out=starts[1:])
+    buf = np.frombuffer(b''.join(raws), dtype=np.uint8)
+    if np.any(buf[starts + 1] != 1):
+        raise _BigEndian('odometry is not little-endian CDR')
+    frames = set()
+    last = None
+    for raw, length in zip(raws, lengths.tolist()):
+        head = bytes(raw[12:length - _ODOM_TAIL])
+        if head != last:
+            frames.add(_odom_frames(raw))
+            last = head
+    stamp_idx = (starts + 4)[:, None] + np.arange(8, dtype=np.int64)
+    stamp_bytes = buf[stamp_idx].copy()
+    sec = stamp_bytes[:, :4].copy().view('<i4').reshape(n)
+    nsec = stamp_bytes[:, 4:].copy().view('<u4').reshape(n)
+    stamps = sec + 1e-9 * nsec
+    first = starts + lengths - _ODOM_TAIL
+    byte_idx = (first[:, None, None] + 8 * _ODOM_FIELDS[None, :, None]
+                + np.arange(8, dtype=np.int64)[None, None, :])
+    vals = buf[byte_idx].reshape(n, -1).copy().view('<f8').reshape(n, _ODOM_FIELDS.size)
+    return stamps, vals[:, 0:3], vals[:, 3:7], vals[:, 7:13], frames
+
+
+class _BigEndian(ValueError):
+    """Serialized data the fast path does not handle (big-endian CDR)."""
+
+
+def _read_odometry_slow(raws):
+    """Decode odometry with rosbags, message by message (any CDR flavour)."""
+    ts = typestore()
+    n = len(raws)
+    rows = np.empty((n, 14))
+    frames = set()
+    for i, raw in enumerate(raws):
+        m = ts.deserialize_cdr(raw, ODOMETRY)
+        pp, o = m.pose.pose.position, m.pose.pose.orientation
+        lv, av = m.twist.twist.linear, m.twist.twist.angular
+        rows[i] = (_stamp(m.header.stamp), pp.x, pp.y, pp.z, o.w, o.x, o.y, o.z,
+                   lv.x, lv.y, lv.z, av.x, av.y, av.z)
+        frames.add((m.header.frame_id, m.child_frame_id))
+    return rows[:, 0], rows[:, 1:4], rows[:, 4:8], rows[:, 8:14], frames
+
+
+def _read_wrench(raws):
+    ts = typestore()
+    n = len(raws)
+    t = np.empty(n)
+    tau = np.empty((n, 6))
+    frames = set()
+    for i, raw in enumerate(raws):
+        m = ts.deserialize_cdr(raw, WRENCH)
+        t[i] = _stamp(m.header.stamp)
+        f, k = m.wrench.force, m.wrench.torque
+        tau[i] = (f.x, f.y, f.z, k.x, k.y, k.z)
+        frames.add(m.header.frame_id)
+    return t, tau, frames
+
+
+def _read_trajectory(raw, log_t):
+    m = typestore().deserialize_cdr(raw, TRAJECTORY)
+    t0 = _stamp(m.header.stamp)
+    n = len(m.points)
+    if n == 0:
+        raise ValueError('trajectory message without points')
+    rows = np.empty((n, 20))
+    for i, pt in enumerate(m.points):
+        if not pt.transforms:
+            raise ValueError(f'trajectory point {i} has no transform')
+        tr = pt.transforms[0]
+        tt, r = tr.translation, tr.rotation
+        rows[i, 0] = pt.time_from_start.sec + 1e-9 * pt.time_from_start.nanosec
+        rows[i, 1:8] = (tt.x, tt.y, tt.z, r.w, r.x, r.y, r.z)
+        if pt.velocities:
+            lv, av = pt.velocities[0].linear, pt.velocities[0].angular
+            rows[i, 8:14] = (lv.x, lv.y, lv.z, av.x, av.y, av.z)
+        else:
+            rows[i, 8:14] = 0.0
+        if pt.accelerations:
+            la, aa = pt.accelerations[0].linear, pt.accelerations[0].angular
+            rows[i, 14:20] = (la.x, la.y, la.z, aa.x, aa.y, aa.z)
+        else:
+            rows[i, 14:20] = 0.0
+    return TrajectoryMessage(
+        log_t=log_t, t0=t0, t=t0 + rows[:, 0], p=rows[:, 1:4], q=rows[:, 4:8],
+        v=rows[:, 8:11], w=rows[:, 11:14], a=rows[:, 14:17], alpha=rows[:, 17:20],
+        frame_id=m.header.frame_id)
+
+
+def _read_arrays(raws):
+    ts = typestore()
+    rows = [ts.deserialize_cdr(raw, FLOAT_ARRAY).data for raw in raws]
+    width = max((r.size for r in rows), default=0)
+    values = np.full((len(rows), width), np.nan)
+    for i, r in enumerate(rows):
+        values[i, :r.size] = r
+    return values
+
+
+def read_bag(path, namespace='', progress=None):
+    """
+    Read the topics needed for an evaluation from a rosbag2 directory.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        Bag directory (holding ``metadata.yaml``) or a single ``.mcap``/``.db3`` file
+        inside one.
+    namespace : str
+        Only consider topics whose full name starts with this prefix (``'/bluerov2'``);
+        empty for any.
+    progress : callable, optional
+        ``progress(done, total)`` called about every 1 % of the selected messages.
+
+    Returns
+    -------
+    BagData
+        Arrays of ``odom`` and ``cmd_wrench``, the list of ``trajectory`` messages and
+        the debug topics ``sliding_surface`` and ``tracking_error`` when present.
+
+    Raises
+    ------
+    BagError
+        If the bag cannot be opened or decoded, or ``odom`` or ``trajectory`` is missing;
+        the message says which and why.
+
+    """
+    from rosbags.rosbag2 import Reader
+    path = Path(path)
+    if path.is_file() and path.suffix in ('.mcap', '.db3'):
+        path = path.parent
+    if not path.exists():
+        raise BagError(f'{path}: no such bag directory')
+    if not (path / 'metadata.yaml').is_file():
+        raise BagError(f'{path}: not a rosbag2 directory (no metadata.yaml)')
+    try:
+        reader = Reader(path)
+        reader.open()
+    except Exception as exc:  # rosbags raises several types for damaged bags
+        raise BagError(f'{path}: cannot open bag: {_reason(exc)}') from None
+    try:
+        return _read_open(reader, path, namespace, progress)
+    except BagError:
+        raise
+    except Exception as exc:
+        raise BagError(f'{path}: cannot read bag (corrupted?): {_reason(exc)}') from None
+    finally:
+        try:
+            reader.close()
+        except Exception:  # noqa: B902 - closing a damaged bag must not mask the reason
+            pass
+
+
+def _reason(exc):
+    text = str(exc).strip().splitlines()
+    return f'{type(exc).__name__}: {text[0]}' if text else type(exc).__name__
+
+
+def _read_open(reader, path, namespace, progress):
+    connections = list(reader.connections)
+    topics = {}
+    selected = {}
+    for role, required in (('odom', True), ('trajectory', True), ('cmd_wrench', False),
+                           ('sliding_surface', False), ('tracking_error', False)):
+        name, conns = _pick_topic(connections, role, namespace, required, path)
+        if name is not None:
+            topics[role] = name
+            for c in conns:
+                selected[c.id] = role
+    conns = [c for c in connections if c.id in selected]
+    total = sum(c.msgcount for c in conns)
+    raws = {role: [] for role in topics}
+    logs = {role: [] for role in topics}
+    tick = _Progress(progress, total)
+    done = 0
+    for conn, t_ns, raw in reader.messages(connections=conns):
+        role = selected[conn.id]
+        raws[role].append(raw)
+        logs[role].append(t_ns)
+        done += 1
+        tick(done)
+    tick.finish(done)
+    if not raws['odom']:
+        raise BagError(f'{path}: topic {topics["odom"]!r} holds no messages')
+    if not raws['trajectory']:
+        raise BagError(f'{path}: topic {topics["trajectory"]!r} holds no messages')
+
+    log = {role: np.asarray(v, dtype=np.int64) * 1e-9 for role, v in logs.items()}
+    try:
+        stamps, p, q, nu, frames = _read_odometry_fast(raws['odom'])
+    except _BigEndian:
+        stamps, p, q, nu, frames = _read_odometry_slow(raws['odom'])
+    except (ValueError, IndexError, struct.error, UnicodeDecodeError) as exc:
+        raise BagError(f'{path}: cannot decode odometry: {_reason(exc)}') from None
+    frame_id, child = sorted(frames)[0] if len(frames) > 1 else next(iter(frames))
+    odom = OdometrySeries(t=stamps, log_t=log['odom'], p=p, q=q, nu=nu, frame_id=frame_id,
+                          child_frame_id=child, frame_ids=frames)
+    trajectories = [_read_trajectory(raw, lt)
+                    for raw, lt in zip(raws['trajectory'], log['trajectory'])]
+    data = BagData(path=path, topics=topics, message_count=reader.message_count, odom=odom,
+                   trajectories=trajectories)
+    if raws.get('cmd_wrench'):
+        t, tau, wframes = _read_wrench(raws['cmd_wrench'])
+        data.wrench = WrenchSeries(t=t, log_t=log['cmd_wrench'], tau=tau,
+                                   frame_id=sorted(wframes)[0])
+    for role in ('sliding_surface', 'tracking_error'):
+        if raws.get(role):
+            setattr(data, role, ArraySeries(log_t=log[role], values=_read_arrays(raws[role])))
+    return data
