@@ -108,6 +108,11 @@ def attitude_error(q, q_d):
     return w, eps, (2.0 * sgn) * eps
 
 
+def _cross(a, b):
+    """Return ``a x b`` of two 3-sequences as a tuple (faster than np.cross on 3-vectors)."""
+    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
+
+
 def tracking_errors(p, q, nu, desired):
     """
     Compute the body-frame tracking errors of theory section 2.
@@ -129,24 +134,49 @@ def tracking_errors(p, q, nu, desired):
         ``e``, ``e_dot``, ``nu_tilde``, ``nu_d``, ``nu_d_dot`` (theory eqs. 2.1-2.5).
 
     """
-    nu = np.asarray(nu, dtype=float)
-    R = rotation_matrix(q)
-    Rt = R.T
-    omega = nu[3:]
-    e_p = Rt @ (np.asarray(desired.p, dtype=float) - np.asarray(p, dtype=float))
-    w_e, eps, e_th = attitude_error(q, desired.q)
-    vd_b = Rt @ desired.v
-    wd_b = Rt @ desired.w
-    nu_d = np.concatenate((vd_b, wd_b))
-    nu_tilde = nu_d - nu
-    nt_ang = nu_tilde[3:]
-    # e_p_dot = nu_tilde_lin - omega x e_p
-    ep_dot = nu_tilde[:3] - np.cross(omega, e_p)
-    # e_theta_dot = sgn(w_e) (w_e I - S(eps)) nt_ang = sgn(w_e) (w_e nt - eps x nt)
-    sgn = 1.0 if w_e >= 0.0 else -1.0
-    eth_dot = sgn * (w_e * nt_ang - np.cross(eps, nt_ang))
-    nu_d_dot = np.concatenate((Rt @ desired.a - np.cross(omega, vd_b),
-                               Rt @ desired.alpha - np.cross(omega, wd_b)))
-    e = np.concatenate((e_p, e_th))
-    e_dot = np.concatenate((ep_dot, eth_dot))
-    return TrackingErrors(e, e_dot, nu_tilde, nu_d, nu_d_dot)
+    # Plain float arithmetic: on 3-vectors it is several times faster than numpy.
+    w, x, y, z = np.asarray(q, dtype=float).tolist()
+    n = (w * w + x * x + y * y + z * z) ** 0.5
+    w, x, y, z = w / n, x / n, y / n, z / n
+    # columns of R (body axes in the world frame); R^T v = (c0 . v, c1 . v, c2 . v)
+    c0 = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y))
+    c1 = (2.0 * (x * y - w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z + w * x))
+    c2 = (2.0 * (x * z + w * y), 2.0 * (y * z - w * x), 1.0 - 2.0 * (x * x + y * y))
+
+    def rt(v):
+        return (c0[0] * v[0] + c0[1] * v[1] + c0[2] * v[2],
+                c1[0] * v[0] + c1[1] * v[1] + c1[2] * v[2],
+                c2[0] * v[0] + c2[1] * v[1] + c2[2] * v[2])
+
+    nu_l = np.asarray(nu, dtype=float).tolist()
+    om = nu_l[3:]
+    pd = desired.p.tolist()
+    pp = np.asarray(p, dtype=float).tolist()
+    e_p = rt((pd[0] - pp[0], pd[1] - pp[1], pd[2] - pp[2]))
+    b0, b1, b2, b3 = desired.q.tolist()
+    nb = (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3) ** 0.5
+    b0, b1, b2, b3 = b0 / nb, b1 / nb, b2 / nb, b3 / nb
+    # q_e = conj(q) * q_d
+    we = w * b0 + x * b1 + y * b2 + z * b3
+    eps = (w * b1 - x * b0 - y * b3 + z * b2,
+           w * b2 + x * b3 - y * b0 - z * b1,
+           w * b3 - x * b2 + y * b1 - z * b0)
+    sgn = 1.0 if we >= 0.0 else -1.0
+    vd = rt(desired.v.tolist())
+    wd = rt(desired.w.tolist())
+    nu_d = vd + wd
+    nt = [a - b for a, b in zip(nu_d, nu_l)]
+    nta = nt[3:]
+    oxe = _cross(om, e_p)
+    exn = _cross(eps, nta)
+    oxv = _cross(om, vd)
+    oxw = _cross(om, wd)
+    ad = rt(desired.a.tolist())
+    al = rt(desired.alpha.tolist())
+    e = np.array(e_p + (2.0 * sgn * eps[0], 2.0 * sgn * eps[1], 2.0 * sgn * eps[2]))
+    e_dot = np.array((nt[0] - oxe[0], nt[1] - oxe[1], nt[2] - oxe[2],
+                      sgn * (we * nta[0] - exn[0]), sgn * (we * nta[1] - exn[1]),
+                      sgn * (we * nta[2] - exn[2])))
+    nu_d_dot = np.array((ad[0] - oxv[0], ad[1] - oxv[1], ad[2] - oxv[2],
+                         al[0] - oxw[0], al[1] - oxw[1], al[2] - oxw[2]))
+    return TrackingErrors(e, e_dot, np.array(nt), np.array(nu_d), nu_d_dot)
