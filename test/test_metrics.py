@@ -202,16 +202,16 @@ def test_wrench_effort():
 
 
 @pytest.mark.parametrize('bad, match', [
-    (dict(p=np.zeros((5, 2))), 'p must have shape'),
-    (dict(p_d=np.zeros((4, 3))), 'p_d has shape'),
-    (dict(t=np.arange(4.0)), 't has 4 samples'),
-    (dict(t=np.arange(5.0)[::-1]), 'non-decreasing'),
-    (dict(q=np.zeros((5, 4))), 'zero quaternions'),
-    (dict(p=np.full((5, 3), np.nan)), 'non-finite'),
+    ({'p': np.zeros((5, 2))}, 'p must have shape'),
+    ({'p_d': np.zeros((4, 3))}, 'p_d has shape'),
+    ({'t': np.arange(4.0)}, 't has 4 samples'),
+    ({'t': np.arange(5.0)[::-1]}, 'non-decreasing'),
+    ({'q': np.zeros((5, 4))}, 'zero quaternions'),
+    ({'p': np.full((5, 3), np.nan)}, 'non-finite'),
 ])
 def test_validation(bad, match):
-    args = dict(t=np.arange(5.0), p=np.zeros((5, 3)), q=np.tile([1.0, 0, 0, 0], (5, 1)),
-                p_d=np.zeros((5, 3)), q_d=np.tile([1.0, 0, 0, 0], (5, 1)))
+    args = {'t': np.arange(5.0), 'p': np.zeros((5, 3)), 'q': np.tile([1.0, 0, 0, 0], (5, 1)),
+            'p_d': np.zeros((5, 3)), 'q_d': np.tile([1.0, 0, 0, 0], (5, 1))}
     args.update(bad)
     with pytest.raises(UuvSmcError, match=match):
         metrics.tracking_metrics(**args)
