@@ -1,0 +1,316 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+evaluate_bag on synthetic bags written with rosbags (no ROS needed).
+
+The reference is a straight line at constant velocity with a constant yaw rate: the
+quintic Hermite position and slerp attitude interpolation of the contract reproduce it
+exactly between points, so a vehicle displaced by a constant offset and rotated by a
+constant angle has closed-form metrics.
+"""
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+from numpy.testing import assert_allclose
+import pytest
+
+from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.rotations import quat_from_axis_angle
+from uuv_smc.core.rotations import quat_multiply
+from uuv_smc.tools import bagio
+from uuv_smc.tools import evaluate_bag
+
+FRAMES = {'enu_flu': ('odom', 'base_link'), 'ned_frd': ('odom_ned', 'base_link_frd')}
+V_REF = np.array([0.5, -0.2, 0.1])     # m/s, world frame of the bag
+YAW_RATE = 0.1                         # rad/s about the world vertical
+
+
+def _reference(t, p0=(0.0, 0.0, 0.0)):
+    p = np.asarray(p0) + t[:, None] * V_REF
+    q = np.array([quat_from_axis_angle([0, 0, 1], YAW_RATE * x) for x in t])
+    return p, q
+
+
+def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
+              duration=10.0, rate=50.0, ns='', wrench=None, sliding=True, storage='mcap',
+              trajectory=True, t_first_traj=0.0, second_plan_at=None, extra_error=None):
+    """Write a synthetic run; odometry = in-force reference + offset, rotated by tilt."""
+    world, body = FRAMES[convention]
+    n = int(round(duration * rate)) + 1
+    t = np.arange(n) / rate
+    with bagio.BagWriter(path, storage=storage) as bag:
+        bag.add_topic(f'{ns}/odom', bagio.ODOMETRY)
+        if trajectory:
+            bag.add_topic(f'{ns}/trajectory', bagio.TRAJECTORY, latched=True)
+        bag.add_topic(f'{ns}/cmd_wrench', bagio.WRENCH)
+        bag.add_topic(f'{ns}/smc_controller/sliding_surface', bagio.FLOAT_ARRAY)
+        plans = [(t_first_traj, (0.0, 0.0, 0.0))]
+        if second_plan_at is not None:
+            plans.append((second_plan_at, (5.0, 5.0, -1.0)))
+        tp = np.arange(0.0, duration + 1.0, 0.5)
+        if trajectory:
+            for t_pub, p0 in plans:
+                pp, qq = _reference(tp, p0)
+                vel = np.tile(V_REF, (tp.size, 1))
+                w = np.tile([0.0, 0.0, YAW_RATE], (tp.size, 1))
+                bag.write(f'{ns}/trajectory', int(round(t_pub * 1e9)), bagio.make_trajectory(
+                    0.0, tp, pp, qq, v=vel, w=w, frame_id=world, body_frame=body))
+        tilt_q = quat_from_axis_angle([1.0, 2.0, 0.5], tilt)
+        for k in range(n):
+            in_force = plans[-1] if second_plan_at is not None and t[k] >= second_plan_at \
+                else plans[0]
+            pk, qk = _reference(t[k:k + 1], in_force[1])
+            pos = pk[0] + np.asarray(offset)
+            if extra_error is not None:
+                pos = pos + extra_error(t[k])
+            t_ns = int(round(t[k] * 1e9))
+            bag.write(f'{ns}/odom', t_ns, bagio.make_odometry(
+                t[k], pos, quat_multiply(qk[0], tilt_q), np.zeros(6), world, body))
+            tau = np.zeros(6) if wrench is None else wrench(k)
+            bag.write(f'{ns}/cmd_wrench', t_ns, bagio.make_wrench(t[k], tau, body))
+            if sliding:
+                bag.write(f'{ns}/smc_controller/sliding_surface', t_ns,
+                          bagio.make_float_array(np.full(6, 0.5)))
+    return path
+
+
+def _run(capsys, argv):
+    code = evaluate_bag.main(argv)
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+@pytest.mark.parametrize('convention', ['enu_flu', 'ned_frd'])
+@pytest.mark.parametrize('offset', [(0.1, 0.2, -0.3), (1.0, 0.0, 0.0)])
+def test_constant_offset_metrics(tmp_path, convention, offset):
+    bag = write_run(tmp_path / 'bag', convention, offset=offset, tilt=0.05)
+    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    m = ev.metrics
+    # The convention is inferred from the frame ids.
+    assert ev.convention == convention
+    assert 'inferred' in ev.convention_source
+    assert_allclose(m['position_rmse_m'], np.linalg.norm(offset), rtol=1e-9)
+    assert_allclose(m['position_max_m'], np.linalg.norm(offset), rtol=1e-9)
+    # Per-axis errors are north, east, down: ENU (x, y, z) -> NED (y, x, -z).
+    expected = np.abs(offset) if convention == 'ned_frd' else np.abs(
+        [offset[1], offset[0], offset[2]])
+    assert_allclose([m['position_rmse_x_m'], m['position_rmse_y_m'], m['position_rmse_z_m']],
+                    expected, rtol=1e-9, atol=1e-12)
+    assert_allclose(m['attitude_rmse_deg'], math.degrees(0.05), rtol=1e-6)
+    assert_allclose(m['attitude_max_deg'], math.degrees(0.05), rtol=1e-6)
+    assert m['samples'] == 501
+    assert_allclose(m['duration_s'], 10.0)
+    assert_allclose(m['iae_position_ms'], 10.0 * np.linalg.norm(offset), rtol=1e-9)
+    assert_allclose(m['sliding_rms'], math.sqrt(6 * 0.25), rtol=1e-12)
+
+
+def test_frame_convention_option_overrides_inference(tmp_path):
+    bag = write_run(tmp_path / 'bag', 'enu_flu', offset=(0.1, 0.2, -0.3))
+    ev = evaluate_bag.evaluate(bagio.read_bag(bag), convention='ned_frd')
+    assert ev.convention == 'ned_frd' and 'given' in ev.convention_source
+    assert_allclose([ev.metrics['position_rmse_x_m'], ev.metrics['position_rmse_y_m']],
+                    [0.1, 0.2], rtol=1e-9)
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+def test_namespaced_topics_and_storage(tmp_path, storage):
+    bag = write_run(tmp_path / 'bag', ns='/bluerov2', storage=storage, duration=2.0)
+    data = bagio.read_bag(bag)
+    assert data.topics['odom'] == '/bluerov2/odom'
+    assert data.topics['sliding_surface'] == '/bluerov2/smc_controller/sliding_surface'
+    ev = evaluate_bag.evaluate(data)
+    assert_allclose(ev.metrics['position_rmse_m'], np.linalg.norm([0.1, 0.2, -0.3]),
+                    rtol=1e-9)
+
+
+def test_latest_trajectory_in_force(tmp_path):
+    # A second plan (displaced by (5, 5, -1) m) arrives at t = 4 s and the vehicle follows
+    # it: the error stays the constant offset only if each odometry message is compared
+    # with the plan in force at its log time.
+    bag = write_run(tmp_path / 'bag', offset=(0.0, 0.3, 0.0), second_plan_at=4.0)
+    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    assert ev.metrics['trajectory_messages'] == 2
+    assert_allclose(ev.metrics['position_rmse_m'], 0.3, rtol=1e-9)
+    assert_allclose(ev.metrics['position_max_m'], 0.3, rtol=1e-9)
+
+
+def test_odometry_before_the_first_trajectory_is_not_evaluated(tmp_path):
+    bag = write_run(tmp_path / 'bag', t_first_traj=2.0)
+    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    assert ev.metrics['before_trajectory'] == 100       # 2 s at 50 Hz
+    assert ev.metrics['samples'] == 401
+    assert_allclose(ev.metrics['start_time_s'], 2.0)
+
+
+def test_settle_time_leaves_the_transient_out(tmp_path):
+    # 1 m extra error during the first 3 s; with --settle-time 3 only the offset remains.
+    def bump(t):
+        return np.array([1.0, 0.0, 0.0]) if t < 3.0 else np.zeros(3)
+    bag = write_run(tmp_path / 'bag', offset=(0.0, 0.0, 0.2), extra_error=bump)
+    full = evaluate_bag.evaluate(bagio.read_bag(bag))
+    settled = evaluate_bag.evaluate(bagio.read_bag(bag), settle_time=3.0)
+    assert full.metrics['position_max_m'] > 1.0
+    assert_allclose(settled.metrics['position_rmse_m'], 0.2, rtol=1e-9)
+    assert settled.metrics['samples'] == 351
+    with pytest.raises(UuvSmcError, match='settle time'):
+        evaluate_bag.evaluate(bagio.read_bag(bag), settle_time=60.0)
+
+
+def test_wrench_metrics_from_the_bag(tmp_path):
+    # Bang-bang surge force of +-4 N in FLU: chattering sum = 8 N per step.
+    bag = write_run(tmp_path / 'bag', duration=2.0,
+                    wrench=lambda k: np.array([4.0 * (-1) ** k, 0, 0, 0, 0, 1.5]))
+    m = evaluate_bag.evaluate(bagio.read_bag(bag)).metrics
+    assert m['commands'] == 101
+    assert_allclose(m['chattering'], 8.0 * 100, rtol=1e-12)
+    assert_allclose(m['force_rms_N'], 4.0, rtol=1e-12)
+    assert_allclose(m['torque_rms_Nm'], 1.5, rtol=1e-12)
+    assert_allclose(m['effort_force_Ns'], 8.0, rtol=1e-12)
+    # Every sample sits on the detected plateaus (|X| = 4 N, |N| = 1.5 N m).
+    assert_allclose(m['saturation_fraction'], 1.0)
+    assert m['saturation_limits_source'] == 'detected'
+
+
+def test_cli_json_table_and_plots(tmp_path, capsys):
+    a = write_run(tmp_path / 'smc', offset=(0.1, 0.0, 0.0))
+    b = write_run(tmp_path / 'pid', offset=(0.0, 0.4, 0.0), sliding=False)
+    out_json = tmp_path / 'report' / 'metrics.json'
+    plots = tmp_path / 'plots'
+    code, out, err = _run(capsys, [str(a), str(b), '--json', str(out_json),
+                                   '--plot', str(plots), '--no-progress'])
+    assert code == 0, err
+    header = out.splitlines()[0].split()
+    assert header == ['metric', 'smc', 'pid']
+    rmse_row = next(line for line in out.splitlines() if line.startswith('position RMSE'))
+    assert rmse_row.split()[-2:] == ['0.1', '0.4']
+    data = json.loads(out_json.read_text())
+    assert [d['label'] for d in data] == ['smc', 'pid']
+    for d, rmse in zip(data, (0.1, 0.4)):
+        for key in ('position_rmse_m', 'position_max_m', 'attitude_rmse_deg', 'chattering'):
+            assert isinstance(d[key], float), key
+        assert_allclose(d['position_rmse_m'], rmse, rtol=1e-9)
+        assert d['frame_convention'] == 'enu_flu'
+    for name in ('path.png', 'errors.png', 'wrench.png', 'sliding.png'):
+        f = plots / name
+        assert f.is_file() and f.read_bytes()[:8] == b'\x89PNG\r\n\x1a\n', name
+    assert err == ''
+
+
+def test_cli_json_to_stdout(tmp_path, capsys):
+    a = write_run(tmp_path / 'run', duration=1.0)
+    code, out, err = _run(capsys, [str(a), '--json', '-', '--no-progress'])
+    assert code == 0
+    (obj,) = json.loads(out)           # stdout holds the JSON only; the table is on stderr
+    assert obj['bag'] == str(a)
+    assert 'position RMSE' in err
+    # Settling time is undefined for a moving reference: null, not NaN.
+    assert obj['settling_time_s'] is None
+
+
+def test_progress_bar(tmp_path, capsys, monkeypatch):
+    a = write_run(tmp_path / 'run', duration=2.0)
+    monkeypatch.setattr(evaluate_bag, 'PROGRESS_MIN_MESSAGES', 10)
+    code, _, err = _run(capsys, [str(a)])
+    assert code == 0
+    assert '100.0%' in err and '#' in err
+    code, _, err = _run(capsys, [str(a), '--no-progress'])
+    assert code == 0 and err == ''
+
+
+def _one_error_line(err):
+    lines = err.strip().splitlines()
+    assert len(lines) == 1, err
+    assert lines[0].startswith('evaluate_bag: error: ')
+    assert 'Traceback' not in err
+    return lines[0]
+
+
+def test_missing_trajectory(tmp_path, capsys):
+    a = write_run(tmp_path / 'run', trajectory=False, duration=1.0)
+    code, out, err = _run(capsys, [str(a), '--no-progress'])
+    assert code == 1 and out == ''
+    line = _one_error_line(err)
+    assert "no 'trajectory' topic" in line and '/odom' in line
+
+
+def test_one_bad_bag_among_good_ones(tmp_path, capsys):
+    good = write_run(tmp_path / 'good', duration=1.0)
+    code, out, err = _run(capsys, [str(good), str(tmp_path / 'missing'), '--no-progress'])
+    assert code == 1
+    assert 'no such bag' in _one_error_line(err)
+    assert out.splitlines()[0].split() == ['metric', 'good']
+
+
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
+@pytest.mark.parametrize('damage', ['truncate', 'garbage'])
+def test_corrupted_storage(tmp_path, capsys, storage, damage):
+    bag = write_run(tmp_path / 'run', storage=storage, duration=4.0)
+    (data_file,) = [f for f in Path(bag).iterdir() if f.name != 'metadata.yaml']
+    raw = data_file.read_bytes()
+    if damage == 'truncate':
+        data_file.write_bytes(raw[:len(raw) // 2])
+    else:
+        rng = np.random.default_rng(3)
+        data_file.write_bytes(raw[:64] + rng.bytes(len(raw) - 64))
+    code, out, err = _run(capsys, [str(bag), '--no-progress'])
+    assert code == 1 and out == ''
+    assert str(bag) in _one_error_line(err)
+
+
+def test_not_a_bag(tmp_path, capsys):
+    (tmp_path / 'empty').mkdir()
+    code, _, err = _run(capsys, [str(tmp_path / 'empty')])
+    assert code == 1
+    assert 'metadata.yaml' in _one_error_line(err)
+
+
+@pytest.mark.parametrize('frame_id, child', [
+    ('odom', 'base_link'), ('o', 'b'), ('world_frame_x', 'bluerov2/base_link_frd'),
+    ('', ''), ('abc', 'abcd')])
+def test_fast_odometry_decoder_matches_rosbags(frame_id, child):
+    ts = bagio.typestore()
+    rng = np.random.default_rng(5)
+    raws, expected = [], []
+    for i in range(20):
+        p, q, nu = rng.normal(size=3), rng.normal(size=4), rng.normal(size=6)
+        stamp = 1000.0 + 0.37 * i
+        msg = bagio.make_odometry(stamp, p, q, nu, frame_id, child)
+        msg.pose.covariance[:] = rng.normal(size=36)
+        msg.twist.covariance[:] = rng.normal(size=36)
+        raws.append(ts.serialize_cdr(msg, bagio.ODOMETRY))
+        back = ts.deserialize_cdr(raws[-1], bagio.ODOMETRY)
+        po, o = back.pose.pose.position, back.pose.pose.orientation
+        lv, av = back.twist.twist.linear, back.twist.twist.angular
+        expected.append([back.header.stamp.sec + 1e-9 * back.header.stamp.nanosec,
+                         po.x, po.y, po.z, o.w, o.x, o.y, o.z,
+                         lv.x, lv.y, lv.z, av.x, av.y, av.z])
+    stamps, p, q, nu, frames = bagio._read_odometry_fast(raws)
+    got = np.column_stack([stamps, p, q, nu])
+    assert_allclose(got, np.array(expected), rtol=0.0, atol=0.0)
+    assert frames == {(frame_id, child)}
+    slow = bagio._read_odometry_slow(raws)
+    assert_allclose(np.column_stack(slow[:4]), got, rtol=0.0, atol=0.0)
+
+
+def test_infer_convention():
+    assert evaluate_bag.infer_convention('odom', 'base_link')[0] == 'enu_flu'
+    assert evaluate_bag.infer_convention('odom_ned', 'base_link_frd')[0] == 'ned_frd'
+    assert evaluate_bag.infer_convention('bluerov2/odom', 'bluerov2/base_link')[0] == \
+        'enu_flu'
+    conv, why = evaluate_bag.infer_convention('foo', 'bar')
+    assert conv == 'enu_flu' and 'default' in why

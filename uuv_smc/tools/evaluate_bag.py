@@ -1,0 +1,552 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Offline evaluation of rosbag2 recordings: metrics table, JSON, plots, controller replay.
+
+Needs no ROS install (``rosbags``, ``numpy``, ``matplotlib``)::
+
+    evaluate_bag BAG [BAG ...] [--json PATH|-] [--plot DIR]
+                 [--frame-convention enu_flu|ned_frd] [--settle-time S]
+                 [--replay CONTROLLER_PARAMS.yaml] [--no-progress]
+
+Semantics (the controller's, see the contract):
+
+* The reference at an odometry message is the latest ``trajectory`` message received
+  (bag log time) up to that odometry message, sampled at the odometry ``header.stamp``
+  with :class:`uuv_smc.core.sampled.SampledTrajectory`. Odometry before the first
+  trajectory (the controller is station keeping then) and odometry whose stamp does not
+  increase (the controller drops it) are not evaluated; both are counted.
+* Everything is converted to world NED / body FRD (:mod:`uuv_smc.core.frames`); per-axis
+  errors are north, east, down (``x, y, z``). The convention comes from
+  ``--frame-convention`` or is inferred from the odometry frame ids (``*_ned``/``*_frd``
+  -> ``ned_frd``, otherwise ``enu_flu``); the report says which and why.
+* Metrics are those of :mod:`uuv_smc.core.metrics`, computed over the tracked samples
+  after the first ``--settle-time`` seconds.
+"""
+
+import argparse
+from dataclasses import dataclass
+from dataclasses import field
+import json
+import math
+import os
+from pathlib import Path
+import sys
+import time
+
+import numpy as np
+
+from uuv_smc.core import frames
+from uuv_smc.core import metrics
+from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.tools import bagio
+
+PROGRESS_MIN_MESSAGES = 20000
+
+
+@dataclass
+class BagEvaluation:
+    """Metrics and the NED/FRD time series of one evaluated bag (used by the plots)."""
+
+    label: str
+    path: str
+    convention: str
+    convention_source: str
+    metrics: dict
+    t: np.ndarray                  #: (N,) time since the first evaluated sample (s)
+    p: np.ndarray                  #: (N, 3) NED position (m)
+    q: np.ndarray                  #: (N, 4) attitude (NED/FRD)
+    p_d: np.ndarray                #: (N, 3) reference position
+    q_d: np.ndarray                #: (N, 4) reference attitude
+    e_p: np.ndarray                #: (N, 3) position error (m)
+    e_att: np.ndarray              #: (N,) attitude error (rad)
+    tau_t: np.ndarray = None       #: (K,) command times, same origin as ``t``
+    tau: np.ndarray = None         #: (K, 6) recorded wrench, FRD
+    tau_replay: np.ndarray = None  #: (N, 6) replayed wrench, FRD (``--replay``)
+    s_t: np.ndarray = None         #: (L,) sliding variable times (log time, same origin)
+    s: np.ndarray = None           #: (L, 6) sliding variable
+    notes: list = field(default_factory=list)
+
+
+def infer_convention(frame_id, child_frame_id):
+    """
+    Infer the frame convention of a bag from its odometry frame ids.
+
+    Parameters
+    ----------
+    frame_id, child_frame_id : str
+        World and body frame ids (a namespace prefix ``robot/`` is ignored).
+
+    Returns
+    -------
+    tuple of str
+        ``(convention, reason)``: ``'ned_frd'`` if a frame id ends in ``_ned`` or
+        ``_frd`` (REP-105 marine suffixes), else ``'enu_flu'``.
+
+    """
+    world = frame_id.rsplit('/', 1)[-1].lower()
+    body = child_frame_id.rsplit('/', 1)[-1].lower()
+    ids = f'{frame_id!r}/{child_frame_id!r}'
+    if world.endswith('_ned') or body.endswith('_frd') or body.endswith('_ned'):
+        return 'ned_frd', f'inferred from frame ids {ids}'
+    if world in ('odom', 'map', 'world', 'earth') or body == 'base_link':
+        return 'enu_flu', f'inferred from frame ids {ids} (REP-103)'
+    return 'enu_flu', f'default: frame ids {ids} not recognised, assuming REP-103'
+
+
+def _to_ned_trajectory(msg, convention):
+    from uuv_smc.core.sampled import SampledTrajectory
+    return SampledTrajectory(
+        msg.t, frames.world_position_to_ned(msg.p, convention),
+        frames.quat_to_ned_frd(msg.q, convention),
+        frames.world_vector_to_ned(msg.v, convention),
+        frames.world_vector_to_ned(msg.w, convention),
+        frames.world_vector_to_ned(msg.a, convention),
+        frames.world_vector_to_ned(msg.alpha, convention))
+
+
+def reference_at(data, t, log_t, convention):
+    """
+    Sample the trajectory in force at each odometry message, as the controller does.
+
+    Parameters
+    ----------
+    data : bagio.BagData
+        The bag content.
+    t, log_t : ndarray, shape (N,)
+        Odometry stamps and log times (s).
+    convention : str
+        Frame convention of the bag.
+
+    Returns
+    -------
+    tuple
+        ``(index, desired)``: ``index`` (N,) of the trajectory message in force
+        (``-1`` before the first one) and ``desired``, a dict of NED arrays ``p``,
+        ``q``, ``v``, ``w``, ``a``, ``alpha`` of shape (N, 3)/(N, 4), NaN where
+        ``index < 0``.
+
+    """
+    trajs = data.trajectories
+    traj_log = np.array([m.log_t for m in trajs])
+    index = np.searchsorted(traj_log, log_t, side='right') - 1
+    n = t.size
+    desired = {k: np.full((n, 4 if k == 'q' else 3), np.nan)
+               for k in ('p', 'q', 'v', 'w', 'a', 'alpha')}
+    for k in np.unique(index[index >= 0]):
+        sel = index == k
+        try:
+            traj = _to_ned_trajectory(trajs[k], convention)
+        except UuvSmcError as exc:
+            raise UuvSmcError(f'{data.path}: trajectory message {k} is invalid: {exc}') \
+                from None
+        sampled = traj.sample_many(t[sel])
+        for key in desired:
+            desired[key][sel] = np.asarray(sampled[key], dtype=float)
+    return index, desired
+
+
+def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=None,
+             label=None):
+    """
+    Evaluate one bag.
+
+    Parameters
+    ----------
+    data : bagio.BagData
+        From :func:`uuv_smc.tools.bagio.read_bag`.
+    convention : str, optional
+        ``'enu_flu'`` or ``'ned_frd'``; inferred from the frame ids when omitted.
+    settle_time : float
+        Seconds at the start of the tracked run left out of every metric (s).
+    wrench_limits : array_like, shape (6,), optional
+        Per-axis wrench limits for the time at saturation (detected when omitted).
+    replay : callable, optional
+        ``replay(t, p, q, nu, desired) -> tau (N, 6)`` in NED/FRD (``--replay``).
+    label : str, optional
+        Column name in the table; the bag directory name by default.
+
+    Returns
+    -------
+    BagEvaluation
+        The metrics and series.
+
+    Raises
+    ------
+    UuvSmcError
+        If no odometry sample can be evaluated (all before the trajectory, or all
+        inside the settle time).
+
+    """
+    path = str(data.path)
+    label = label or Path(path).name
+    odom = data.odom
+    notes = []
+    if convention is None:
+        convention, source = infer_convention(odom.frame_id, odom.child_frame_id)
+    else:
+        source = 'given (--frame-convention)'
+    frames.check_convention(convention)
+    if len(odom.frame_ids) > 1:
+        notes.append(f'odometry uses several frame id pairs: {sorted(odom.frame_ids)}')
+    traj_frames = sorted({m.frame_id for m in data.trajectories})
+    if traj_frames and traj_frames != [odom.frame_id]:
+        notes.append(f'trajectory frame ids {traj_frames} differ from the odometry '
+                     f'frame {odom.frame_id!r}')
+
+    t = odom.t
+    increasing = np.ones(t.size, dtype=bool)
+    if t.size > 1:
+        increasing[1:] = t[1:] > np.maximum.accumulate(t)[:-1]
+    index, desired = reference_at(data, t, odom.log_t, convention)
+    tracked = increasing & (index >= 0)
+    if not np.any(tracked):
+        raise UuvSmcError(f'{path}: no odometry message after the first trajectory '
+                          'message; nothing to evaluate')
+    t_first = float(t[tracked][0])
+    if settle_time < 0.0 or not math.isfinite(settle_time):
+        raise UuvSmcError(f'settle time must be a finite value >= 0, got {settle_time}')
+    window = tracked & (t >= t_first + settle_time)
+    if not np.any(window):
+        tracked_s = float(t[tracked][-1]) - t_first
+        raise UuvSmcError(f'{path}: no tracked sample after the settle time of '
+                          f'{settle_time:g} s (tracked for {tracked_s:.3g} s)')
+
+    p = frames.world_position_to_ned(odom.p, convention)[window]
+    q = frames.quat_to_ned_frd(odom.q, convention)[window]
+    nu = frames.twist_to_frd(odom.nu, convention)[window]
+    des = {k: v[window] for k, v in desired.items()}
+    tw = t[window]
+    res = {
+        'odom_messages': int(t.size),
+        'trajectory_messages': len(data.trajectories),
+        'dropped_out_of_order': int(np.count_nonzero(~increasing)),
+        'before_trajectory': int(np.count_nonzero(increasing & (index < 0))),
+        'settle_time_s': float(settle_time),
+        'start_time_s': float(tw[0]),
+    }
+    res.update(metrics.tracking_metrics(tw, p, q, des['p'], des['q']))
+    e_p = p - des['p']
+    e_att = metrics.attitude_errors(q, des['q'])
+
+    ev = BagEvaluation(label=label, path=path, convention=convention,
+                       convention_source=source, metrics=res, t=tw - tw[0], p=p, q=q,
+                       p_d=des['p'], q_d=des['q'], e_p=e_p, e_att=e_att, notes=notes)
+
+    if data.wrench is not None:
+        order = np.argsort(data.wrench.t, kind='stable')
+        wt = data.wrench.t[order]
+        tau = frames.wrench_to_frd(data.wrench.tau[order], convention)
+        sel = (wt >= tw[0]) & (wt <= tw[-1])
+        if np.any(sel):
+            res.update(metrics.wrench_metrics(wt[sel], tau[sel], wrench_limits))
+            ev.tau_t = wt[sel] - tw[0]
+            ev.tau = tau[sel]
+        else:
+            notes.append('no cmd_wrench inside the evaluated time window')
+    else:
+        notes.append('no cmd_wrench topic: effort, chattering and saturation not computed')
+
+    if data.sliding_surface is not None:
+        s = data.sliding_surface
+        log0 = float(odom.log_t[window][0])
+        log1 = float(odom.log_t[window][-1])
+        sel = (s.log_t >= log0) & (s.log_t <= log1)
+        if np.any(sel):
+            ev.s_t = s.log_t[sel] - log0
+            ev.s = s.values[sel]
+            sn = np.linalg.norm(np.nan_to_num(ev.s), axis=1)
+            res['sliding_rms'] = float(np.sqrt(np.mean(sn * sn)))
+
+    if replay is not None:
+        tau_r = np.asarray(replay(tw, p, q, nu, des), dtype=float)
+        ev.tau_replay = tau_r
+        res.update(_replay_metrics(ev, tau_r))
+    return ev
+
+
+def _replay_metrics(ev, tau_r):
+    out = {'replay_force_rms_N': float(np.sqrt(np.mean(np.sum(tau_r[:, :3] ** 2, axis=1)))),
+           'replay_torque_rms_Nm': float(np.sqrt(np.mean(np.sum(tau_r[:, 3:] ** 2, axis=1))))}
+    out.update({f'replay_{k}': v for k, v in metrics.chattering_index(tau_r).items()
+                if k == 'chattering'})
+    if ev.tau is not None and ev.tau.shape[0] > 0:
+        # Align the recorded wrench with the odometry samples by stamp (they carry the
+        # stamp of the odometry they answer); unmatched samples are ignored.
+        idx = np.searchsorted(ev.tau_t, ev.t)
+        idx = np.clip(idx, 0, ev.tau_t.size - 1)
+        match = np.abs(ev.tau_t[idx] - ev.t) < 1e-6
+        if np.any(match):
+            d = tau_r[match] - ev.tau[idx[match]]
+            out['replay_force_rms_diff_N'] = float(
+                np.sqrt(np.mean(np.sum(d[:, :3] ** 2, axis=1))))
+            out['replay_torque_rms_diff_Nm'] = float(
+                np.sqrt(np.mean(np.sum(d[:, 3:] ** 2, axis=1))))
+            out['replay_matched'] = int(np.count_nonzero(match))
+    return out
+
+
+# --------------------------------------------------------------------------- output
+
+#: (key, label, format) of the table rows.
+TABLE_ROWS = (
+    ('frame_convention', 'frame convention', 's'),
+    ('samples', 'samples evaluated', 'd'),
+    ('duration_s', 'duration [s]', 'g'),
+    ('position_rmse_m', 'position RMSE [m]', 'g'),
+    ('position_rmse_x_m', '  north RMSE [m]', 'g'),
+    ('position_rmse_y_m', '  east RMSE [m]', 'g'),
+    ('position_rmse_z_m', '  down RMSE [m]', 'g'),
+    ('position_max_m', 'position max [m]', 'g'),
+    ('attitude_rmse_deg', 'attitude RMS [deg]', 'g'),
+    ('attitude_max_deg', 'attitude max [deg]', 'g'),
+    ('iae_position_ms', 'IAE position [m s]', 'g'),
+    ('itae_position_ms2', 'ITAE position [m s^2]', 'g'),
+    ('settling_time_s', 'settling time [s]', 'g'),
+    ('force_rms_N', 'force RMS [N]', 'g'),
+    ('torque_rms_Nm', 'moment RMS [N m]', 'g'),
+    ('effort_force_Ns', 'effort int|F|dt [N s]', 'g'),
+    ('effort_torque_Nms', 'effort int|M|dt [N m s]', 'g'),
+    ('chattering', 'chattering sum|dtau|', 'g'),
+    ('chattering_mean', 'chattering per step', 'g'),
+    ('saturation_time_s', 'time at saturation [s]', 'g'),
+    ('sliding_rms', 'sliding variable RMS', 'g'),
+    ('replay_force_rms_diff_N', 'replay: force RMS diff [N]', 'g'),
+    ('replay_torque_rms_diff_Nm', 'replay: moment RMS diff [N m]', 'g'),
+)
+
+
+def _fmt(value, kind):
+    if value is None or (isinstance(value, float) and not math.isfinite(value)):
+        return '-'
+    if kind == 'd':
+        return str(int(value))
+    if kind == 's':
+        return str(value)
+    if abs(value) < 1e-12:
+        return '0'
+    return f'{value:.4g}'
+
+
+def result_dict(ev):
+    """Return the JSON object of one evaluation (SI units, NaN as ``null``)."""
+    out = {'bag': ev.path, 'label': ev.label, 'frame_convention': ev.convention,
+           'frame_convention_source': ev.convention_source}
+    out.update(ev.metrics)
+    out['notes'] = list(ev.notes)
+    for k, v in out.items():
+        if isinstance(v, float) and not math.isfinite(v):
+            out[k] = None
+    return out
+
+
+def format_table(evaluations):
+    """
+    Format evaluations side by side, one column per bag.
+
+    Parameters
+    ----------
+    evaluations : list of BagEvaluation
+        The evaluated bags.
+
+    Returns
+    -------
+    str
+        The table (rows for which no bag has a value are left out).
+
+    """
+    dicts = [result_dict(ev) for ev in evaluations]
+    labels = [ev.label for ev in evaluations]
+    rows = [('metric', labels)]
+    for key, name, kind in TABLE_ROWS:
+        if all(d.get(key) is None for d in dicts) and key not in ('settling_time_s',):
+            continue
+        rows.append((name, [_fmt(d.get(key), kind) for d in dicts]))
+    w0 = max(len(r[0]) for r in rows)
+    widths = [max(len(r[1][i]) for r in rows) for i in range(len(labels))]
+    lines = []
+    for i, (name, cells) in enumerate(rows):
+        lines.append('  '.join([name.ljust(w0)] + [c.rjust(w) for c, w in zip(cells, widths)]))
+        if i == 0:
+            lines.append('-' * len(lines[0]))
+    for ev in evaluations:
+        lines.append(f'{ev.label}: frame convention {ev.convention} ({ev.convention_source})')
+        for note in ev.notes:
+            lines.append(f'{ev.label}: note: {note}')
+    return '\n'.join(lines)
+
+
+class ProgressBar:
+    """A plain-text progress bar on a stream (stderr), redrawn in place."""
+
+    def __init__(self, label, stream=None, width=30):
+        self.label = label
+        self.stream = stream or sys.stderr
+        self.width = width
+        self.shown = False
+        self.start = time.monotonic()
+
+    def __call__(self, done, total):
+        if total < PROGRESS_MIN_MESSAGES and not self.shown:
+            return
+        self.shown = True
+        frac = min(done / total, 1.0) if total else 1.0
+        filled = int(round(frac * self.width))
+        bar = '#' * filled + '.' * (self.width - filled)
+        elapsed = time.monotonic() - self.start
+        self.stream.write(f'\r{self.label}: [{bar}] {100 * frac:5.1f}% '
+                          f'{done}/{total} msgs {elapsed:.1f} s')
+        if done >= total:
+            self.stream.write('\n')
+        self.stream.flush()
+
+
+# --------------------------------------------------------------------------- replay
+
+def load_replay(params_path):
+    """
+    Build the offline replay of a controller from a ROS parameters file.
+
+    Parameters
+    ----------
+    params_path : str or os.PathLike
+        A ``--params-file`` of ``smc_controller`` (``<node>: ros__parameters: ...``)
+        naming ``controller_type``, the gains and ``vehicle_config`` (nominal model).
+
+    Returns
+    -------
+    callable
+        ``replay(t, p, q, nu, desired) -> tau (N, 6)``, NED/FRD arrays in and out.
+
+    """
+    from uuv_smc.tools import replay as replay_mod
+    return replay_mod.load_replay(params_path)
+
+
+# --------------------------------------------------------------------------- CLI
+
+def _parser():
+    parser = argparse.ArgumentParser(
+        prog='evaluate_bag',
+        description='Evaluate rosbag2 recordings of uuv_smc runs: tracking metrics (table '
+                    'and JSON), plots, and an offline replay of a controller.')
+    parser.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 directories')
+    parser.add_argument('--json', metavar='PATH',
+                        help="write the metrics as a JSON list (one object per bag); '-' "
+                             'for stdout (the table then goes to stderr)')
+    parser.add_argument('--plot', metavar='DIR', help='write PNG plots to this folder')
+    parser.add_argument('--frame-convention', choices=frames.CONVENTIONS,
+                        help='frame convention of the bags (default: inferred from the '
+                             'odometry frame ids)')
+    parser.add_argument('--settle-time', type=float, default=0.0, metavar='S',
+                        help='leave the first S seconds of tracking out of the metrics')
+    parser.add_argument('--wrench-limits', type=float, nargs=6, metavar='L',
+                        help='per-axis wrench limits X Y Z K M N (N, N m) for the time '
+                             'at saturation (default: detected from plateaus)')
+    parser.add_argument('--namespace', default='',
+                        help="only use topics under this prefix (e.g. '/bluerov2') when "
+                             'a bag holds several vehicles')
+    parser.add_argument('--replay', metavar='PARAMS.yaml',
+                        help='replay the controller of this ROS parameters file over the '
+                             'recorded odometry and compare its wrench with the recorded one')
+    parser.add_argument('--label', action='append',
+                        help='column label of a bag (repeat once per bag, in order)')
+    parser.add_argument('--no-progress', action='store_true',
+                        help='no progress bar on stderr')
+    return parser
+
+
+def _error(msg):
+    print(f'evaluate_bag: error: {msg}', file=sys.stderr)
+
+
+def main(argv=None):
+    """
+    Run the ``evaluate_bag`` command line.
+
+    Parameters
+    ----------
+    argv : list of str, optional
+        Arguments (``sys.argv[1:]`` by default).
+
+    Returns
+    -------
+    int
+        0 if every bag was evaluated, 1 if some bag could not be (one line each on
+        stderr), 2 for invalid arguments.
+
+    """
+    args = _parser().parse_args(argv)
+    if args.label and len(args.label) != len(args.bags):
+        _error(f'--label given {len(args.label)} times for {len(args.bags)} bags')
+        return 2
+    replay = None
+    if args.replay:
+        try:
+            replay = load_replay(args.replay)
+        except (UuvSmcError, OSError, ImportError) as exc:
+            _error(f'--replay {args.replay}: {exc}')
+            return 2
+    labels = args.label or _labels(args.bags)
+    evaluations = []
+    failed = 0
+    for bag, label in zip(args.bags, labels):
+        progress = None if args.no_progress else ProgressBar(label)
+        try:
+            data = bagio.read_bag(bag, namespace=args.namespace, progress=progress)
+            evaluations.append(evaluate(
+                data, convention=args.frame_convention, settle_time=args.settle_time,
+                wrench_limits=args.wrench_limits, replay=replay, label=label))
+        except UuvSmcError as exc:
+            _error(str(exc))
+            failed += 1
+        except Exception as exc:  # noqa: B902 - one line per bag, never a traceback
+            _error(f'{bag}: cannot evaluate: {type(exc).__name__}: {exc}')
+            failed += 1
+    if evaluations:
+        table = format_table(evaluations)
+        out = sys.stderr if args.json == '-' else sys.stdout
+        print(table, file=out)
+        if args.json:
+            text = json.dumps([result_dict(ev) for ev in evaluations], indent=2)
+            if args.json == '-':
+                print(text)
+            else:
+                try:
+                    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+                    Path(args.json).write_text(text + '\n', encoding='utf-8')
+                except OSError as exc:
+                    _error(f'cannot write {args.json}: {exc}')
+                    return 1
+        if args.plot:
+            from uuv_smc.tools import plotting
+            try:
+                written = plotting.write_plots(evaluations, args.plot)
+            except OSError as exc:
+                _error(f'cannot write plots to {args.plot}: {exc}')
+                return 1
+            print(f'plots: {", ".join(os.fspath(p) for p in written)}', file=out)
+    return 1 if failed else 0
+
+
+def _labels(bags):
+    names = [Path(b).resolve().name if Path(b).exists() else Path(b).name for b in bags]
+    if len(set(names)) == len(names):
+        return names
+    return [f'{i + 1}:{n}' for i, n in enumerate(names)]
+
+
+if __name__ == '__main__':  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,169 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+PNG plots of evaluated bags (matplotlib, Agg backend; no display needed).
+
+Every figure overlays all the bags given (one colour per bag), so that runs of several
+controllers on the same scenario compare at a glance. Positions are plotted in the
+evaluator's world NED frame: the top view shows east to the right and north up (a map),
+the 3D view has depth increasing downwards.
+"""
+
+from pathlib import Path
+
+import numpy as np
+
+_AXES = ('X [N]', 'Y [N]', 'Z [N]', 'K [N m]', 'M [N m]', 'N [N m]')
+
+
+def _pyplot():
+    import matplotlib
+    matplotlib.use('Agg', force=True)
+    import matplotlib.pyplot as plt
+    return plt
+
+
+def _colors(n):
+    plt = _pyplot()
+    cycle = plt.rcParams['axes.prop_cycle'].by_key().get('color', ['C0'])
+    return [cycle[i % len(cycle)] for i in range(n)]
+
+
+def plot_path(evaluations, path):
+    """Write the path against the reference: 3D (NED, depth down) and top view."""
+    plt = _pyplot()
+    fig = plt.figure(figsize=(13, 6))
+    ax3 = fig.add_subplot(1, 2, 1, projection='3d')
+    ax2 = fig.add_subplot(1, 2, 2)
+    for ev, c in zip(evaluations, _colors(len(evaluations))):
+        ax3.plot(ev.p[:, 1], ev.p[:, 0], ev.p[:, 2], color=c, label=ev.label)
+        ax3.plot(ev.p_d[:, 1], ev.p_d[:, 0], ev.p_d[:, 2], color=c, ls='--', lw=0.8,
+                 label=f'{ev.label} reference')
+        ax2.plot(ev.p[:, 1], ev.p[:, 0], color=c, label=ev.label)
+        ax2.plot(ev.p_d[:, 1], ev.p_d[:, 0], color=c, ls='--', lw=0.8,
+                 label=f'{ev.label} reference')
+        ax2.plot(ev.p[:1, 1], ev.p[:1, 0], 'o', color=c, ms=4)
+    ax3.set_xlabel('east [m]')
+    ax3.set_ylabel('north [m]')
+    ax3.set_zlabel('down [m]')
+    ax3.invert_zaxis()
+    ax3.set_title('path (solid) vs reference (dashed)')
+    ax2.set_xlabel('east [m]')
+    ax2.set_ylabel('north [m]')
+    ax2.set_aspect('equal', adjustable='datalim')
+    ax2.grid(True, alpha=0.3)
+    ax2.set_title('top view')
+    ax2.legend(fontsize='small')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_errors(evaluations, path):
+    """Write position error (norm and per NED axis) and attitude error over time."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(5, 1, figsize=(11, 11), sharex=True)
+    names = ('|e_p| [m]', 'north error [m]', 'east error [m]', 'down error [m]',
+             'attitude error [deg]')
+    for ev, c in zip(evaluations, _colors(len(evaluations))):
+        axes[0].plot(ev.t, np.linalg.norm(ev.e_p, axis=1), color=c, label=ev.label)
+        for i in range(3):
+            axes[i + 1].plot(ev.t, ev.e_p[:, i], color=c)
+        axes[4].plot(ev.t, np.rad2deg(ev.e_att), color=c)
+    for ax, name in zip(axes, names):
+        ax.set_ylabel(name)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize='small')
+    axes[0].set_title('tracking errors')
+    axes[-1].set_xlabel('time [s]')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_wrench(evaluations, path):
+    """Write the recorded body wrench (FRD), with the replayed one dashed when present."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(6, 1, figsize=(11, 13), sharex=True)
+    for ev, c in zip(evaluations, _colors(len(evaluations))):
+        for i in range(6):
+            if ev.tau is not None:
+                axes[i].plot(ev.tau_t, ev.tau[:, i], color=c, lw=0.8,
+                             label=ev.label if i == 0 else None)
+            if ev.tau_replay is not None:
+                axes[i].plot(ev.t, ev.tau_replay[:, i], color=c, ls='--', lw=0.8,
+                             label=f'{ev.label} replay' if i == 0 else None)
+    for ax, name in zip(axes, _AXES):
+        ax.set_ylabel(name)
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize='small')
+    axes[0].set_title('body wrench (FRD): recorded (solid), replayed (dashed)')
+    axes[-1].set_xlabel('time [s]')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def plot_sliding(evaluations, path):
+    """Write the recorded sliding variable ``s`` (6 components)."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(6, 1, figsize=(11, 13), sharex=True)
+    for ev, c in zip(evaluations, _colors(len(evaluations))):
+        if ev.s is None:
+            continue
+        for i in range(min(6, ev.s.shape[1])):
+            axes[i].plot(ev.s_t, ev.s[:, i], color=c, lw=0.8,
+                         label=ev.label if i == 0 else None)
+    for i, ax in enumerate(axes):
+        ax.set_ylabel(f's[{i}]')
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize='small')
+    axes[0].set_title('sliding variable s')
+    axes[-1].set_xlabel('time [s]')
+    fig.tight_layout()
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+
+
+def write_plots(evaluations, out_dir):
+    """
+    Write every applicable figure for ``evaluations`` into ``out_dir``.
+
+    Parameters
+    ----------
+    evaluations : list of uuv_smc.tools.evaluate_bag.BagEvaluation
+        The evaluated bags (overlaid in each figure).
+    out_dir : str or os.PathLike
+        Folder, created if needed.
+
+    Returns
+    -------
+    list of pathlib.Path
+        ``path.png`` and ``errors.png`` always, ``wrench.png`` when a bag has a
+        recorded or replayed wrench, ``sliding.png`` when one recorded ``s``.
+
+    """
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    written = []
+    jobs = [('path.png', plot_path), ('errors.png', plot_errors)]
+    if any(ev.tau is not None or ev.tau_replay is not None for ev in evaluations):
+        jobs.append(('wrench.png', plot_wrench))
+    if any(ev.s is not None for ev in evaluations):
+        jobs.append(('sliding.png', plot_sliding))
+    for name, fn in jobs:
+        fn(evaluations, out / name)
+        written.append(out / name)
+    return written
