@@ -254,3 +254,49 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
         rclpy.try_shutdown()
         for sig, handler in previous.items():
             signal.signal(sig, handler)
+
+
+def declare_numeric(node, name, default, desc):
+    """
+    Declare a parameter, accepting integer overrides of double (array) parameters.
+
+    ``-p odom_rate:=50`` or ``odom_rate: 50`` in a params file arrive as INTEGER, which
+    rclpy refuses for a DOUBLE parameter with a traceback. This helper converts such an
+    override to the declared type first, and turns any remaining type mismatch into a
+    :class:`UuvSmcError` naming the parameter (one line at start, via :func:`run_node`).
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node.
+    name : str
+        Parameter name.
+    default : object
+        Default value (its type is the parameter's type).
+    desc : rcl_interfaces.msg.ParameterDescriptor
+        Descriptor.
+
+    Returns
+    -------
+    object
+        The parameter's value after overrides.
+
+    """
+    from rclpy.exceptions import InvalidParameterTypeException
+    from rclpy.exceptions import InvalidParameterValueException
+    from rclpy.parameter import Parameter
+
+    overrides = getattr(node, '_parameter_overrides', {})
+    override = overrides.get(name)
+    if override is not None:
+        value = override.value
+        if isinstance(default, float) and override.type_ == Parameter.Type.INTEGER:
+            overrides[name] = Parameter(name, Parameter.Type.DOUBLE, float(value))
+        elif (isinstance(default, list) and default and isinstance(default[0], float)
+              and override.type_ == Parameter.Type.INTEGER_ARRAY):
+            overrides[name] = Parameter(name, Parameter.Type.DOUBLE_ARRAY,
+                                        [float(v) for v in value])
+    try:
+        return node.declare_parameter(name, default, desc).value
+    except (InvalidParameterTypeException, InvalidParameterValueException) as exc:
+        raise UuvSmcError(f'parameter {name}: {exc}') from None

@@ -1,0 +1,164 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Real-time factor of the lockstep closed loop through DDS.
+
+``plant_simulator`` (console script, ``mode:=lockstep``) runs in one process and the
+controller in another: first a trivial echo controller (this file with ``--echo``: it
+answers every odometry with a zero wrench carrying its stamp), then ``smc_controller``.
+This process only listens to ``/clock`` and reports simulated seconds per wall second
+over a measurement window, at 50 Hz and 100 Hz control. The echo run is the baseline:
+its factor is what the plant and DDS allow; the ratio shows the controller's share.
+
+Usage: ``.venv/bin/python bench/bench_lockstep.py [--seconds S] [--domain D]``.
+"""
+
+import argparse
+import os
+import subprocess
+import sys
+import tempfile
+import time
+
+HERE = os.path.abspath(__file__)
+BIN = os.path.dirname(sys.executable)
+
+
+def run_echo():
+    """Answer each odometry with a zero wrench stamped like it, until SIGINT/SIGTERM."""
+    import signal
+
+    from geometry_msgs.msg import WrenchStamped
+    from nav_msgs.msg import Odometry
+    import rclpy
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+    from rclpy.qos import ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+
+    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
+    stop = []
+    signal.signal(signal.SIGINT, lambda *a: stop.append(1))
+    signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
+    node = Node('echo_controller')
+    pub = node.create_publisher(WrenchStamped, 'cmd_wrench',
+                                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    out = WrenchStamped()
+    out.header.frame_id = 'base_link'
+
+    def on_odom(msg):
+        out.header.stamp = msg.header.stamp
+        pub.publish(out)
+
+    node.create_subscription(Odometry, 'odom', on_odom, QoSProfile(
+        depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+    executor = SingleThreadedExecutor()
+    executor.add_node(node)
+    while not stop:
+        executor.spin_once(timeout_sec=0.05)
+    node.destroy_node()
+    rclpy.try_shutdown()
+
+
+def measure(env, controller_cmd, rate, seconds, warmup=1.0):
+    """Start plant + controller, return (simulated s, wall s) over the window."""
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.node import Node
+    from rclpy.qos import QoSProfile
+    from rclpy.qos import ReliabilityPolicy
+    from rosgraph_msgs.msg import Clock
+
+    plant = subprocess.Popen(
+        [os.path.join(BIN, 'plant_simulator'), '--ros-args', '-p', 'mode:=lockstep',
+         '-p', f'odom_rate:={rate:.1f}', '-p', 'lockstep_timeout:=1.0',
+         '--log-level', 'warn'], env=env)
+    ctrl = subprocess.Popen(controller_cmd, env=env)
+    context = Context()
+    rclpy.init(context=context, domain_id=int(env['ROS_DOMAIN_ID']))
+    node = Node('bench_clock', context=context)
+    last = [None]
+    node.create_subscription(
+        Clock, '/clock', lambda m: last.__setitem__(0, m.clock.sec + m.clock.nanosec * 1e-9),
+        QoSProfile(depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+    executor = SingleThreadedExecutor(context=context)
+    executor.add_node(node)
+
+    def spin_for(t):
+        end = time.monotonic() + t
+        while time.monotonic() < end:
+            executor.spin_once(timeout_sec=0.01)
+
+    try:
+        deadline = time.monotonic() + 30.0
+        while last[0] is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.05)
+        if last[0] is None:
+            raise RuntimeError('the lockstep loop did not start')
+        spin_for(warmup)
+        sim0, wall0 = last[0], time.monotonic()
+        spin_for(seconds)
+        sim1, wall1 = last[0], time.monotonic()
+    finally:
+        for p in (ctrl, plant):
+            p.send_signal(2)
+        for p in (ctrl, plant):
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+        executor.shutdown()
+        node.destroy_node()
+        context.try_shutdown()
+    return sim1 - sim0, wall1 - wall0
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
+    parser.add_argument('--seconds', type=float, default=5.0)
+    parser.add_argument('--domain', type=int, default=(os.getpid() % 50) + 100)
+    args, _ = parser.parse_known_args()
+    if args.echo:
+        run_echo()
+        return 0
+    env = dict(os.environ)
+    env['ROS_DOMAIN_ID'] = str(args.domain)
+    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
+    env.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_bench_log_'))
+    os.environ.update(env)
+    controllers = {
+        'echo': [sys.executable, HERE, '--echo'],
+        'smc_controller': [os.path.join(BIN, 'smc_controller'), '--ros-args',
+                           '-p', 'odom_timeout:=60.0', '--log-level', 'warn'],
+    }
+    print(f'lockstep closed loop through DDS, {args.seconds:g} s wall window per run')
+    print(f'{"rate":>6s} {"controller":>15s} {"sim s":>8s} {"wall s":>7s} {"RTF":>7s} '
+          f'{"steps/s":>8s} {"vs echo":>8s}')
+    for rate in (50.0, 100.0):
+        base = None
+        for name, cmd in controllers.items():
+            sim, wall = measure(env, cmd, rate, args.seconds)
+            rtf = sim / wall
+            base = rtf if base is None else base
+            print(f'{rate:6.0f} {name:>15s} {sim:8.2f} {wall:7.2f} {rtf:7.1f} '
+                  f'{sim * rate / wall:8.0f} {rtf / base:8.2f}', flush=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,346 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+In-process tests of the smc_controller node (no launch files).
+
+Each test runs the node and a probe node (odometry publisher, wrench subscriber) on one
+executor, in the test's own Context and ROS domain (see ``conftest.py``).
+"""
+
+import math
+import os
+from pathlib import Path
+import signal
+import subprocess
+import sys
+import time
+
+from conftest import spin_until
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+import pytest
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
+from std_srvs.srv import SetBool
+
+from uuv_smc.nodes.plant_simulator import PlantSimulator
+from uuv_smc.nodes.smc_controller import SmcController
+
+VENV_BIN = Path(sys.executable).parent
+RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class Probe(Node):
+    """Publish odometry like a vehicle and record every wrench the controller sends."""
+
+    def __init__(self, context, world='odom', body='base_link'):
+        super().__init__('probe', context=context)
+        self.world = world
+        self.body = body
+        self.odom_pub = self.create_publisher(Odometry, 'odom', RELIABLE)
+        self.wrenches = []
+        self.create_subscription(WrenchStamped, 'cmd_wrench', self.wrenches.append, RELIABLE)
+
+    def odom(self, t_ns, p=(0.0, 0.0, 0.0), q_xyzw=(0.0, 0.0, 0.0, 1.0), twist=(0.0,) * 6,
+             world=None, body=None):
+        msg = Odometry()
+        msg.header.stamp.sec = int(t_ns // 1_000_000_000)
+        msg.header.stamp.nanosec = int(t_ns % 1_000_000_000)
+        msg.header.frame_id = self.world if world is None else world
+        msg.child_frame_id = self.body if body is None else body
+        pose = msg.pose.pose
+        pose.position.x, pose.position.y, pose.position.z = (float(v) for v in p)
+        o = pose.orientation
+        o.x, o.y, o.z, o.w = (float(v) for v in q_xyzw)
+        tw = msg.twist.twist
+        tw.linear.x, tw.linear.y, tw.linear.z = (float(v) for v in twist[:3])
+        tw.angular.x, tw.angular.y, tw.angular.z = (float(v) for v in twist[3:])
+        self.odom_pub.publish(msg)
+        return msg
+
+
+def wrench_array(msg):
+    f = msg.wrench.force
+    m = msg.wrench.torque
+    return np.array([f.x, f.y, f.z, m.x, m.y, m.z])
+
+
+def stamp_ns(msg):
+    return msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec
+
+
+def make_pair(ros_context, executor, **overrides):
+    params = {'odom_timeout': 30.0}
+    params.update(overrides)
+    node = SmcController(context=ros_context, parameter_overrides=[
+        Parameter(k, value=v) for k, v in params.items()])
+    probe = Probe(ros_context)
+    executor.add_node(node)
+    executor.add_node(probe)
+    assert spin_until(executor, lambda: probe.odom_pub.get_subscription_count() > 0
+                      and probe.count_publishers('cmd_wrench') > 0, 10.0)
+    spin_until(executor, lambda: False, 0.2)  # let discovery settle both ways
+    return node, probe
+
+
+def send_and_wait(executor, probe, n_expected, timeout=5.0):
+    return spin_until(executor, lambda: len(probe.wrenches) >= n_expected, timeout)
+
+
+def test_one_wrench_per_odometry_with_matching_stamp(ros_context, executor):
+    node, probe = make_pair(ros_context, executor)
+    stamps = [1_000_000_000 + i * 20_000_000 for i in range(30)]
+    for i, t_ns in enumerate(stamps):
+        # The vehicle sits 0.5 m away from the first (held) pose after the first message.
+        probe.odom(t_ns, p=(0.0 if i == 0 else 0.5, 0.0, 0.0))
+        assert send_and_wait(executor, probe, i + 1)
+    spin_until(executor, lambda: False, 0.2)  # nothing extra arrives
+    assert [stamp_ns(w) for w in probe.wrenches] == stamps
+    assert node.answered == len(stamps)
+    taus = np.array([wrench_array(w) for w in probe.wrenches])
+    assert np.all(np.isfinite(taus))
+    # Station keeping at the first pose: displaced +0.5 m along ENU x, the controller
+    # pushes back along -x (FLU surge with zero yaw).
+    assert np.all(taus[1:, 0] < 0.0)
+    assert all(w.header.frame_id == 'base_link' for w in probe.wrenches)
+
+
+def test_malformed_odometry_is_dropped_and_counted(ros_context, executor):
+    node, probe = make_pair(ros_context, executor)
+    t0 = 5_000_000_000
+    dt = 20_000_000
+    good = []
+    cases = [
+        ('good', {}),
+        ('non_finite', {'p': (math.nan, 0.0, 0.0)}),
+        ('good', {}),
+        ('non_finite', {'twist': (0.0, math.inf, 0.0, 0.0, 0.0, 0.0)}),
+        ('zero_quaternion', {'q_xyzw': (0.0, 0.0, 0.0, 0.0)}),
+        ('wrong_frame', {'world': 'map'}),
+        ('wrong_frame', {'body': 'other_body'}),
+        ('good', {}),
+        ('stale', {'back': 2}),      # older than the last accepted stamp
+        ('stale', {'back': 0}),      # equal to the last accepted stamp
+        ('good', {}),
+    ]
+    t_ns = t0
+    last_good = None
+    for kind, kw in cases:
+        back = kw.pop('back', None)
+        if back is None:
+            t_ns += dt
+            stamp = t_ns
+        else:
+            stamp = last_good - back * dt
+        probe.odom(stamp, **kw)
+        if kind == 'good':
+            good.append(stamp)
+            last_good = stamp
+            assert send_and_wait(executor, probe, len(good))
+        else:
+            spin_until(executor, lambda: False, 0.05)
+    spin_until(executor, lambda: False, 0.2)
+    assert [stamp_ns(w) for w in probe.wrenches] == good
+    assert np.all(np.isfinite([wrench_array(w) for w in probe.wrenches]))
+    expected = {reason: sum(1 for kind, _ in cases if kind == reason)
+                for reason in ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')}
+    assert {k: node.dropped[k] for k in expected} == expected
+
+
+def test_odometry_timeout_publishes_zero_wrench_until_odometry_returns(
+        ros_context, executor):
+    node, probe = make_pair(ros_context, executor, odom_timeout=0.2, zero_wrench_rate=20.0)
+    probe.odom(1_000_000_000)
+    assert send_and_wait(executor, probe, 1)
+    probe.odom(1_020_000_000, p=(1.0, 0.0, 0.0))
+    assert send_and_wait(executor, probe, 2)
+    assert np.linalg.norm(wrench_array(probe.wrenches[-1])) > 0.0
+    n_before = len(probe.wrenches)
+    # Odometry stops: after the timeout the node publishes zero wrenches at ~20 Hz.
+    assert spin_until(executor, lambda: len(probe.wrenches) >= n_before + 5, 3.0)
+    assert node.timed_out
+    zeros = np.array([wrench_array(w) for w in probe.wrenches[n_before:]])
+    np.testing.assert_array_equal(zeros, 0.0)
+    # Odometry returns: the next answer carries its stamp and is a control wrench again.
+    probe.odom(1_040_000_000, p=(1.0, 0.0, 0.0))
+    assert spin_until(executor, lambda: stamp_ns(probe.wrenches[-1]) == 1_040_000_000, 3.0)
+    assert not node.timed_out
+    assert np.linalg.norm(wrench_array(probe.wrenches[-1])) > 0.0
+
+
+def _call_enable(executor, probe, value):
+    client = probe.create_client(SetBool, 'smc_controller/enable')
+    assert client.wait_for_service(timeout_sec=5.0)
+    future = client.call_async(SetBool.Request(data=value))
+    assert spin_until(executor, future.done, 5.0)
+    probe.destroy_client(client)
+    return future.result()
+
+
+def test_enable_service_disarms_to_zero_wrench_and_rearms(ros_context, executor):
+    node, probe = make_pair(ros_context, executor)
+    t = [1_000_000_000]
+
+    def step(x):
+        t[0] += 20_000_000
+        probe.odom(t[0], p=(x, 0.0, 0.0))
+        n = len(probe.wrenches)
+        assert send_and_wait(executor, probe, n + 1)
+        return wrench_array(probe.wrenches[-1])
+
+    step(0.0)
+    assert np.linalg.norm(step(0.5)) > 0.0
+    result = _call_enable(executor, probe, False)
+    assert result.success and not node.enabled
+    np.testing.assert_array_equal(step(0.5), 0.0)
+    np.testing.assert_array_equal(step(0.7), 0.0)
+    result = _call_enable(executor, probe, True)
+    assert result.success and node.enabled
+    step(0.7)  # re-armed without a trajectory: holds the pose where it is armed
+    assert np.linalg.norm(step(1.2)) > 0.0
+
+
+def test_start_disabled_answers_with_zero(ros_context, executor):
+    node, probe = make_pair(ros_context, executor, start_enabled=False)
+    probe.odom(1_000_000_000)
+    assert send_and_wait(executor, probe, 1)
+    probe.odom(1_020_000_000, p=(1.0, 0.0, 0.0))
+    assert send_and_wait(executor, probe, 2)
+    np.testing.assert_array_equal([wrench_array(w) for w in probe.wrenches], 0.0)
+
+
+@pytest.mark.parametrize('name, value, fragment', [
+    ('smc.boundary_layer', [0.0, 0.1, 0.1, 0.2, 0.2, 0.2], 'boundary_layer'),
+    ('smc.k', [-1.0, 2.0, 2.0, 4.0, 4.0, 3.0], 'smc.k'),
+    ('smc.lambda', [1.0, 1.0], 'smc.lambda'),
+    ('smc.surface', 'cubic', 'smc.surface'),
+    ('pid.kp', [-5.0, 60.0, 60.0, 20.0, 20.0, 15.0], 'pid.kp'),
+    ('vehicle.mass', -1.0, 'mass'),
+    ('vehicle.mass', 0.0, 'mass'),
+    ('vehicle.inertia', [0.26, -0.23, 0.37], 'inertia'),
+])
+def test_invalid_parameter_updates_are_refused_with_reason(
+        ros_context, executor, name, value, fragment):
+    node, _ = make_pair(ros_context, executor)
+    before = node.controller.gains
+    result = node.set_parameters([Parameter(name, value=value)])[0]
+    assert not result.successful
+    assert fragment in result.reason
+    assert node.controller.gains == before
+
+
+def test_geometry_is_read_only(ros_context, executor):
+    node, _ = make_pair(ros_context, executor)
+    result = node.set_parameters([Parameter('vehicle.r_g', value=[0.0, 0.0, 0.05])])[0]
+    assert not result.successful
+    result = node.set_parameters([Parameter('vehicle_config', value='rexrov')])[0]
+    assert not result.successful
+
+
+def test_valid_parameter_updates_apply_atomically(ros_context, executor):
+    node, probe = make_pair(ros_context, executor)
+    new_k = [3.0, 3.0, 3.0, 5.0, 5.0, 4.0]
+    # One invalid value in a batch refuses the whole batch.
+    results = node.set_parameters_atomically([
+        Parameter('smc.k', value=new_k),
+        Parameter('smc.boundary_layer', value=[0.0] * 6)])
+    assert not results.successful
+    assert node.controller.gains['k'] != new_k
+    result = node.set_parameters([Parameter('smc.k', value=new_k)])[0]
+    assert result.successful, result.reason
+    assert node.controller.gains['k'] == new_k
+    result = node.set_parameters([Parameter('vehicle.mass', value=14.0)])[0]
+    assert result.successful, result.reason
+    # Unknown names owned by nobody else are left to rclpy (undeclared -> refused there).
+    result = node.set_parameters([Parameter('use_sim_time', value=False)])[0]
+    assert result.successful
+    probe.odom(1_000_000_000)
+    assert send_and_wait(executor, probe, 1)
+
+
+def test_shutdown_publishes_zero_wrench(ros_env, ros_context, executor):
+    exe = VENV_BIN / 'smc_controller'
+    assert exe.is_file(), exe
+    proc = subprocess.Popen(
+        [str(exe), '--ros-args', '-p', 'odom_timeout:=30.0'], env=ros_env,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        probe = Probe(ros_context)
+        executor.add_node(probe)
+        assert spin_until(executor, lambda: probe.count_publishers('cmd_wrench') > 0
+                          and probe.odom_pub.get_subscription_count() > 0, 20.0)
+        spin_until(executor, lambda: False, 0.3)
+        t_ns = 1_000_000_000
+        for i in range(10):
+            t_ns += 20_000_000
+            probe.odom(t_ns, p=(0.0 if i == 0 else 0.8, 0.0, 0.0))
+            spin_until(executor, lambda: False, 0.02)
+        assert spin_until(executor, lambda: len(probe.wrenches) >= 10, 5.0)
+        assert np.linalg.norm(wrench_array(probe.wrenches[-1])) > 0.0
+        proc.send_signal(signal.SIGINT)
+        deadline = time.monotonic() + 10.0
+        while proc.poll() is None and time.monotonic() < deadline:
+            executor.spin_once(timeout_sec=0.02)
+        spin_until(executor, lambda: False, 0.3)
+        assert proc.poll() == 0, proc.stderr.read() if proc.poll() is not None else ''
+        np.testing.assert_array_equal(wrench_array(probe.wrenches[-1]), 0.0)
+        assert len(probe.wrenches) == 11
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+        proc.wait(timeout=5)
+
+
+def test_lockstep_closed_loop_station_keeping(ros_context, executor):
+    rate = 50.0
+    plant = PlantSimulator(context=ros_context, parameter_overrides=[
+        Parameter('mode', value='lockstep'),
+        Parameter('odom_rate', value=rate),
+        Parameter('initial.position', value=[1.0, -2.0, -5.0]),
+        Parameter('initial.orientation', value=[0.0, 0.0, 0.5]),
+        Parameter('initial.velocity', value=[0.5, 0.0, 0.0, 0.0, 0.0, 0.3]),
+        Parameter('current.mean', value=[0.1, 0.05, 0.0]),
+    ])
+    ctrl = SmcController(context=ros_context, parameter_overrides=[
+        Parameter('odom_timeout', value=30.0)])
+    poses = []
+    sub = Node('recorder', context=ros_context)
+    sub.create_subscription(Odometry, 'odom', poses.append, RELIABLE)
+    for n in (plant, ctrl, sub):
+        executor.add_node(n)
+    sim_s = 20.0
+    assert spin_until(executor, lambda: plant.sim_time >= sim_s, 25.0)
+    assert plant.timeouts == 0
+    assert ctrl.answered >= int(sim_s * rate)
+    first = poses[0].pose.pose.position
+    held = np.array([first.x, first.y, first.z])
+    np.testing.assert_allclose(held, [1.0, -2.0, -5.0], atol=1e-9)
+    track = np.array([[m.pose.pose.position.x, m.pose.pose.position.y,
+                       m.pose.pose.position.z] for m in poses])
+    # The initial velocity carries the vehicle away; the controller brings it back
+    # against the current: within 1 cm of the held pose after 20 s.
+    assert np.max(np.linalg.norm(track - held, axis=1)) > 0.03
+    np.testing.assert_allclose(track[-1], held, atol=0.01)
+    q0 = poses[0].pose.pose.orientation
+    q1 = poses[-1].pose.pose.orientation
+    dot = abs(q0.x * q1.x + q0.y * q1.y + q0.z * q1.z + q0.w * q1.w)
+    assert 2.0 * math.degrees(math.acos(min(1.0, dot))) < 1.0  # heading held within 1 deg
+
+
+if __name__ == '__main__':  # pragma: no cover
+    sys.exit(pytest.main([os.path.abspath(__file__), '-v']))

@@ -1,0 +1,468 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``plant_simulator`` node: a 6-DOF underwater vehicle simulated with the core model.
+
+The node wraps :class:`uuv_smc.core.dynamics.Plant`. It subscribes to ``cmd_wrench``
+(``geometry_msgs/WrenchStamped``, body frame) or, with ``input:=thrusters``, to
+``thruster_cmd`` (``std_msgs/Float64MultiArray``, one force per thruster), and publishes
+``odom`` (``nav_msgs/Odometry``: pose of ``body_frame`` in ``world_frame``, twist in the
+body frame).
+
+Two modes:
+
+``realtime``
+    A timer on the node clock at ``odom_rate`` integrates the plant over the elapsed
+    node-clock time with the latest input held, then publishes odometry stamped *now*.
+``lockstep``
+    The node owns simulated time. It publishes ``/clock`` (t) and odometry for t, waits
+    for the ``cmd_wrench`` stamped t (or ``lockstep_timeout`` wall seconds, then continues
+    with the last wrench and warns), integrates one period ``1 / odom_rate`` and repeats,
+    as fast as the controller answers. The step is triggered directly by the subscription
+    callback that receives the matching wrench; a wall timer only handles start-up
+    (waiting until the odometry and input topics are matched) and the timeout, so the
+    node never busy-spins. With a fixed ``seed`` a lockstep run is bit-for-bit
+    reproducible.
+"""
+
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rcl_interfaces.msg import FloatingPointRange
+from rcl_interfaces.msg import IntegerRange
+from rcl_interfaces.msg import ParameterDescriptor
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock
+from rclpy.clock import ClockType
+from rclpy.node import Node
+from rclpy.parameter import Parameter
+from rosgraph_msgs.msg import Clock as ClockMsg
+from std_msgs.msg import Float64MultiArray
+
+from uuv_smc.core import frames
+from uuv_smc.core import rotations
+from uuv_smc.core.current import OceanCurrent
+from uuv_smc.core.dynamics import Plant
+from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.sensors import OdometryNoise
+from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.nodes import common
+from uuv_smc.nodes import conversions
+
+try:  # the default substep comes from the core's accuracy study
+    from uuv_smc.core.dynamics import DEFAULT_SUBSTEP
+except ImportError:  # pragma: no cover - older core
+    DEFAULT_SUBSTEP = 0.005
+
+MODES = ('realtime', 'lockstep')
+INPUTS = ('wrench', 'thrusters')
+_THROTTLE_S = 2.0
+_NS = 1_000_000_000
+# Start-up: after both topics are matched, wait this long (wall) before the first step so
+# that discovery has completed in both directions and the first odometry is not lost.
+_LOCKSTEP_SETTLE_S = 0.3
+# Realtime: a node-clock jump larger than this many periods is not integrated in one go.
+_MAX_REALTIME_PERIODS = 10
+
+
+class PlantSimulatorError(UuvSmcError):
+    """A plant_simulator parameter is invalid (the message names the parameter)."""
+
+
+def _float_range(lo, hi, step=0.0):
+    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=float(step))]
+
+
+class PlantSimulator(Node):
+    """
+    Simulate one underwater vehicle and publish its odometry.
+
+    Parameters
+    ----------
+    node_name : str, optional
+        Node name (default ``'plant_simulator'``).
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (``context=``, ``parameter_overrides=``,
+        ``cli_args=`` ...).
+
+    Raises
+    ------
+    uuv_smc.core.errors.VehicleConfigError
+        If the vehicle file is invalid (the message names the field).
+    PlantSimulatorError
+        If another parameter is invalid (the message names the parameter).
+
+    """
+
+    DEFAULT_NAME = 'plant_simulator'
+
+    def __init__(self, node_name=DEFAULT_NAME, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self._declare_parameters()
+        self._frames = common.declare_frame_parameters(self)
+        cfg = self._read_parameters()
+
+        self._vehicle = load_vehicle(cfg['vehicle_config'])
+        self._n_thrusters = len(self._vehicle.thrusters)
+        self._mode = cfg['mode']
+        self._input = cfg['input']
+        self._period = 1.0 / cfg['odom_rate']
+        self._period_ns = int(round(self._period * _NS))
+        self._lockstep_timeout = cfg['lockstep_timeout']
+
+        seed = cfg['seed']
+        conv = self._frames.convention
+        current = OceanCurrent(
+            mean=frames.world_vector_to_ned(cfg['current.mean'], conv),
+            sigma=np.abs(frames.world_vector_to_ned(cfg['current.sigma'], conv)),
+            time_constant=cfg['current.time_constant'],
+            seed=seed)
+        self._noise = OdometryNoise(
+            position_sigma=cfg['noise.position_sigma'],
+            orientation_sigma=cfg['noise.orientation_sigma'],
+            linear_velocity_sigma=cfg['noise.linear_velocity_sigma'],
+            angular_velocity_sigma=cfg['noise.angular_velocity_sigma'],
+            seed=seed + 1)
+        self._plant = Plant(self._vehicle, substep=cfg['substep'],
+                            ideal_actuators=cfg['ideal_actuators'], current=current,
+                            x0=self._initial_state(cfg))
+        self._covariance = self._odometry_covariance(cfg)
+
+        # Latest valid input (zero until the first valid message).
+        self._tau = np.zeros(6)
+        self._thrust = np.zeros(self._n_thrusters)
+        self._rejected = 0
+
+        self._odom_msg = Odometry()
+        self._odom_pub = self.create_publisher(Odometry, 'odom', common.state_qos())
+        if self._input == 'wrench':
+            self._input_sub = self.create_subscription(
+                WrenchStamped, 'cmd_wrench', self._on_wrench, common.COMMAND_QOS)
+        else:
+            self._input_sub = self.create_subscription(
+                Float64MultiArray, 'thruster_cmd', self._on_thrust, common.COMMAND_QOS)
+
+        self._wall = Clock(clock_type=ClockType.STEADY_TIME)
+        if self._mode == 'realtime':
+            self._last_tick = None
+            self._timer = self.create_timer(self._period, self._on_realtime_tick)
+        else:
+            self._clock_pub = self.create_publisher(ClockMsg, '/clock', common.CLOCK_QOS)
+            self._clock_msg = ClockMsg()
+            self._t_ns = 0
+            self._waiting = False      # odometry for _t_ns published, answer pending
+            self._started = False
+            self._matched_since = None
+            self._wait_start = None
+            self._timeouts = 0
+            timer_period = min(0.05, max(0.001, self._lockstep_timeout / 4.0))
+            self._timer = self.create_timer(timer_period, self._on_lockstep_timer,
+                                            clock=self._wall)
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.get_logger().info(
+            f'simulating {self._vehicle.name!r} ({self._n_thrusters} thrusters, '
+            f'{"ideal" if cfg["ideal_actuators"] else "thruster-limited"} actuators), '
+            f'mode {self._mode}, {cfg["odom_rate"]:g} Hz odometry, substep '
+            f'{cfg["substep"]:g} s, input {self._input}, frames {self._frames}')
+
+    # ------------------------------------------------------------------ parameters
+    def _declare_parameters(self):
+        ro = {'read_only': True}
+        specs = [
+            ('vehicle_config', 'bluerov2_heavy', ParameterDescriptor(
+                description='vehicle YAML: a name in the package config/ folder or a path',
+                **ro)),
+            ('initial.position', [0.0, 0.0, 0.0], ParameterDescriptor(
+                description='initial position of the body origin in world_frame (m)',
+                **ro)),
+            ('initial.orientation', [0.0, 0.0, 0.0], ParameterDescriptor(
+                description='initial attitude of the body in world_frame: 3 values = '
+                            'roll, pitch, yaw (rad, ZYX), 4 values = quaternion x, y, z, w',
+                **ro)),
+            ('initial.velocity', [0.0] * 6, ParameterDescriptor(
+                description='initial body twist u, v, w (m/s), p, q, r (rad/s) in body_frame',
+                **ro)),
+            ('odom_rate', 50.0, ParameterDescriptor(
+                description='odometry rate = control period in lockstep (Hz)',
+                floating_point_range=_float_range(1.0, 2000.0), **ro)),
+            ('substep', float(DEFAULT_SUBSTEP), ParameterDescriptor(
+                description='RK4 integration substep (s); the default comes from the '
+                            'accuracy study of the core (bench/)',
+                floating_point_range=_float_range(1e-5, 0.1), **ro)),
+            ('mode', 'realtime', ParameterDescriptor(
+                description='realtime (node clock) or lockstep (publishes /clock, waits '
+                            'for the cmd_wrench answering each odometry)',
+                additional_constraints='one of: ' + ', '.join(MODES), **ro)),
+            ('lockstep_timeout', 1.0, ParameterDescriptor(
+                description='lockstep: wall seconds to wait for the answer before '
+                            'continuing with the last input',
+                floating_point_range=_float_range(0.001, 3600.0))),
+            ('ideal_actuators', False, ParameterDescriptor(
+                description='true: the commanded wrench acts directly; false: through '
+                            'allocation, thruster saturation and lag', **ro)),
+            ('input', 'wrench', ParameterDescriptor(
+                description='wrench (subscribe cmd_wrench) or thrusters (subscribe '
+                            'thruster_cmd, one force per thruster in N)',
+                additional_constraints='one of: ' + ', '.join(INPUTS), **ro)),
+            ('current.mean', [0.0, 0.0, 0.0], ParameterDescriptor(
+                description='mean ocean current velocity in world_frame (m/s)', **ro)),
+            ('current.sigma', [0.0, 0.0, 0.0], ParameterDescriptor(
+                description='stationary standard deviation of the Gauss-Markov current '
+                            'per world axis (m/s)', **ro)),
+            ('current.time_constant', 60.0, ParameterDescriptor(
+                description='Gauss-Markov current correlation time (s)',
+                floating_point_range=_float_range(1e-3, 1e6), **ro)),
+            ('noise.position_sigma', 0.0, ParameterDescriptor(
+                description='odometry position noise standard deviation (m)',
+                floating_point_range=_float_range(0.0, 10.0), **ro)),
+            ('noise.orientation_sigma', 0.0, ParameterDescriptor(
+                description='odometry attitude noise standard deviation (rad)',
+                floating_point_range=_float_range(0.0, 1.0), **ro)),
+            ('noise.linear_velocity_sigma', 0.0, ParameterDescriptor(
+                description='odometry linear velocity noise standard deviation (m/s)',
+                floating_point_range=_float_range(0.0, 10.0), **ro)),
+            ('noise.angular_velocity_sigma', 0.0, ParameterDescriptor(
+                description='odometry angular velocity noise standard deviation (rad/s)',
+                floating_point_range=_float_range(0.0, 10.0), **ro)),
+            ('seed', 0, ParameterDescriptor(
+                description='random seed of the current and the odometry noise',
+                integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)],
+                **ro)),
+        ]
+        for name, default, descriptor in specs:
+            common.declare_numeric(self, name, default, descriptor)
+
+    def _read_parameters(self):
+        names = ['vehicle_config', 'initial.position', 'initial.orientation',
+                 'initial.velocity', 'odom_rate', 'substep', 'mode', 'lockstep_timeout',
+                 'ideal_actuators', 'input', 'current.mean', 'current.sigma',
+                 'current.time_constant', 'noise.position_sigma', 'noise.orientation_sigma',
+                 'noise.linear_velocity_sigma', 'noise.angular_velocity_sigma', 'seed']
+        cfg = {name: self.get_parameter(name).value for name in names}
+        for name, n in (('initial.position', 3), ('initial.velocity', 6),
+                        ('current.mean', 3), ('current.sigma', 3)):
+            cfg[name] = self._vector(name, cfg[name], (n,))
+        cfg['initial.orientation'] = self._vector(
+            'initial.orientation', cfg['initial.orientation'], (3, 4))
+        if cfg['mode'] not in MODES:
+            raise PlantSimulatorError(
+                f'parameter mode: {cfg["mode"]!r} is not one of {", ".join(MODES)}')
+        if cfg['input'] not in INPUTS:
+            raise PlantSimulatorError(
+                f'parameter input: {cfg["input"]!r} is not one of {", ".join(INPUTS)}')
+        if cfg['substep'] > 1.0 / cfg['odom_rate'] + 1e-12:
+            raise PlantSimulatorError(
+                f'parameter substep: {cfg["substep"]:g} s is longer than the odometry '
+                f'period {1.0 / cfg["odom_rate"]:g} s')
+        return cfg
+
+    @staticmethod
+    def _vector(name, value, sizes):
+        arr = np.asarray(list(value), dtype=float)
+        if arr.ndim != 1 or arr.size not in sizes:
+            raise PlantSimulatorError(
+                f'parameter {name}: expected {" or ".join(map(str, sizes))} values, '
+                f'got {arr.size}')
+        if not np.all(np.isfinite(arr)):
+            raise PlantSimulatorError(f'parameter {name}: values must be finite')
+        return arr
+
+    def _initial_state(self, cfg):
+        conv = self._frames.convention
+        att = cfg['initial.orientation']
+        if att.size == 3:
+            q_conv = rotations.quat_from_euler(att[0], att[1], att[2])
+        else:
+            if np.linalg.norm(att) < 1e-9:
+                raise PlantSimulatorError('parameter initial.orientation: zero quaternion')
+            q_conv = np.array([att[3], att[0], att[1], att[2]])
+            q_conv = q_conv / np.linalg.norm(q_conv)
+        x0 = np.empty(13)
+        x0[0:3] = frames.world_position_to_ned(cfg['initial.position'], conv)
+        x0[3:7] = frames.quat_to_ned_frd(q_conv, conv)
+        x0[7:13] = frames.twist_to_frd(cfg['initial.velocity'], conv)
+        return x0
+
+    def _odometry_covariance(self, cfg):
+        pose = np.zeros(36)
+        twist = np.zeros(36)
+        for i in range(3):
+            pose[7 * i] = cfg['noise.position_sigma'] ** 2
+            pose[7 * (i + 3)] = cfg['noise.orientation_sigma'] ** 2
+            twist[7 * i] = cfg['noise.linear_velocity_sigma'] ** 2
+            twist[7 * (i + 3)] = cfg['noise.angular_velocity_sigma'] ** 2
+        return pose, twist
+
+    def _validate_parameters(self, params):
+        for param in params:
+            if param.name == 'lockstep_timeout':
+                if param.type_ != Parameter.Type.DOUBLE or not param.value > 0.0:
+                    return SetParametersResult(
+                        successful=False,
+                        reason='lockstep_timeout must be a positive number of seconds')
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        for param in params:
+            if param.name == 'lockstep_timeout':
+                self._lockstep_timeout = float(param.value)
+
+    # ------------------------------------------------------------------ input
+    def _on_wrench(self, msg):
+        try:
+            t_ns, tau = conversions.wrench_to_array(msg, self._frames)
+        except conversions.MessageRejected as exc:
+            self._reject(f'cmd_wrench ignored ({exc}); the last valid wrench holds')
+            return
+        if self._mode == 'lockstep':
+            # Only the answer to the pending odometry drives the loop; anything else
+            # (a late answer after a timeout, a zero wrench from a timed-out controller)
+            # is not applied, so the closed loop stays deterministic.
+            if not (self._waiting and t_ns == self._t_ns):
+                return
+            self._tau = tau
+            self._advance()
+        else:
+            self._tau = tau
+
+    def _on_thrust(self, msg):
+        thrust = np.asarray(msg.data, dtype=float)
+        if thrust.shape != (self._n_thrusters,):
+            self._reject(f'thruster_cmd with {thrust.size} values rejected (the vehicle '
+                         f'has {self._n_thrusters} thrusters)')
+            return
+        if not np.all(np.isfinite(thrust)):
+            self._reject('non-finite thruster_cmd ignored; the last valid command holds')
+            return
+        self._thrust = thrust
+        if self._mode == 'lockstep' and self._waiting:
+            self._advance()
+
+    def _reject(self, text):
+        self._rejected += 1
+        self.get_logger().warning(f'{text} ({self._rejected} rejected so far)',
+                                  throttle_duration_sec=_THROTTLE_S)
+
+    @property
+    def rejected_count(self):
+        """Return the number of input messages rejected so far."""
+        return self._rejected
+
+    @property
+    def applied_wrench(self):
+        """Return the body wrench (FRD) currently held as input (input ``wrench``)."""
+        return self._tau
+
+    @property
+    def plant(self):
+        """Return the simulated :class:`uuv_smc.core.dynamics.Plant`."""
+        return self._plant
+
+    # ------------------------------------------------------------------ integration
+    def _step(self, dt):
+        if self._input == 'wrench':
+            self._plant.step(dt, tau=self._tau)
+        else:
+            self._plant.step(dt, thrust=self._thrust)
+
+    def _publish_odometry(self, stamp_ns):
+        msg = self._odom_msg
+        p, q, nu = self._noise.apply(self._plant.p, self._plant.q, self._plant.nu)
+        conversions.fill_odometry(msg, stamp_ns, p, q, nu, self._frames)
+        msg.pose.covariance, msg.twist.covariance = self._covariance
+        self._odom_pub.publish(msg)
+
+    def _on_realtime_tick(self):
+        now_ns = self.get_clock().now().nanoseconds
+        if self._last_tick is None:
+            self._last_tick = now_ns
+            self._publish_odometry(now_ns)
+            return
+        dt = (now_ns - self._last_tick) * 1e-9
+        if dt <= 0.0:
+            return
+        self._last_tick = now_ns
+        if dt > _MAX_REALTIME_PERIODS * self._period:
+            self.get_logger().warning(
+                f'node clock jumped by {dt:.3f} s; integrating only '
+                f'{_MAX_REALTIME_PERIODS} periods', throttle_duration_sec=_THROTTLE_S)
+            dt = _MAX_REALTIME_PERIODS * self._period
+        self._step(dt)
+        self._publish_odometry(now_ns)
+
+    # ------------------------------------------------------------------ lockstep
+    def _input_matched(self):
+        return (self._odom_pub.get_subscription_count() > 0
+                and self._input_sub_publisher_count() > 0)
+
+    def _input_sub_publisher_count(self):
+        topic = self._input_sub.topic_name
+        return self.count_publishers(topic)
+
+    def _publish_current(self):
+        conversions.fill_stamp(self._clock_msg.clock, self._t_ns)
+        self._clock_pub.publish(self._clock_msg)
+        self._publish_odometry(self._t_ns)
+        self._waiting = True
+        self._wait_start = self._wall.now().nanoseconds
+
+    def _advance(self):
+        self._waiting = False
+        self._step(self._period)
+        self._t_ns += self._period_ns
+        self._publish_current()
+
+    def _on_lockstep_timer(self):
+        now = self._wall.now().nanoseconds
+        if not self._started:
+            if not self._input_matched():
+                self._matched_since = None
+                return
+            if self._matched_since is None:
+                self._matched_since = now
+                return
+            if (now - self._matched_since) * 1e-9 < _LOCKSTEP_SETTLE_S:
+                return
+            self._started = True
+            self.get_logger().info('lockstep: controller connected, starting at t = 0')
+            self._publish_current()
+            return
+        if self._waiting and (now - self._wait_start) * 1e-9 > self._lockstep_timeout:
+            self._timeouts += 1
+            self.get_logger().warning(
+                f'lockstep: no answer to the odometry of t = {self._t_ns * 1e-9:.3f} s '
+                f'within {self._lockstep_timeout:g} s; continuing with the last input '
+                f'({self._timeouts} timeouts so far)', throttle_duration_sec=_THROTTLE_S)
+            self._advance()
+
+    @property
+    def timeouts(self):
+        """Return the number of lockstep steps that continued after a timeout."""
+        return self._timeouts if self._mode == 'lockstep' else 0
+
+    @property
+    def sim_time(self):
+        """Return the simulated time of the last published odometry (s, lockstep)."""
+        return self._t_ns * 1e-9 if self._mode == 'lockstep' else self._plant.t
+
+
+def main(args=None):
+    """Run the plant_simulator node (console script ``plant_simulator``)."""
+    return common.run_node(PlantSimulator, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())

@@ -1,0 +1,538 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The ``smc_controller`` node: odometry + trajectory in, body wrench out.
+
+The node wraps a controller of :mod:`uuv_smc.core.control` (``controller_type``:
+``smc``, ``inverse_dynamics`` or ``pid``) and implements the contract's timing and safety
+behaviour around it:
+
+* Odometry-driven: every valid ``odom`` message is answered by exactly one
+  ``cmd_wrench`` carrying the same ``header.stamp``. The latest ``trajectory`` is sampled
+  at that stamp (:class:`uuv_smc.core.sampled.SampledTrajectory`); without one the node
+  holds the first pose it received (station keeping). A new trajectory resets the
+  integral states of the controller.
+* Malformed input (NaN/Inf, zero quaternion, wrong frame id, a stamp not newer than the
+  previous one) is dropped and counted (:attr:`SmcController.dropped`) with a throttled
+  warning. The published wrench is always finite and saturated to the wrench limits of
+  the vehicle's thrusters.
+* No valid odometry for ``odom_timeout`` seconds of node clock: a zero wrench is
+  published at ``zero_wrench_rate`` until odometry returns (said once each way).
+* ``~/enable`` (``std_srvs/SetBool``) arms and disarms; disarmed answers odometry with a
+  zero wrench. On SIGINT/SIGTERM :meth:`SmcController.on_shutdown` publishes a zero wrench.
+* Gains (``smc.*``, ``pid.*``, declared from :data:`uuv_smc.core.control.GAIN_SCHEMAS`)
+  and the nominal model's inertial and damping values (``vehicle.*``) can be changed at run
+  time; a change is validated as a whole (a trial controller is built) and refused with
+  the reason, or applied atomically between two control updates. Geometry is read-only.
+
+Debug topics: ``~/sliding_surface`` (s, 6 values), ``~/tracking_error`` (e, 6 values,
+body frame, core FRD convention) and ``~/control_terms`` (tau_eq then tau_robust,
+12 values, N and N m, FRD), all ``std_msgs/Float64MultiArray``.
+"""
+
+import threading
+
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from std_msgs.msg import Float64MultiArray
+from std_srvs.srv import SetBool
+from trajectory_msgs.msg import MultiDOFJointTrajectory
+
+from uuv_smc.core.control import CONTROLLER_TYPES
+from uuv_smc.core.control import GAIN_SCHEMAS
+from uuv_smc.core.control import make_controller
+from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.sampled import SampledTrajectory
+from uuv_smc.core.state import DesiredState
+from uuv_smc.core.thrusters import ThrusterAllocator
+from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.nodes import common
+from uuv_smc.nodes import conversions
+
+_THROTTLE_S = 2.0
+_NS = 1_000_000_000
+DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
+
+# Nominal-model values exposed as vehicle.* parameters: name -> (description, read_only).
+# Matrices are given row-major, or as their diagonal when the file's matrix is diagonal.
+_VEHICLE_FIELDS = {
+    'mass': ('rigid-body mass m (kg)', False),
+    'volume': ('displaced volume (m^3)', False),
+    'rho': ('water density (kg/m^3)', False),
+    'gravity': ('gravitational acceleration (m/s^2)', False),
+    'inertia': ('inertia tensor about the CG, body FRD (kg m^2): 3 values (diagonal) or '
+                '9 (row-major)', False),
+    'added_mass': ('added mass M_A (kg, kg m, kg m^2): 6 values (diagonal) or 36 '
+                   '(row-major)', False),
+    'linear_damping': ('linear damping magnitudes D_l: 6 values (diagonal) or 36 '
+                       '(row-major)', False),
+    'quadratic_damping': ('quadratic damping magnitudes D_q diagonal (6 values)', False),
+    'r_g': ('centre of gravity in the body FRD frame (m); geometry, read-only', True),
+    'r_b': ('centre of buoyancy in the body FRD frame (m); geometry, read-only', True),
+}
+
+
+class SmcControllerError(UuvSmcError):
+    """A smc_controller parameter is invalid (the message names the parameter)."""
+
+
+def _schema_prefix(controller_type):
+    return 'pid' if controller_type == 'pid' else 'smc'
+
+
+def _matrix_param(matrix):
+    """Return a matrix as its diagonal if it is diagonal, else row-major, as floats."""
+    m = np.asarray(matrix, dtype=float)
+    if np.count_nonzero(m - np.diag(np.diag(m))) == 0:
+        return [float(v) for v in np.diag(m)]
+    return [float(v) for v in m.ravel()]
+
+
+def _param_matrix(name, values, n):
+    arr = np.asarray(list(values), dtype=float)
+    if arr.size == n:
+        return np.diag(arr)
+    if arr.size == n * n:
+        return arr.reshape(n, n)
+    raise SmcControllerError(
+        f'vehicle.{name}: expected {n} (diagonal) or {n * n} (row-major) values, '
+        f'got {arr.size}')
+
+
+def _vehicle_to_params(vehicle):
+    """Return the ``vehicle.*`` parameter values of a VehicleParams."""
+    return {
+        'mass': float(vehicle.mass),
+        'volume': float(vehicle.volume),
+        'rho': float(vehicle.rho),
+        'gravity': float(vehicle.gravity),
+        'inertia': _matrix_param(vehicle.inertia),
+        'added_mass': _matrix_param(vehicle.added_mass),
+        'linear_damping': _matrix_param(vehicle.linear_damping),
+        'quadratic_damping': [float(v) for v in np.asarray(vehicle.quadratic_damping)],
+        'r_g': [float(v) for v in np.asarray(vehicle.r_g)],
+        'r_b': [float(v) for v in np.asarray(vehicle.r_b)],
+    }
+
+
+def _vehicle_changes(values):
+    """Convert ``vehicle.*`` parameter values into ``VehicleParams.replace`` arguments."""
+    changes = {}
+    for name, value in values.items():
+        if name in ('mass', 'volume', 'rho', 'gravity'):
+            changes[name] = float(value)
+        elif name == 'inertia':
+            changes[name] = _param_matrix(name, value, 3)
+        elif name in ('added_mass', 'linear_damping'):
+            changes[name] = _param_matrix(name, value, 6)
+        elif name == 'quadratic_damping':
+            arr = np.asarray(list(value), dtype=float)
+            if arr.size != 6:
+                raise SmcControllerError(
+                    f'vehicle.{name}: expected 6 values, got {arr.size}')
+            changes[name] = arr
+    return changes
+
+
+class SmcController(Node):
+    """
+    Sliding mode (or baseline) trajectory tracking controller node.
+
+    Parameters
+    ----------
+    node_name : str, optional
+        Node name (default ``'smc_controller'``).
+    **kwargs
+        Passed to :class:`rclpy.node.Node` (``context=``, ``parameter_overrides=`` ...).
+
+    Raises
+    ------
+    uuv_smc.core.errors.VehicleConfigError
+        If the nominal vehicle file is invalid.
+    uuv_smc.core.errors.ControllerConfigError
+        If a gain is invalid (the message names it).
+    SmcControllerError
+        If another parameter is invalid.
+
+    """
+
+    DEFAULT_NAME = 'smc_controller'
+
+    def __init__(self, node_name=DEFAULT_NAME, **kwargs):
+        super().__init__(node_name, **kwargs)
+        self._frames = common.declare_frame_parameters(self)
+        vehicle_config = self.declare_parameter(
+            'vehicle_config', 'bluerov2_heavy', common.descriptor(
+                'nominal vehicle model: a name in the package config/ folder or a path',
+                read_only=True)).value
+        self._controller_type = self.declare_parameter(
+            'controller_type', 'smc', common.descriptor(
+                'control law: smc (sliding mode), inverse_dynamics (same law without '
+                'the robust term), pid (body-frame PID baseline)', read_only=True,
+                additional_constraints='one of: ' + ', '.join(CONTROLLER_TYPES))).value
+        if self._controller_type not in CONTROLLER_TYPES:
+            raise SmcControllerError(
+                f'parameter controller_type: {self._controller_type!r} is not one of '
+                f'{", ".join(CONTROLLER_TYPES)}')
+        self._odom_timeout = common.declare_numeric(
+            self, 'odom_timeout', 0.5, common.descriptor(
+                'odometry older than this (node clock, s) -> zero wrench',
+                float_range=(1e-3, 3600.0)))
+        self._zero_rate = common.declare_numeric(
+            self, 'zero_wrench_rate', 10.0, common.descriptor(
+                'rate of the zero wrench published while odometry is missing (Hz)',
+                float_range=(0.1, 1000.0), read_only=True))
+        self._enabled = self.declare_parameter(
+            'start_enabled', True, common.descriptor(
+                'start armed (true) or disarmed (false, zero wrench until ~/enable)',
+                read_only=True)).value
+        self._allocate = self.declare_parameter(
+            'thruster_allocation', False, common.descriptor(
+                'also publish thruster_cmd (one force per thruster, N)',
+                read_only=True)).value
+        odom_reliability = self.declare_parameter(
+            'odom_reliability', 'best_effort', common.descriptor(
+                'QoS reliability of the odometry subscription: best_effort connects to '
+                'both reliable and best-effort (sensor-data) publishers',
+                read_only=True, additional_constraints='one of: reliable, best_effort')).value
+
+        self._vehicle = load_vehicle(vehicle_config)
+        for name, value in _vehicle_to_params(self._vehicle).items():
+            desc, read_only = _VEHICLE_FIELDS[name]
+            common.declare_numeric(self, 'vehicle.' + name, value,
+                                   common.descriptor(desc, read_only=read_only))
+        self._vehicle = self._vehicle.replace(**_vehicle_changes(
+            {n: self.get_parameter('vehicle.' + n).value for n in _VEHICLE_FIELDS
+             if not _VEHICLE_FIELDS[n][1]}))
+        self._check_geometry_overrides()
+
+        self._gains = {prefix: self._declare_gains(prefix) for prefix in GAIN_SCHEMAS}
+        self._allocator = ThrusterAllocator(self._vehicle.thrusters)
+        self._limits = np.asarray(self._allocator.wrench_limits, dtype=float)
+        prefix = _schema_prefix(self._controller_type)
+        self._controller = make_controller(self._controller_type, self._vehicle,
+                                           self._gains[prefix], self._limits)
+
+        self._lock = threading.Lock()
+        self._trajectory = None
+        self._hold = None
+        self._last_stamp_ns = None
+        self._last_t = None
+        self._timed_out = False
+        self._last_zero_ns = None
+        self.dropped = dict.fromkeys(DROP_REASONS, 0)
+        self.trajectories_rejected = 0
+        self.answered = 0
+        self.saturated = 0
+
+        self._wrench_msg = WrenchStamped()
+        self._wrench_pub = self.create_publisher(WrenchStamped, 'cmd_wrench',
+                                                 common.COMMAND_QOS)
+        self._thrust_pub = None
+        if self._allocate:
+            self._thrust_pub = self.create_publisher(Float64MultiArray, 'thruster_cmd',
+                                                     common.COMMAND_QOS)
+        self._s_pub = self.create_publisher(Float64MultiArray, '~/sliding_surface',
+                                            common.DEBUG_QOS)
+        self._e_pub = self.create_publisher(Float64MultiArray, '~/tracking_error',
+                                            common.DEBUG_QOS)
+        self._terms_pub = self.create_publisher(Float64MultiArray, '~/control_terms',
+                                                common.DEBUG_QOS)
+        self.create_subscription(Odometry, 'odom', self._on_odom,
+                                 common.state_qos(odom_reliability))
+        self.create_subscription(MultiDOFJointTrajectory, 'trajectory', self._on_trajectory,
+                                 common.LATCHED_QOS)
+        self.create_service(SetBool, '~/enable', self._on_enable)
+
+        self._last_odom_ns = self.get_clock().now().nanoseconds  # grace period at start
+        self._zero_period_ns = int(_NS / self._zero_rate)
+        self._watchdog = self.create_timer(
+            min(1.0 / self._zero_rate, self._odom_timeout / 2.0), self._on_watchdog)
+
+        self.add_on_set_parameters_callback(self._validate_parameters)
+        self.add_post_set_parameters_callback(self._apply_parameters)
+        self.get_logger().info(
+            f'{self._controller_type} controller for {self._vehicle.name!r}, wrench limits '
+            f'{np.array2string(self._limits, precision=1)}, frames {self._frames}, '
+            f'{"armed" if self._enabled else "disarmed"}')
+
+    # ------------------------------------------------------------------ parameters
+    def _check_geometry_overrides(self):
+        for name in ('r_g', 'r_b'):
+            value = np.asarray(self.get_parameter('vehicle.' + name).value, dtype=float)
+            if value.shape != (3,) or not np.allclose(value, getattr(self._vehicle, name)):
+                raise SmcControllerError(
+                    f'parameter vehicle.{name} is geometry of the vehicle file and '
+                    f'cannot be overridden; edit the vehicle file instead')
+
+    def _declare_gains(self, prefix):
+        gains = {}
+        for name, spec in GAIN_SCHEMAS[prefix].items():
+            kwargs = {}
+            constraints = ''
+            if spec.kind == 'float':
+                lo = -np.inf if spec.min is None else spec.min
+                hi = np.inf if spec.max is None else spec.max
+                kwargs['float_range'] = (lo, hi)
+                default = float(spec.default)
+            elif spec.kind == 'float6':
+                constraints = '6 values [X, Y, Z, K, M, N]'
+                if spec.min is not None or spec.max is not None:
+                    constraints += f', each in [{spec.min}, {spec.max}]'
+                default = [float(v) for v in spec.default]
+            elif spec.kind == 'bool':
+                default = bool(spec.default)
+            else:
+                default = str(spec.default)
+                if spec.choices:
+                    constraints = 'one of: ' + ', '.join(spec.choices)
+            value = common.declare_numeric(
+                self, f'{prefix}.{name}', default, common.descriptor(
+                    spec.description, additional_constraints=constraints, **kwargs))
+            gains[name] = list(value) if spec.kind == 'float6' else value
+        return gains
+
+    def _split(self, params):
+        """Sort parameter updates into gains per schema, vehicle values and others."""
+        gains = {prefix: {} for prefix in GAIN_SCHEMAS}
+        vehicle = {}
+        other = {}
+        for param in params:
+            head, _, tail = param.name.partition('.')
+            value = param.value
+            if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
+                value = list(value)
+            if head in GAIN_SCHEMAS and tail in GAIN_SCHEMAS[head]:
+                gains[head][tail] = value
+            elif head == 'vehicle' and tail in _VEHICLE_FIELDS:
+                vehicle[tail] = value
+            else:
+                other[param.name] = param
+        return gains, vehicle, other
+
+    def _candidate(self, params):
+        """Build the configuration ``params`` would produce; raise ValueError if invalid."""
+        gains, vehicle_values, other = self._split(params)
+        for prefix, changes in gains.items():
+            for name, value in changes.items():
+                spec = GAIN_SCHEMAS[prefix][name]
+                if spec.kind == 'float' and isinstance(value, int) \
+                        and not isinstance(value, bool):
+                    changes[name] = float(value)
+        new_gains = {prefix: dict(self._gains[prefix], **gains[prefix])
+                     for prefix in GAIN_SCHEMAS}
+        vehicle = self._vehicle
+        if vehicle_values:
+            vehicle = vehicle.replace(**_vehicle_changes(vehicle_values))
+        odom_timeout = self._odom_timeout
+        if 'odom_timeout' in other:
+            odom_timeout = other['odom_timeout'].value
+            if not isinstance(odom_timeout, float) or not odom_timeout > 0.0:
+                raise SmcControllerError('odom_timeout must be a positive number (s)')
+        # A trial controller validates every gain and the nominal model together.
+        make_controller(self._controller_type, vehicle,
+                        new_gains[_schema_prefix(self._controller_type)], self._limits)
+        for prefix in GAIN_SCHEMAS:
+            if prefix != _schema_prefix(self._controller_type) and gains[prefix]:
+                make_controller('pid' if prefix == 'pid' else 'smc', vehicle,
+                                new_gains[prefix], self._limits)
+        return new_gains, (vehicle if vehicle_values else None), odom_timeout
+
+    def _validate_parameters(self, params):
+        try:
+            self._candidate(params)
+        except (ValueError, TypeError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        return SetParametersResult(successful=True)
+
+    def _apply_parameters(self, params):
+        new_gains, vehicle, odom_timeout = self._candidate(params)
+        prefix = _schema_prefix(self._controller_type)
+        with self._lock:
+            if vehicle is not None:
+                self._controller.set_nominal(vehicle)
+                self._vehicle = vehicle
+            if new_gains[prefix] != self._gains[prefix]:
+                self._controller.set_gains(new_gains[prefix])
+            self._gains = new_gains
+            self._odom_timeout = odom_timeout
+        self.get_logger().info('parameters updated: ' + ', '.join(p.name for p in params))
+
+    # ------------------------------------------------------------------ inputs
+    def _drop(self, reason, detail):
+        self.dropped[reason] = self.dropped.get(reason, 0) + 1
+        total = sum(self.dropped.values())
+        self.get_logger().warning(
+            f'odometry dropped ({detail}); {total} dropped so far '
+            f'({", ".join(f"{k} {v}" for k, v in self.dropped.items() if v)})',
+            throttle_duration_sec=_THROTTLE_S)
+
+    def _on_odom(self, msg):
+        now_ns = self.get_clock().now().nanoseconds
+        try:
+            t_ns, p, q, nu = conversions.odometry_to_state(msg, self._frames)
+        except conversions.MessageRejected as exc:
+            self._drop(exc.reason, str(exc))
+            return
+        if self._last_stamp_ns is not None and t_ns <= self._last_stamp_ns:
+            if not self._timed_out:
+                self._drop('stale', f'stamp {t_ns * 1e-9:.9f} s is not newer than '
+                                    f'{self._last_stamp_ns * 1e-9:.9f} s')
+                return
+            self.get_logger().info('odometry stamps restarted after the timeout')
+        if self._timed_out:
+            self._timed_out = False
+            self._controller.reset()
+            self._last_t = None
+            self.get_logger().info('odometry is back: control resumes')
+        self._last_stamp_ns = t_ns
+        self._last_odom_ns = now_ns
+        t = t_ns * 1e-9
+        if not self._enabled:
+            self._publish_wrench(msg.header.stamp, None)
+            return
+        with self._lock:
+            desired = self._desired(t, p, q)
+            dt = 0.0 if self._last_t is None else t - self._last_t
+            self._last_t = t
+            out = self._controller.update(t, p, q, nu, desired, dt)
+        tau = out.tau
+        if not np.all(np.isfinite(tau)):  # the core guarantees this; never trust it
+            self._drop('non_finite', 'controller output was not finite')
+            self._controller.reset()
+            tau = None
+        self.saturated += bool(out.saturated)
+        self._publish_wrench(msg.header.stamp, tau)
+        self._publish_debug(out)
+
+    def _desired(self, t, p, q):
+        if self._trajectory is not None:
+            return self._trajectory.sample(t)
+        if self._hold is None:
+            self._hold = DesiredState.hold(p, q)
+            self.get_logger().info(
+                'no trajectory: station keeping at the first pose received '
+                f'(NED {np.array2string(p, precision=3)})')
+        return self._hold
+
+    def _on_trajectory(self, msg):
+        try:
+            arr = conversions.trajectory_to_arrays(msg, self._frames)
+            trajectory = SampledTrajectory(arr['t'], arr['p'], arr['q'], arr['v'],
+                                           arr['w'], arr['a'], arr['alpha'])
+        except (conversions.MessageRejected, ValueError) as exc:
+            self.trajectories_rejected += 1
+            self.get_logger().warning(f'trajectory rejected: {exc}',
+                                      throttle_duration_sec=_THROTTLE_S)
+            return
+        with self._lock:
+            self._trajectory = trajectory
+            self._controller.reset_integral()
+        self.get_logger().info(
+            f'new trajectory: {len(arr["t"])} points, t = {arr["t"][0]:.3f} .. '
+            f'{arr["t"][-1]:.3f} s')
+
+    def _on_enable(self, request, response):
+        enable = bool(request.data)
+        if enable and not self._enabled:
+            with self._lock:
+                self._controller.reset()
+                self._last_t = None
+                if self._trajectory is None:
+                    self._hold = None  # hold the pose where we are armed
+        self._enabled = enable
+        response.success = True
+        response.message = 'armed' if enable else 'disarmed: zero wrench'
+        self.get_logger().info(f'~/enable: {response.message}')
+        return response
+
+    # ------------------------------------------------------------------ outputs
+    def _publish_wrench(self, stamp, tau):
+        msg = self._wrench_msg
+        zero = tau is None
+        conversions.fill_wrench(msg, conversions.stamp_to_ns(stamp),
+                                np.zeros(6) if zero else tau, self._frames)
+        self._wrench_pub.publish(msg)
+        self.answered += 1
+        if self._thrust_pub is not None:
+            thrust = (np.zeros(len(self._vehicle.thrusters)) if zero
+                      else self._allocator.allocate(tau))
+            self._thrust_pub.publish(Float64MultiArray(data=[float(v) for v in thrust]))
+
+    def _publish_debug(self, out):
+        self._s_pub.publish(Float64MultiArray(data=out.s.tolist()))
+        self._e_pub.publish(Float64MultiArray(data=out.e.tolist()))
+        self._terms_pub.publish(Float64MultiArray(
+            data=out.tau_eq.tolist() + out.tau_robust.tolist()))
+
+    def _publish_zero(self):
+        stamp = self.get_clock().now().to_msg()
+        self._publish_wrench(stamp, None)
+        self.answered -= 1  # not an answer to odometry
+
+    def _on_watchdog(self):
+        now_ns = self.get_clock().now().nanoseconds
+        age = (now_ns - self._last_odom_ns) * 1e-9
+        if age <= self._odom_timeout:
+            return
+        if not self._timed_out:
+            self._timed_out = True
+            self.get_logger().warning(
+                f'no valid odometry for {age:.2f} s (odom_timeout {self._odom_timeout:g} s): '
+                f'publishing a zero wrench at {self._zero_rate:g} Hz until it returns')
+            self._last_zero_ns = None
+        if self._last_zero_ns is None or now_ns - self._last_zero_ns >= \
+                self._zero_period_ns * 0.999:
+            self._last_zero_ns = now_ns
+            self._publish_zero()
+
+    def on_shutdown(self):
+        """Publish a zero wrench (and zero thrusts) and wait until it is delivered."""
+        from rclpy.duration import Duration
+
+        self._enabled = False
+        self._publish_zero()
+        self.get_logger().info('shutting down: zero wrench published')
+        self._wrench_pub.wait_for_all_acked(Duration(seconds=1.0))
+        if self._thrust_pub is not None:
+            self._thrust_pub.wait_for_all_acked(Duration(seconds=1.0))
+
+    # ------------------------------------------------------------------ introspection
+    @property
+    def controller(self):
+        """Return the wrapped core controller."""
+        return self._controller
+
+    @property
+    def enabled(self):
+        """Return True while armed."""
+        return self._enabled
+
+    @property
+    def timed_out(self):
+        """Return True while odometry is missing (zero wrench mode)."""
+        return self._timed_out
+
+
+def main(args=None):
+    """Run the smc_controller node (console script ``smc_controller``)."""
+    return common.run_node(SmcController, args=args)
+
+
+if __name__ == '__main__':
+    raise SystemExit(main())
