@@ -1,0 +1,146 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Throughput of evaluate_bag on a synthetic 10-minute 100 Hz run.
+
+The bag (written with rosbags) holds odometry, cmd_wrench, the two controller debug
+topics at the control rate (4 x 60 000 messages for 10 min at 100 Hz) and one helix
+trajectory with points every 0.1 s. Printed: evaluation time and messages per second of
+``read_bag + evaluate`` and of the full CLI (with plots), and the ratio against a
+baseline measured in the same run: the plain rosbags loop that reads and deserializes
+the same messages and does nothing else. Goal: under 10 s for the whole evaluation.
+
+Usage: ``python bench/bench_evaluate.py [--minutes 10] [--rate 100] [--storage mcap]``
+"""
+
+import argparse
+import io
+import contextlib
+from pathlib import Path
+import shutil
+import sys
+import tempfile
+import time
+
+import numpy as np
+
+from uuv_smc.core.rotations import quat_from_axis_angle
+from uuv_smc.tools import bagio
+from uuv_smc.tools import evaluate_bag
+
+
+def write_bag(path, minutes, rate, storage):
+    """Write the synthetic run; return the number of messages."""
+    rng = np.random.default_rng(1)
+    n = int(minutes * 60 * rate)
+    t = np.arange(n) / rate
+    radius, omega, climb = 5.0, 0.1, 0.02
+    tp = np.arange(0.0, t[-1] + 1.0, 0.1)
+
+    def helix(tt):
+        p = np.column_stack([radius * np.cos(omega * tt), radius * np.sin(omega * tt),
+                             -climb * tt])
+        v = np.column_stack([-radius * omega * np.sin(omega * tt),
+                             radius * omega * np.cos(omega * tt), np.full(tt.size, -climb)])
+        a = np.column_stack([-radius * omega ** 2 * np.cos(omega * tt),
+                             -radius * omega ** 2 * np.sin(omega * tt), np.zeros(tt.size)])
+        q = np.array([quat_from_axis_angle([0, 0, 1], omega * x + np.pi / 2) for x in tt])
+        return p, q, v, a
+
+    count = 0
+    with bagio.BagWriter(path, storage=storage) as bag:
+        for topic, kind in (('/odom', bagio.ODOMETRY), ('/trajectory', bagio.TRAJECTORY),
+                            ('/cmd_wrench', bagio.WRENCH),
+                            ('/smc_controller/sliding_surface', bagio.FLOAT_ARRAY),
+                            ('/smc_controller/tracking_error', bagio.FLOAT_ARRAY)):
+            bag.add_topic(topic, kind, latched=topic == '/trajectory')
+        pp, qq, vv, aa = helix(tp)
+        bag.write('/trajectory', 0, bagio.make_trajectory(
+            0.0, tp, pp, qq, v=vv, a=aa, w=np.tile([0, 0, omega], (tp.size, 1))))
+        count += 1
+        p, q, v, _ = helix(t)
+        p += 0.05 * rng.normal(size=p.shape)
+        tau = 20.0 * rng.normal(size=(n, 6))
+        s = rng.normal(size=(n, 6))
+        for k in range(n):
+            t_ns = int(round(t[k] * 1e9))
+            bag.write('/odom', t_ns, bagio.make_odometry(t[k], p[k], q[k], np.r_[v[k], 0, 0, 0]))
+            bag.write('/cmd_wrench', t_ns, bagio.make_wrench(t[k], tau[k]))
+            bag.write('/smc_controller/sliding_surface', t_ns, bagio.make_float_array(s[k]))
+            bag.write('/smc_controller/tracking_error', t_ns, bagio.make_float_array(s[k]))
+            count += 4
+    return count
+
+
+def baseline(path):
+    """Read and deserialize every message with rosbags, nothing else; return seconds."""
+    from rosbags.rosbag2 import Reader
+    ts = bagio.typestore()
+    start = time.perf_counter()
+    with Reader(path) as reader:
+        for conn, _, raw in reader.messages():
+            ts.deserialize_cdr(raw, conn.msgtype)
+    return time.perf_counter() - start
+
+
+def main(argv=None):
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
+    parser.add_argument('--minutes', type=float, default=10.0)
+    parser.add_argument('--rate', type=float, default=100.0)
+    parser.add_argument('--storage', choices=bagio.STORAGES, default='mcap')
+    args = parser.parse_args(argv)
+    tmp = Path(tempfile.mkdtemp(prefix='bench_evaluate_'))
+    try:
+        bag = tmp / 'run'
+        start = time.perf_counter()
+        count = write_bag(bag, args.minutes, args.rate, args.storage)
+        print(f'bag: {count} messages ({args.minutes:g} min at {args.rate:g} Hz, '
+              f'{args.storage}) written in {time.perf_counter() - start:.1f} s')
+
+        t_base = baseline(bag)
+        start = time.perf_counter()
+        data = bagio.read_bag(bag)
+        t_read = time.perf_counter() - start
+        start = time.perf_counter()
+        ev = evaluate_bag.evaluate(data)
+        t_eval = time.perf_counter() - start
+        t_core = t_read + t_eval
+        start = time.perf_counter()
+        with contextlib.redirect_stdout(io.StringIO()):
+            code = evaluate_bag.main([str(bag), '--json', str(tmp / 'm.json'),
+                                      '--plot', str(tmp / 'plots'), '--no-progress'])
+        t_cli = time.perf_counter() - start
+        if code != 0:
+            print('evaluate_bag failed', file=sys.stderr)
+            return 1
+        print(f'baseline (rosbags read + deserialize all): {t_base:7.2f} s  '
+              f'{count / t_base:10.0f} msg/s')
+        print(f'read_bag (selected topics, typed arrays):  {t_read:7.2f} s  '
+              f'{count / t_read:10.0f} msg/s')
+        print(f'evaluate (sampling + metrics):             {t_eval:7.2f} s')
+        print(f'read_bag + evaluate:                       {t_core:7.2f} s  '
+              f'{count / t_core:10.0f} msg/s   ratio vs baseline {t_base / t_core:5.2f}x')
+        print(f'CLI with JSON and plots:                   {t_cli:7.2f} s  '
+              f'{count / t_cli:10.0f} msg/s   ratio vs baseline {t_base / t_cli:5.2f}x')
+        print(f'goal: < 10 s for the CLI -> {"met" if t_cli < 10.0 else "NOT met"}; '
+              f'position RMSE {ev.metrics["position_rmse_m"]:.4f} m '
+              f'(expected ~{0.05 * np.sqrt(3):.4f} m from the 5 cm noise per axis)')
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())

@@ -1,0 +1,241 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Thruster allocation, saturation and first-order thrust dynamics.
+
+The allocation matrix ``T`` (Fossen 2021, §11.2) maps thrusts ``f`` (n,) to the body
+wrench ``tau = T @ f``; its column i is ``[d_i; r_i x d_i]`` for a thruster at ``r_i``
+pushing along the unit vector ``d_i``. The allocator inverts it with the Moore-Penrose
+pseudo-inverse (minimum-norm thrusts) and, when a thrust would exceed its limit, scales
+the whole thrust vector down so that the delivered wrench keeps the commanded direction.
+"""
+
+import math
+
+import numpy as np
+
+from uuv_smc.core.errors import VehicleConfigError
+
+__all__ = ['allocation_matrix', 'ThrusterAllocator', 'ThrusterBank']
+
+
+def _as_thrusters(thrusters):
+    if hasattr(thrusters, 'thrusters') and not isinstance(thrusters, (list, tuple)):
+        thrusters = thrusters.thrusters  # a VehicleParams
+    thrusters = tuple(thrusters)
+    if not thrusters:
+        raise VehicleConfigError('thrusters: at least one thruster is required')
+    return thrusters
+
+
+def allocation_matrix(thrusters):
+    """
+    Return the thruster allocation matrix.
+
+    Parameters
+    ----------
+    thrusters : sequence of uuv_smc.core.vehicle.Thruster or VehicleParams
+        Thruster layout in body FRD.
+
+    Returns
+    -------
+    ndarray, shape (6, n)
+        Columns ``[d_i; r_i x d_i]``.
+
+    """
+    thrusters = _as_thrusters(thrusters)
+    B = np.zeros((6, len(thrusters)))
+    for i, t in enumerate(thrusters):
+        d = np.asarray(t.direction, dtype=float)
+        r = np.asarray(t.position, dtype=float)
+        B[:3, i] = d
+        B[3:, i] = np.cross(r, d)
+    return B
+
+
+class ThrusterAllocator:
+    """
+    Pseudo-inverse thrust allocation with direction-preserving saturation.
+
+    Parameters
+    ----------
+    thrusters : sequence of Thruster or VehicleParams
+        Thruster layout; the allocation matrix must have rank 6.
+
+    Attributes
+    ----------
+    T : ndarray, shape (6, n)
+        Allocation matrix.
+    T_pinv : ndarray, shape (n, 6)
+        Moore-Penrose pseudo-inverse (computed once).
+    f_min, f_max : ndarray, shape (n,)
+        Thrust limits (N).
+
+    """
+
+    def __init__(self, thrusters):
+        thrusters = _as_thrusters(thrusters)
+        self.thrusters = thrusters
+        self.T = allocation_matrix(thrusters)
+        rank = int(np.linalg.matrix_rank(self.T))
+        if rank < 6:
+            raise VehicleConfigError(
+                f'thrusters: allocation matrix has rank {rank} < 6')
+        self.T_pinv = np.linalg.pinv(self.T)
+        self.f_min = np.array([t.min_thrust for t in thrusters], dtype=float)
+        self.f_max = np.array([t.max_thrust for t in thrusters], dtype=float)
+        self._f_min = self.f_min.tolist()
+        self._f_max = self.f_max.tolist()
+        self._limits = None
+
+    @property
+    def n(self):
+        """Return the number of thrusters."""
+        return len(self.thrusters)
+
+    def scale_factor(self, thrust):
+        """
+        Return the largest ``s`` in ``(0, 1]`` such that ``s * thrust`` is within limits.
+
+        Parameters
+        ----------
+        thrust : array_like, shape (n,)
+            Unconstrained thrusts (N).
+
+        Returns
+        -------
+        float
+            1.0 when every thrust is already within its limits.
+
+        """
+        s = 1.0
+        for f, lo, hi in zip(thrust, self._f_min, self._f_max):
+            if f > hi:
+                s = min(s, hi / f)
+            elif f < lo:
+                s = min(s, lo / f)
+        return s
+
+    def allocate(self, tau):
+        """
+        Return thrusts delivering ``tau``, scaled down uniformly if a limit is exceeded.
+
+        Parameters
+        ----------
+        tau : array_like, shape (6,)
+            Commanded body wrench ``[X, Y, Z, K, M, N]`` (N, N m), FRD.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            Thrusts within ``[min_thrust, max_thrust]``. Inside the limits
+            ``T @ f == tau``; outside, ``T @ f = s * tau`` with the largest feasible
+            ``s < 1`` (same direction, smaller magnitude).
+
+        """
+        f = self.T_pinv @ np.asarray(tau, dtype=float)
+        s = self.scale_factor(f)
+        if s < 1.0:
+            f *= s
+            np.clip(f, self.f_min, self.f_max, out=f)  # round-off only
+        return f
+
+    def wrench(self, thrust):
+        """Return the body wrench ``T @ thrust`` (6,) of thrusts (n,)."""
+        return self.T @ np.asarray(thrust, dtype=float)
+
+    @property
+    def wrench_limits(self):
+        """
+        Return the per-axis wrench magnitude reachable along each axis alone, (6,).
+
+        For axis j the allocator's thrusts for ``a * e_j`` are ``a * T_pinv[:, j]``; the
+        value is the largest ``a`` for which both ``+a e_j`` and ``-a e_j`` stay within
+        every thruster's limits (the smaller of the two directions, since reverse
+        thrust is weaker). Units N for the forces, N m for the moments.
+        """
+        if self._limits is None:
+            out = np.empty(6)
+            for j in range(6):
+                col = self.T_pinv[:, j]
+                out[j] = min(self._axis_limit(col), self._axis_limit(-col))
+            out.setflags(write=False)
+            self._limits = out
+        return self._limits
+
+    def _axis_limit(self, col):
+        a = math.inf
+        for c, lo, hi in zip(col.tolist(), self._f_min, self._f_max):
+            if c > 1e-12:
+                a = min(a, hi / c)
+            elif c < -1e-12:
+                a = min(a, lo / c)
+        return a
+
+
+class ThrusterBank:
+    """
+    Thruster dynamics: per-thruster saturation followed by a first-order lag.
+
+    ``T_i f_i_dot = sat(u_i) - f_i``; :meth:`step` uses the exact discretisation for a
+    command held constant over ``dt``. A zero time constant makes the thruster
+    instantaneous.
+
+    Parameters
+    ----------
+    thrusters : sequence of Thruster or VehicleParams
+        Thruster layout (limits and time constants).
+
+    """
+
+    def __init__(self, thrusters):
+        thrusters = _as_thrusters(thrusters)
+        self.thrusters = thrusters
+        self.f_min = np.array([t.min_thrust for t in thrusters], dtype=float)
+        self.f_max = np.array([t.max_thrust for t in thrusters], dtype=float)
+        self.time_constants = np.array([t.time_constant for t in thrusters], dtype=float)
+        self.state = np.zeros(len(thrusters))
+
+    def saturate(self, cmd):
+        """Return ``cmd`` clipped to each thruster's ``[min_thrust, max_thrust]``."""
+        return np.clip(np.asarray(cmd, dtype=float), self.f_min, self.f_max)
+
+    def reset(self, state=None):
+        """Set the thrust state (zero by default), clipped to the limits."""
+        self.state = np.zeros(len(self.thrusters)) if state is None else self.saturate(state)
+
+    def step(self, cmd, dt):
+        """
+        Advance the thrusts by ``dt`` with ``cmd`` held constant.
+
+        Parameters
+        ----------
+        cmd : array_like, shape (n,)
+            Commanded thrusts (N); saturated first.
+        dt : float
+            Time step (s), > 0.
+
+        Returns
+        -------
+        ndarray, shape (n,)
+            The new thrust state (also in :attr:`state`).
+
+        """
+        u = self.saturate(cmd)
+        tc = self.time_constants
+        with np.errstate(divide='ignore', over='ignore'):
+            a = np.where(tc > 0.0, np.exp(-dt / np.where(tc > 0.0, tc, 1.0)), 0.0)
+        self.state = u + a * (self.state - u)
+        return self.state
