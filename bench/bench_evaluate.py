@@ -26,8 +26,8 @@ Usage: ``python bench/bench_evaluate.py [--minutes 10] [--rate 100] [--storage m
 """
 
 import argparse
-import io
 import contextlib
+import io
 from pathlib import Path
 import shutil
 import sys

@@ -28,12 +28,12 @@ from pathlib import Path
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
-
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.rotations import quat_from_axis_angle
 from uuv_smc.core.rotations import quat_multiply
 from uuv_smc.tools import bagio
 from uuv_smc.tools import evaluate_bag
+import yaml
 
 FRAMES = {'enu_flu': ('odom', 'base_link'), 'ned_frd': ('odom_ned', 'base_link_frd')}
 V_REF = np.array([0.5, -0.2, 0.1])     # m/s, world frame of the bag
@@ -314,3 +314,105 @@ def test_infer_convention():
         'enu_flu'
     conv, why = evaluate_bag.infer_convention('foo', 'bar')
     assert conv == 'enu_flu' and 'default' in why
+
+
+# --------------------------------------------------------------------------- replay
+
+def _params_file(path, nested=True, **gains):
+    smc = {'lambda': [1.0, 1.0, 1.0, 2.0, 2.0, 1.5]}
+    smc.update(gains)
+    if nested:
+        body = {'controller_type': 'smc', 'vehicle_config': 'bluerov2_heavy_wu', 'smc': smc}
+    else:
+        body = {'controller_type': 'smc', 'vehicle_config': 'bluerov2_heavy_wu'}
+        body.update({f'smc.{k}': v for k, v in smc.items()})
+    path.write_text(yaml.safe_dump({'/bluerov2/smc_controller': {'ros__parameters': body}}))
+    return path
+
+
+def _write_controlled_run(path, duration=6.0, rate=50.0):
+    """Write a run whose cmd_wrench is what the core controller commands (computed here)."""
+    from uuv_smc.core import frames
+    from uuv_smc.core.control import make_controller
+    from uuv_smc.core.state import DesiredState
+    from uuv_smc.core.thrusters import ThrusterAllocator
+    from uuv_smc.core.vehicle import load_vehicle
+    vehicle = load_vehicle('bluerov2_heavy_wu')
+    limits = ThrusterAllocator(vehicle.thrusters).wrench_limits
+    ctrl = make_controller('smc', vehicle, {'lambda': [1.0, 1.0, 1.0, 2.0, 2.0, 1.5]},
+                           limits)
+    n = int(round(duration * rate)) + 1
+    t = np.arange(n) / rate
+    tp = np.arange(0.0, duration + 1.0, 0.5)
+    w_ref = np.array([0.0, 0.0, YAW_RATE])
+    with bagio.BagWriter(path) as bag:
+        bag.add_topic('/odom', bagio.ODOMETRY)
+        bag.add_topic('/trajectory', bagio.TRAJECTORY, latched=True)
+        bag.add_topic('/cmd_wrench', bagio.WRENCH)
+        pp, qq = _reference(tp)
+        bag.write('/trajectory', 0, bagio.make_trajectory(
+            0.0, tp, pp, qq, v=np.tile(V_REF, (tp.size, 1)), w=np.tile(w_ref, (tp.size, 1))))
+        for k in range(n):
+            pk, qk = _reference(t[k:k + 1])
+            offset = 0.3 * np.exp(-t[k]) * np.array([1.0, -0.5, 0.2])
+            p_enu = pk[0] + offset
+            q_enu = quat_multiply(qk[0], quat_from_axis_angle([1, 0, 0], 0.1 * np.exp(-t[k])))
+            nu_flu = np.array([0.4, 0.1, 0.0, 0.0, 0.0, 0.05])
+            desired = DesiredState(
+                p=frames.world_position_to_ned(pk[0], 'enu_flu'),
+                q=frames.quat_to_ned_frd(qk[0], 'enu_flu'),
+                v=frames.world_vector_to_ned(V_REF, 'enu_flu'),
+                w=frames.world_vector_to_ned(w_ref, 'enu_flu'))
+            out = ctrl.update(t[k], frames.world_position_to_ned(p_enu, 'enu_flu'),
+                              frames.quat_to_ned_frd(q_enu, 'enu_flu'),
+                              frames.twist_to_frd(nu_flu, 'enu_flu'), desired,
+                              0.0 if k == 0 else 1.0 / rate)
+            t_ns = int(round(t[k] * 1e9))
+            bag.write('/odom', t_ns, bagio.make_odometry(t[k], p_enu, q_enu, nu_flu))
+            bag.write('/cmd_wrench', t_ns, bagio.make_wrench(
+                t[k], frames.wrench_from_frd(out.tau, 'enu_flu')))
+    return path
+
+
+@pytest.mark.parametrize('nested', [True, False])
+def test_replay_reproduces_the_recorded_controller(tmp_path, nested):
+    bag = _write_controlled_run(tmp_path / 'bag')
+    replay = evaluate_bag.load_replay(_params_file(tmp_path / 'p.yaml', nested))
+    ev = evaluate_bag.evaluate(bagio.read_bag(bag), replay=replay)
+    m = ev.metrics
+    assert m['replay_matched'] == m['samples'] == 301
+    assert m['force_rms_N'] > 1.0          # the recorded command is not trivially zero
+    assert_allclose(m['replay_force_rms_diff_N'], 0.0, atol=1e-6)
+    assert_allclose(m['replay_torque_rms_diff_Nm'], 0.0, atol=1e-6)
+    assert_allclose(m['replay_force_rms_N'], m['force_rms_N'], rtol=1e-6)
+
+
+def test_replay_with_other_gains_differs_and_cli(tmp_path, capsys):
+    bag = _write_controlled_run(tmp_path / 'bag')
+    params = _params_file(tmp_path / 'p.yaml', k=[20.0, 20.0, 20.0, 8.0, 8.0, 6.0])
+    plots = tmp_path / 'plots'
+    code, out, err = _run(capsys, [str(bag), '--replay', str(params), '--json', '-',
+                                   '--plot', str(plots), '--no-progress'])
+    assert code == 0, err
+    (obj,) = json.loads(out)
+    assert obj['replay_force_rms_diff_N'] > 0.5
+    assert 'replay: force RMS diff' in err
+    assert (plots / 'wrench.png').is_file()
+
+
+@pytest.mark.parametrize('content, match', [
+    ({'smc_controller': {'ros__parameters': {'smc': {'k': [-1.0] * 6}}}}, 'k'),
+    ({'smc_controller': {'ros__parameters': {'vehicle_config': 'no_such_vehicle'}}},
+     'no_such_vehicle'),
+    ({'other_node': {'ros__parameters': {}}, 'third': {'ros__parameters': {}}},
+     'no section'),
+    (['not', 'a', 'mapping'], 'not a ROS parameters file'),
+])
+def test_replay_bad_params(tmp_path, capsys, content, match):
+    bag = write_run(tmp_path / 'bag', duration=1.0)
+    params = tmp_path / 'p.yaml'
+    params.write_text(yaml.safe_dump(content))
+    code, out, err = _run(capsys, [str(bag), '--replay', str(params)])
+    assert code == 2 and out == ''
+    line = _one_error_line(err)
+    assert match in line

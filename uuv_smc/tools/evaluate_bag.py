@@ -174,7 +174,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     wrench_limits : array_like, shape (6,), optional
         Per-axis wrench limits for the time at saturation (detected when omitted).
     replay : callable, optional
-        ``replay(t, p, q, nu, desired) -> tau (N, 6)`` in NED/FRD (``--replay``).
+        ``replay(t, p, q, nu, desired, index) -> tau (N, 6)``, NED/FRD, over the
+        tracked samples (``index``: trajectory message in force); see :class:`Replay`.
     label : str, optional
         Column name in the table; the bag directory name by default.
 
@@ -224,9 +225,11 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
         raise UuvSmcError(f'{path}: no tracked sample after the settle time of '
                           f'{settle_time:g} s (tracked for {tracked_s:.3g} s)')
 
-    p = frames.world_position_to_ned(odom.p, convention)[window]
-    q = frames.quat_to_ned_frd(odom.q, convention)[window]
-    nu = frames.twist_to_frd(odom.nu, convention)[window]
+    p_all = frames.world_position_to_ned(odom.p[tracked], convention)
+    q_all = frames.quat_to_ned_frd(odom.q[tracked], convention)
+    in_window = window[tracked]
+    p = p_all[in_window]
+    q = q_all[in_window]
     des = {k: v[window] for k, v in desired.items()}
     tw = t[window]
     res = {
@@ -271,8 +274,15 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
             res['sliding_rms'] = float(np.sqrt(np.mean(sn * sn)))
 
     if replay is not None:
-        tau_r = np.asarray(replay(tw, p, q, nu, des), dtype=float)
+        # Run over every tracked sample (the settle time only trims the comparison), so
+        # the controller's integral states evolve as they did on the vehicle.
+        nu_all = frames.twist_to_frd(odom.nu[tracked], convention)
+        tau_r = np.asarray(replay(
+            t[tracked], p_all, q_all, nu_all, {k: v[tracked] for k, v in desired.items()},
+            index[tracked]), dtype=float)[in_window]
         ev.tau_replay = tau_r
+        notes.append(f'replay: {replay.controller_type} controller from '
+                     f'{getattr(replay, "source", "?")}')
         res.update(_replay_metrics(ev, tau_r))
     return ev
 
@@ -415,6 +425,154 @@ class ProgressBar:
 
 # --------------------------------------------------------------------------- replay
 
+_VEHICLE_SCALARS = ('mass', 'volume', 'rho', 'gravity')
+_VEHICLE_MATRICES = {'inertia': 3, 'added_mass': 6, 'linear_damping': 6}
+
+
+def _flatten(d, prefix=''):
+    out = {}
+    for key, value in d.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            out.update(_flatten(value, name + '.'))
+        else:
+            out[name] = value
+    return out
+
+
+def read_ros_params(params_path, node_name='smc_controller'):
+    """
+    Read the parameters of one node from a ROS 2 ``--params-file``.
+
+    Parameters
+    ----------
+    params_path : str or os.PathLike
+        The YAML file (``<node>: {ros__parameters: {...}}``, nested or dotted names).
+    node_name : str
+        Node whose section to use: ``/**`` and wildcard sections apply first, then a
+        section whose last name component is ``node_name``; a file with a single node
+        section is used whatever its name.
+
+    Returns
+    -------
+    dict
+        Dotted parameter names to values (``'smc.lambda': [...]``).
+
+    Raises
+    ------
+    UuvSmcError
+        If the file cannot be read or holds no ``ros__parameters`` section.
+
+    """
+    import yaml
+    try:
+        doc = yaml.safe_load(Path(params_path).read_text(encoding='utf-8'))
+    except (OSError, yaml.YAMLError) as exc:
+        raise UuvSmcError(f'cannot read parameters file {params_path}: {exc}') from None
+    if not isinstance(doc, dict):
+        raise UuvSmcError(f'{params_path}: not a ROS parameters file')
+    sections = {k: v['ros__parameters'] for k, v in doc.items()
+                if isinstance(v, dict) and isinstance(v.get('ros__parameters'), dict)}
+    if not sections:
+        raise UuvSmcError(f'{params_path}: no <node>: ros__parameters: section')
+    params = {}
+    wild = [k for k in sections if '*' in k]
+    named = [k for k in sections if '*' not in k and k.rstrip('/').split('/')[-1] == node_name]
+    if not named and len(sections) - len(wild) == 1:
+        named = [k for k in sections if '*' not in k]
+    for key in wild + named:
+        params.update(_flatten(sections[key]))
+    if not wild + named:
+        raise UuvSmcError(f'{params_path}: no section for node {node_name!r} '
+                          f'(sections: {", ".join(sections)})')
+    return params
+
+
+class Replay:
+    """
+    The controller core run offline over recorded odometry (shadow mode).
+
+    Built from a ``smc_controller`` parameters file as the node builds its controller:
+    ``controller_type``, the gains ``smc.*`` or ``pid.*``, the nominal model of
+    ``vehicle_config`` with the ``vehicle.*`` inertial and damping overrides, and the
+    wrench limits of that vehicle's thrusters. Call it with NED/FRD arrays; the integral
+    states are reset at every new trajectory message, as the node does.
+
+    Parameters
+    ----------
+    params_path : str or os.PathLike
+        The parameters file.
+
+    """
+
+    def __init__(self, params_path):
+        from uuv_smc.core.control import make_controller
+        from uuv_smc.core.thrusters import ThrusterAllocator
+        from uuv_smc.core.vehicle import load_vehicle
+        params = read_ros_params(params_path)
+        self.controller_type = str(params.get('controller_type', 'smc'))
+        vehicle = load_vehicle(params.get('vehicle_config', 'bluerov2_heavy'))
+        changes = {}
+        for name in _VEHICLE_SCALARS:
+            if f'vehicle.{name}' in params:
+                changes[name] = float(params[f'vehicle.{name}'])
+        for name, n in _VEHICLE_MATRICES.items():
+            if f'vehicle.{name}' in params:
+                arr = np.asarray(params[f'vehicle.{name}'], dtype=float).reshape(-1)
+                if arr.size not in (n, n * n):
+                    raise UuvSmcError(f'{params_path}: vehicle.{name} must have {n} or '
+                                      f'{n * n} values, got {arr.size}')
+                changes[name] = np.diag(arr) if arr.size == n else arr.reshape(n, n)
+        if 'vehicle.quadratic_damping' in params:
+            changes['quadratic_damping'] = np.asarray(
+                params['vehicle.quadratic_damping'], dtype=float)
+        if changes:
+            vehicle = vehicle.replace(**changes)
+        prefix = 'pid' if self.controller_type == 'pid' else 'smc'
+        gains = {k[len(prefix) + 1:]: v for k, v in params.items()
+                 if k.startswith(prefix + '.')}
+        limits = (np.asarray(ThrusterAllocator(vehicle.thrusters).wrench_limits, dtype=float)
+                  if vehicle.thrusters else None)
+        self.vehicle = vehicle
+        self.wrench_limits = limits
+        self.controller = make_controller(self.controller_type, vehicle, gains, limits)
+        self.source = str(params_path)
+
+    def __call__(self, t, p, q, nu, desired, index):
+        """
+        Return the wrench the controller commands at each sample, (N, 6) FRD.
+
+        Parameters
+        ----------
+        t : ndarray, shape (N,)
+            Odometry stamps (s), increasing.
+        p, q, nu : ndarray
+            NED position, NED/FRD attitude and FRD twist, (N, 3), (N, 4), (N, 6).
+        desired : dict
+            NED arrays ``p``, ``q``, ``v``, ``w``, ``a``, ``alpha`` at the samples.
+        index : ndarray, shape (N,)
+            Trajectory message in force (a change resets the integral states).
+
+        """
+        from uuv_smc.core.state import DesiredState
+        ctrl = self.controller
+        ctrl.reset()
+        n = t.size
+        tau = np.empty((n, 6))
+        last_t = None
+        last_index = None
+        keys = ('p', 'q', 'v', 'w', 'a', 'alpha')
+        for k in range(n):
+            if last_index is not None and index[k] != last_index:
+                ctrl.reset_integral()
+            last_index = index[k]
+            des = DesiredState(*(desired[key][k] for key in keys))
+            dt = 0.0 if last_t is None else t[k] - last_t
+            last_t = t[k]
+            tau[k] = ctrl.update(t[k], p[k], q[k], nu[k], des, dt).tau
+        return tau
+
+
 def load_replay(params_path):
     """
     Build the offline replay of a controller from a ROS parameters file.
@@ -427,12 +585,16 @@ def load_replay(params_path):
 
     Returns
     -------
-    callable
-        ``replay(t, p, q, nu, desired) -> tau (N, 6)``, NED/FRD arrays in and out.
+    Replay
+        ``replay(t, p, q, nu, desired, index) -> tau (N, 6)``, NED/FRD arrays.
+
+    Raises
+    ------
+    UuvSmcError
+        If the file, the vehicle or a gain is invalid (the message names it).
 
     """
-    from uuv_smc.tools import replay as replay_mod
-    return replay_mod.load_replay(params_path)
+    return Replay(params_path)
 
 
 # --------------------------------------------------------------------------- CLI
@@ -496,7 +658,7 @@ def main(argv=None):
     if args.replay:
         try:
             replay = load_replay(args.replay)
-        except (UuvSmcError, OSError, ImportError) as exc:
+        except (UuvSmcError, OSError) as exc:
             _error(f'--replay {args.replay}: {exc}')
             return 2
     labels = args.label or _labels(args.bags)
