@@ -49,7 +49,10 @@ from uuv_smc.core.thrusters import ThrusterAllocator
 
 __all__ = ['VehicleModel', 'Plant', 'PlantError', 'DEFAULT_SUBSTEP', 'coriolis_matrix']
 
-#: Default RK4 substep (s), chosen by the accuracy study in ``bench/bench_plant.py``.
+#: Default RK4 substep (s), chosen by the accuracy study in ``bench/bench_plant.py``:
+#: the largest candidate dividing 10 and 20 ms control periods whose position error after
+#: 10 s of an aggressive thruster manoeuvre stays 5x below 1e-6 m on all three bundled
+#: vehicles (BlueROV2 [VB] 8.6e-8 m, [WU] 1.4e-7 m, RexROV 1e-9 m; 5 ms gives 1.8e-6 m).
 DEFAULT_SUBSTEP = 0.0025
 
 
@@ -426,7 +429,8 @@ class Plant:
         integrated together with the vehicle.
     current : OceanCurrent or array_like (3,) or None
         World-frame (NED) current; an :class:`OceanCurrent` is advanced once per
-        :meth:`step` and held over it, an array is a constant current.
+        :meth:`step` (its velocity at the start of the step is held over the step) and
+        restarted from its seed by :meth:`reset`; an array is a constant current.
     x0 : array_like (13,), optional
         Initial ``[p, q, nu]`` (default: origin, level, at rest).
 
