@@ -78,7 +78,7 @@ def run_echo():
         pub.publish(out)
 
     node.create_subscription(Odometry, 'odom', on_odom, QoSProfile(
-        depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
+        depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))  # as smc_controller
     from rclpy.executors import SingleThreadedExecutor
     executor = SingleThreadedExecutor()
     executor.add_node(node)

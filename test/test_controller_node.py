@@ -36,8 +36,14 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
+from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.nodes.common import FrameConfig
+from uuv_smc.nodes.common import LATCHED_QOS
+from uuv_smc.nodes.conversions import make_trajectory_msg
 from uuv_smc.nodes.plant_simulator import PlantSimulator
 from uuv_smc.nodes.smc_controller import SmcController
 
@@ -100,6 +106,11 @@ def make_pair(ros_context, executor, **overrides):
 
 def send_and_wait(executor, probe, n_expected, timeout=5.0):
     return spin_until(executor, lambda: len(probe.wrenches) >= n_expected, timeout)
+
+
+def wait_for_stamp(executor, probe, t_ns, timeout=5.0):
+    return spin_until(executor, lambda: any(stamp_ns(w) == t_ns for w in probe.wrenches),
+                      timeout)
 
 
 def test_one_wrench_per_odometry_with_matching_stamp(ros_context, executor):
@@ -165,10 +176,11 @@ def test_malformed_odometry_is_dropped_and_counted(ros_context, executor):
 def test_odometry_timeout_publishes_zero_wrench_until_odometry_returns(
         ros_context, executor):
     node, probe = make_pair(ros_context, executor, odom_timeout=0.2, zero_wrench_rate=20.0)
+    # (Zero wrenches may already flow: no odometry since the start, beyond the timeout.)
     probe.odom(1_000_000_000)
-    assert send_and_wait(executor, probe, 1)
+    assert wait_for_stamp(executor, probe, 1_000_000_000)
     probe.odom(1_020_000_000, p=(1.0, 0.0, 0.0))
-    assert send_and_wait(executor, probe, 2)
+    assert wait_for_stamp(executor, probe, 1_020_000_000)
     assert np.linalg.norm(wrench_array(probe.wrenches[-1])) > 0.0
     n_before = len(probe.wrenches)
     # Odometry stops: after the timeout the node publishes zero wrenches at ~20 Hz.
@@ -271,6 +283,84 @@ def test_valid_parameter_updates_apply_atomically(ros_context, executor):
     assert result.successful
     probe.odom(1_000_000_000)
     assert send_and_wait(executor, probe, 1)
+
+
+def _trajectory_msg(t0_ns, north_m, duration_s=10.0):
+    # Straight line from the origin to north_m metres north (world NED), constant speed.
+    p = np.array([[0.0, 0.0, 0.0], [north_m, 0.0, 0.0]])
+    q = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
+    v = np.tile([north_m / duration_s, 0.0, 0.0], (2, 1))
+    zero = np.zeros((2, 3))
+    return make_trajectory_msg(t0_ns, [0.0, duration_s], p, q, v, zero, zero, zero,
+                               FrameConfig('enu_flu', 'odom', 'base_link'))
+
+
+def test_trajectory_is_sampled_at_the_odometry_stamp(ros_context, executor):
+    node, probe = make_pair(ros_context, executor)
+    resets = []
+    original = node.controller.reset_integral
+    node.controller.reset_integral = lambda: (resets.append(1), original())[1]
+    traj_pub = probe.create_publisher(MultiDOFJointTrajectory, 'trajectory', LATCHED_QOS)
+    traj_pub.publish(_trajectory_msg(10_000_000_000, 10.0))
+    assert spin_until(executor, lambda: len(resets) == 1, 5.0)
+    # Vehicle at the origin facing north (ENU yaw 90 deg), at rest. At t0 + 5 s the
+    # desired pose is 5 m north = straight ahead: the wrench pushes forward (FLU +x).
+    q_north = (0.0, 0.0, math.sin(math.pi / 4), math.cos(math.pi / 4))
+    probe.odom(15_000_000_000, q_xyzw=q_north)
+    assert send_and_wait(executor, probe, 1)
+    tau = wrench_array(probe.wrenches[-1])
+    assert tau[0] > 0.0 and abs(tau[0]) > 5.0 * abs(tau[1])
+    # At t0 + 6 s the plan is 6 m north; the vehicle is 8 m north (ahead): brake. Sampled
+    # at any other time (e.g. the receipt time, after the plan's end) it would push on.
+    probe.odom(16_000_000_000, p=(0.0, 8.0, 0.0), q_xyzw=q_north)
+    assert send_and_wait(executor, probe, 2)
+    assert wrench_array(probe.wrenches[-1])[0] < 0.0
+    # A new trajectory replaces the old one and resets the integral.
+    traj_pub.publish(_trajectory_msg(20_000_000_000, -10.0))
+    assert spin_until(executor, lambda: len(resets) == 2, 5.0)
+    # After its end (t0 + 10 s): hold the last pose (10 m south) with zero velocity.
+    probe.odom(40_000_000_000, q_xyzw=q_north)
+    assert send_and_wait(executor, probe, 3)
+    assert wrench_array(probe.wrenches[-1])[0] < 0.0  # south is behind
+    assert node.trajectories_rejected == 0
+    bad = _trajectory_msg(30_000_000_000, 5.0)
+    bad.header.frame_id = 'map'
+    traj_pub.publish(bad)
+    assert spin_until(executor, lambda: node.trajectories_rejected == 1, 5.0)
+    assert len(resets) == 2
+
+
+def test_thruster_allocation_output(ros_context, executor):
+    node, probe = make_pair(ros_context, executor, thruster_allocation=True)
+    thrusts = []
+    probe.create_subscription(Float64MultiArray, 'thruster_cmd', thrusts.append, RELIABLE)
+    assert spin_until(executor, lambda: probe.count_publishers('thruster_cmd') > 0, 5.0)
+    spin_until(executor, lambda: False, 0.2)
+    probe.odom(1_000_000_000)
+    assert send_and_wait(executor, probe, 1)
+    probe.odom(1_020_000_000, p=(3.0, -2.0, 1.0))  # far away: saturating command
+    assert send_and_wait(executor, probe, 2)
+    assert spin_until(executor, lambda: len(thrusts) == 2, 5.0)
+    vehicle = load_vehicle('bluerov2_heavy')
+    u = np.array(thrusts[-1].data)
+    assert u.shape == (len(vehicle.thrusters),)
+    lo = np.array([th.min_thrust for th in vehicle.thrusters])
+    hi = np.array([th.max_thrust for th in vehicle.thrusters])
+    assert np.all(u >= lo - 1e-9) and np.all(u <= hi + 1e-9)
+    assert np.any(np.abs(u) > 1.0)
+
+
+def test_ned_frd_convention(ros_context, executor):
+    node, probe = make_pair(ros_context, executor, frame_convention='ned_frd')
+    probe.world, probe.body = 'odom_ned', 'base_link_frd'
+    probe.odom(1_000_000_000)
+    assert send_and_wait(executor, probe, 1)
+    probe.odom(1_020_000_000, p=(0.0, 0.0, 0.5))  # 0.5 m too deep (NED z down)
+    assert send_and_wait(executor, probe, 2)
+    assert probe.wrenches[-1].header.frame_id == 'base_link_frd'
+    tau = wrench_array(probe.wrenches[-1])
+    assert tau[2] < 0.0  # FRD z is down: push up
+    assert node.dropped['wrong_frame'] == 0
 
 
 def test_shutdown_publishes_zero_wrench(ros_env, ros_context, executor):

@@ -66,6 +66,7 @@ from uuv_smc.nodes import conversions
 
 _THROTTLE_S = 2.0
 _NS = 1_000_000_000
+ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
 
 # Nominal-model values exposed as vehicle.* parameters: name -> (description, read_only).
@@ -253,8 +254,11 @@ class SmcController(Node):
                                             common.DEBUG_QOS)
         self._terms_pub = self.create_publisher(Float64MultiArray, '~/control_terms',
                                                 common.DEBUG_QOS)
-        self.create_subscription(Odometry, 'odom', self._on_odom,
-                                 common.state_qos(odom_reliability))
+        # Depth ODOM_QUEUE_DEPTH, not 1: a scheduling hiccup of a few ms at 500 Hz must not
+        # drop odometry that the contract says is answered (each answer keeps its stamp).
+        odom_qos = common.state_qos(odom_reliability)
+        odom_qos.depth = ODOM_QUEUE_DEPTH
+        self.create_subscription(Odometry, 'odom', self._on_odom, odom_qos)
         self.create_subscription(MultiDOFJointTrajectory, 'trajectory', self._on_trajectory,
                                  common.LATCHED_QOS)
         self.create_service(SetBool, '~/enable', self._on_enable)
