@@ -291,7 +291,7 @@ def from_trajectory(traj, t0, t_start, t_end, dt):
         raise TrajectoryError(f't_end ({t_end}) must be >= t_start ({t_start})')
     n = int(math.floor((t_end - t_start) / dt + 1e-9)) + 1
     ts = t_start + dt * np.arange(n)
-    if t_end - ts[-1] > 1e-9 * max(1.0, abs(t_end)):
+    if t_end - ts[-1] > 1e-6 * dt:
         ts = np.append(ts, t_end)
     out = traj.sample_many(ts)
     return SampledTrajectory(t0 + ts, out['p'], out['q'], out['v'], out['w'], out['a'],
