@@ -307,6 +307,16 @@ def test_plant_step_rejects_bad_input(bluerov):
         plant.step(0.02, thrust=np.zeros(7))
     with pytest.raises(PlantError, match='dt'):
         plant.step(0.0)
+    x = plant.x
+    with pytest.raises(PlantError, match='tau'):
+        plant.step(0.02, tau=[1, 2, 3, 4, 5, float('nan')])
+    with pytest.raises(PlantError, match='tau'):
+        plant.step(0.02, tau=[1, 2, 3])
+    with pytest.raises(PlantError, match='thrust'):
+        Plant(bluerov, ideal_actuators=True).step(0.02, thrust=[0.0] * 7 + [float('inf')])
+    assert np.array_equal(plant.x, x)
+    with pytest.raises(PlantError, match='thrust'):
+        Plant(bluerov.replace(thrusters=()), ideal_actuators=True).step(0.02, thrust=[1.0])
 
 
 # Ocean current --------------------------------------------------------------------------

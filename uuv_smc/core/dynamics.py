@@ -560,27 +560,37 @@ class Plant:
             Per-thruster commands (N), in the vehicle's thruster order; saturated.
             Give at most one of ``tau`` and ``thrust``; with neither the input is zero.
 
+        Raises
+        ------
+        PlantError
+            If ``dt <= 0``, both inputs are given, or an input has the wrong length or
+            a non-finite value (the state is left unchanged).
+
         """
         if not dt > 0.0:
             raise PlantError(f'dt: must be positive, got {dt}')
         if tau is not None and thrust is not None:
             raise PlantError('give tau or thrust, not both')
+        if tau is not None:
+            tau = [float(v) for v in tau]
+            if len(tau) != 6 or not all(map(math.isfinite, tau)):
+                raise PlantError(f'tau: expected 6 finite values, got {tau}')
+        if thrust is not None:
+            thrust = [float(v) for v in thrust]
+            if len(thrust) != self.n_thrusters or not all(map(math.isfinite, thrust)):
+                raise PlantError(
+                    f'thrust: expected {self.n_thrusters} finite values, got {thrust}')
         if self.ideal_actuators:
             if thrust is not None:
-                u = (self._T @ np.asarray(thrust, dtype=float)).tolist()
+                u = (self._T @ np.array(thrust)).tolist()
             elif tau is not None:
-                u = [float(v) for v in tau]
+                u = tau
             else:
                 u = [0.0] * 6
-            if len(u) != 6:
-                raise PlantError(f'tau: expected 6 values, got {len(u)}')
             self._tau = u
         else:
             if thrust is not None:
-                cmd = [float(v) for v in thrust]
-                if len(cmd) != self.n_thrusters:
-                    raise PlantError(
-                        f'thrust: expected {self.n_thrusters} values, got {len(cmd)}')
+                cmd = thrust
             elif tau is not None:
                 cmd = self.allocator.allocate(tau).tolist()
             else:
