@@ -154,3 +154,25 @@ def test_turning_left_in_flu_is_negative_yaw_rate_in_frd():
 def test_bad_shapes(func, bad):
     with pytest.raises(FrameError):
         func(bad, 'enu_flu')
+
+
+def test_plant_driven_forward_in_enu_moves_along_flu_x():
+    # Through the whole chain: ENU/FLU pose and wrench -> NED/FRD plant -> back to ENU.
+    from uuv_smc.core.dynamics import Plant
+    from uuv_smc.core.vehicle import load_vehicle
+    v = load_vehicle('bluerov2_heavy')
+    v = v.replace(volume=v.mass / v.rho)  # neutrally buoyant: no sinking
+    q_enu = quat_from_euler(0.0, 0.0, np.deg2rad(-120.0))
+    p_enu = np.array([3.0, -1.0, -2.0])
+    p_ned, q_ned = frames.pose_to_ned_frd(p_enu, q_enu, 'enu_flu')
+    plant = Plant(v, ideal_actuators=True, x0=np.r_[p_ned, q_ned, np.zeros(6)])
+    tau = frames.wrench_to_frd([20.0, 0, 0, 0, 0, 0], 'enu_flu')
+    for _ in range(250):
+        plant.step(0.02, tau=tau)
+    p_end, q_end = frames.pose_from_ned_frd(plant.p, plant.q, 'enu_flu')
+    d = p_end - p_enu
+    assert np.linalg.norm(d) > 1.0
+    assert_allclose(d / np.linalg.norm(d), quat_to_rotmat(q_enu)[:, 0], atol=1e-9)
+    assert_allclose(quat_angle(q_end, q_enu), 0.0, atol=1e-7)
+    twist = frames.twist_from_frd(plant.nu, 'enu_flu')
+    assert twist[0] > 0.3 and np.all(np.abs(twist[1:]) < 1e-9)
