@@ -245,6 +245,8 @@ def test_start_disabled_answers_with_zero(ros_context, executor):
     ('vehicle.mass', -1.0, 'mass'),
     ('vehicle.mass', 0.0, 'mass'),
     ('vehicle.inertia', [0.26, -0.23, 0.37], 'inertia'),
+    ('vehicle.added_mass', [1.0, 2.0], 'added_mass'),
+    ('odom_timeout', -1.0, 'odom_timeout'),
 ])
 def test_invalid_parameter_updates_are_refused_with_reason(
         ros_context, executor, name, value, fragment):
@@ -277,6 +279,9 @@ def test_valid_parameter_updates_apply_atomically(ros_context, executor):
     assert result.successful, result.reason
     assert node.controller.gains['k'] == new_k
     result = node.set_parameters([Parameter('vehicle.mass', value=14.0)])[0]
+    assert result.successful, result.reason
+    assert node.controller.nominal.M[0, 0] == pytest.approx(14.0 + 6.36)  # m + X_udot
+    result = node.set_parameters([Parameter('odom_timeout', value=2.0)])[0]
     assert result.successful, result.reason
     # Unknown names owned by nobody else are left to rclpy (undeclared -> refused there).
     result = node.set_parameters([Parameter('use_sim_time', value=False)])[0]
@@ -396,7 +401,8 @@ def test_shutdown_publishes_zero_wrench(ros_env, ros_context, executor):
         proc.wait(timeout=5)
 
 
-def test_lockstep_closed_loop_station_keeping(ros_context, executor):
+def run_closed_loop(ros_context, executor, sim_s, plant_params=(), ctrl_params=()):
+    """Run plant (lockstep, 50 Hz) + controller for ``sim_s``; return the odometry."""
     rate = 50.0
     plant = PlantSimulator(context=ros_context, parameter_overrides=[
         Parameter('mode', value='lockstep'),
@@ -405,31 +411,61 @@ def test_lockstep_closed_loop_station_keeping(ros_context, executor):
         Parameter('initial.orientation', value=[0.0, 0.0, 0.5]),
         Parameter('initial.velocity', value=[0.5, 0.0, 0.0, 0.0, 0.0, 0.3]),
         Parameter('current.mean', value=[0.1, 0.05, 0.0]),
-    ])
+    ] + [Parameter(k, value=v) for k, v in plant_params])
     ctrl = SmcController(context=ros_context, parameter_overrides=[
-        Parameter('odom_timeout', value=30.0)])
+        Parameter('odom_timeout', value=30.0)] + [
+        Parameter(k, value=v) for k, v in ctrl_params])
     poses = []
     sub = Node('recorder', context=ros_context)
     sub.create_subscription(Odometry, 'odom', poses.append, RELIABLE)
-    for n in (plant, ctrl, sub):
+    nodes = (plant, ctrl, sub)
+    for n in nodes:
         executor.add_node(n)
-    sim_s = 20.0
-    assert spin_until(executor, lambda: plant.sim_time >= sim_s, 25.0)
-    assert plant.timeouts == 0
-    assert ctrl.answered >= int(sim_s * rate)
-    first = poses[0].pose.pose.position
-    held = np.array([first.x, first.y, first.z])
+    try:
+        assert spin_until(executor, lambda: plant.sim_time >= sim_s, 30.0)
+        assert plant.timeouts == 0
+        assert ctrl.answered >= int(sim_s * rate)
+        assert sum(ctrl.dropped.values()) == 0
+    finally:
+        for n in nodes:
+            executor.remove_node(n)
+            n.destroy_node()
+    n = int(sim_s * rate)
+    return np.array([odom_array(m) for m in poses[:n]])
+
+
+def odom_array(msg):
+    p = msg.pose.pose.position
+    o = msg.pose.pose.orientation
+    tw = msg.twist.twist
+    return [stamp_ns(msg) * 1e-9, p.x, p.y, p.z, o.x, o.y, o.z, o.w,
+            tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z]
+
+
+@pytest.mark.parametrize('actuation', ['wrench', 'thrusters'])
+def test_lockstep_closed_loop_station_keeping(ros_context, executor, actuation):
+    plant_params = [('input', actuation)]
+    ctrl_params = [('thruster_allocation', actuation == 'thrusters')]
+    track = run_closed_loop(ros_context, executor, 20.0, plant_params, ctrl_params)
+    held = track[0, 1:4]
     np.testing.assert_allclose(held, [1.0, -2.0, -5.0], atol=1e-9)
-    track = np.array([[m.pose.pose.position.x, m.pose.pose.position.y,
-                       m.pose.pose.position.z] for m in poses])
+    err = np.linalg.norm(track[:, 1:4] - held, axis=1)
     # The initial velocity carries the vehicle away; the controller brings it back
     # against the current: within 1 cm of the held pose after 20 s.
-    assert np.max(np.linalg.norm(track - held, axis=1)) > 0.03
-    np.testing.assert_allclose(track[-1], held, atol=0.01)
-    q0 = poses[0].pose.pose.orientation
-    q1 = poses[-1].pose.pose.orientation
-    dot = abs(q0.x * q1.x + q0.y * q1.y + q0.z * q1.z + q0.w * q1.w)
+    assert np.max(err) > 0.03
+    assert err[-1] < 0.01, err[-1]
+    dot = abs(float(np.dot(track[0, 4:8], track[-1, 4:8])))
     assert 2.0 * math.degrees(math.acos(min(1.0, dot))) < 1.0  # heading held within 1 deg
+
+
+def test_lockstep_closed_loop_is_reproducible(ros_context, executor):
+    # Noise and a Gauss-Markov current, both seeded: two runs are identical bit for bit.
+    noisy = [('seed', 3), ('current.sigma', [0.05, 0.05, 0.0]),
+             ('noise.position_sigma', 0.01), ('noise.linear_velocity_sigma', 0.02)]
+    a = run_closed_loop(ros_context, executor, 4.0, noisy)
+    b = run_closed_loop(ros_context, executor, 4.0, noisy)
+    assert np.ptp(a[:, 1]) > 0.01
+    np.testing.assert_array_equal(a, b)
 
 
 if __name__ == '__main__':  # pragma: no cover

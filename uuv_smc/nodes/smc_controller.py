@@ -265,8 +265,8 @@ class SmcController(Node):
 
         self._last_odom_ns = self.get_clock().now().nanoseconds  # grace period at start
         self._zero_period_ns = int(_NS / self._zero_rate)
-        self._watchdog = self.create_timer(
-            min(1.0 / self._zero_rate, self._odom_timeout / 2.0), self._on_watchdog)
+        self._watchdog = None
+        self._start_watchdog()
 
         self.add_on_set_parameters_callback(self._validate_parameters)
         self.add_post_set_parameters_callback(self._apply_parameters)
@@ -276,6 +276,12 @@ class SmcController(Node):
             f'{"armed" if self._enabled else "disarmed"}')
 
     # ------------------------------------------------------------------ parameters
+    def _start_watchdog(self):
+        if self._watchdog is not None:
+            self.destroy_timer(self._watchdog)
+        self._watchdog = self.create_timer(
+            min(1.0 / self._zero_rate, self._odom_timeout / 2.0), self._on_watchdog)
+
     def _check_geometry_overrides(self):
         for name in ('r_g', 'r_b'):
             value = np.asarray(self.get_parameter('vehicle.' + name).value, dtype=float)
@@ -374,7 +380,9 @@ class SmcController(Node):
             if new_gains[prefix] != self._gains[prefix]:
                 self._controller.set_gains(new_gains[prefix])
             self._gains = new_gains
-            self._odom_timeout = odom_timeout
+            if odom_timeout != self._odom_timeout:
+                self._odom_timeout = odom_timeout
+                self._start_watchdog()
         self.get_logger().info('parameters updated: ' + ', '.join(p.name for p in params))
 
     # ------------------------------------------------------------------ inputs
