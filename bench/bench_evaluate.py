@@ -84,6 +84,16 @@ def write_bag(path, minutes, rate, storage):
     return count
 
 
+def raw_read(path):
+    """Iterate over every serialized message with rosbags; return seconds."""
+    from rosbags.rosbag2 import Reader
+    start = time.perf_counter()
+    with Reader(path) as reader:
+        for _ in reader.messages():
+            pass
+    return time.perf_counter() - start
+
+
 def baseline(path):
     """Read and deserialize every message with rosbags, nothing else; return seconds."""
     from rosbags.rosbag2 import Reader
@@ -109,6 +119,7 @@ def main(argv=None):
         print(f'bag: {count} messages ({args.minutes:g} min at {args.rate:g} Hz, '
               f'{args.storage}) written in {time.perf_counter() - start:.1f} s')
 
+        t_raw = raw_read(bag)
         t_base = baseline(bag)
         start = time.perf_counter()
         data = bagio.read_bag(bag)
@@ -125,6 +136,8 @@ def main(argv=None):
         if code != 0:
             print('evaluate_bag failed', file=sys.stderr)
             return 1
+        print(f'rosbags raw read only (no deserialize):    {t_raw:7.2f} s  '
+              f'{count / t_raw:10.0f} msg/s')
         print(f'baseline (rosbags read + deserialize all): {t_base:7.2f} s  '
               f'{count / t_base:10.0f} msg/s')
         print(f'read_bag (selected topics, typed arrays):  {t_read:7.2f} s  '

@@ -48,7 +48,8 @@ def _reference(t, p0=(0.0, 0.0, 0.0)):
 
 def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
               duration=10.0, rate=50.0, ns='', wrench=None, sliding=True, storage='mcap',
-              trajectory=True, t_first_traj=0.0, second_plan_at=None, extra_error=None):
+              trajectory=True, t_first_traj=0.0, second_plan_at=None, extra_error=None,
+              second_frame=None, first_frame=None):
     """Write a synthetic run; odometry = in-force reference + offset, rotated by tilt."""
     world, body = FRAMES[convention]
     n = int(round(duration * rate)) + 1
@@ -64,16 +65,17 @@ def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
             plans.append((second_plan_at, (5.0, 5.0, -1.0)))
         tp = np.arange(0.0, duration + 1.0, 0.5)
         if trajectory:
-            for t_pub, p0 in plans:
+            for i, (t_pub, p0) in enumerate(plans):
                 pp, qq = _reference(tp, p0)
                 vel = np.tile(V_REF, (tp.size, 1))
                 w = np.tile([0.0, 0.0, YAW_RATE], (tp.size, 1))
+                frame = (first_frame if i == 0 else second_frame) or world
                 bag.write(f'{ns}/trajectory', int(round(t_pub * 1e9)), bagio.make_trajectory(
-                    0.0, tp, pp, qq, v=vel, w=w, frame_id=world, body_frame=body))
+                    0.0, tp, pp, qq, v=vel, w=w, frame_id=frame, body_frame=body))
         tilt_q = quat_from_axis_angle([1.0, 2.0, 0.5], tilt)
         for k in range(n):
             in_force = plans[-1] if second_plan_at is not None and t[k] >= second_plan_at \
-                else plans[0]
+                and second_frame is None else plans[0]
             pk, qk = _reference(t[k:k + 1], in_force[1])
             pos = pk[0] + np.asarray(offset)
             if extra_error is not None:
@@ -147,6 +149,24 @@ def test_latest_trajectory_in_force(tmp_path):
     assert ev.metrics['trajectory_messages'] == 2
     assert_allclose(ev.metrics['position_rmse_m'], 0.3, rtol=1e-9)
     assert_allclose(ev.metrics['position_max_m'], 0.3, rtol=1e-9)
+
+
+def test_rejected_trajectory_keeps_the_previous_plan(tmp_path):
+    # The second plan is in frame 'map' while the odometry is in 'odom': the controller
+    # rejects it and keeps following the first plan, and so does the evaluation.
+    bag = write_run(tmp_path / 'bag', offset=(0.0, 0.3, 0.0), second_plan_at=4.0,
+                    second_frame='map')
+    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    assert ev.metrics['trajectories_rejected'] == 1
+    assert_allclose(ev.metrics['position_rmse_m'], 0.3, rtol=1e-9)
+    assert any("'map'" in note for note in ev.notes)
+
+
+def test_no_valid_trajectory(tmp_path, capsys):
+    bag = write_run(tmp_path / 'bag', duration=1.0, first_frame='map')
+    code, out, err = _run(capsys, [str(bag), '--no-progress'])
+    assert code == 1
+    assert 'no valid trajectory message' in _one_error_line(err)
 
 
 def test_odometry_before_the_first_trajectory_is_not_evaluated(tmp_path):
@@ -416,3 +436,40 @@ def test_replay_bad_params(tmp_path, capsys, content, match):
     assert code == 2 and out == ''
     line = _one_error_line(err)
     assert match in line
+
+
+@pytest.mark.parametrize('mixed', [False, True])
+def test_fast_wrench_and_array_decoders_match_rosbags(mixed):
+    # mixed: frame ids and array sizes vary, so the messages differ in length (indexed
+    # path, and the generic fallback for arrays); otherwise the strided path is used.
+    ts = bagio.typestore()
+    rng = np.random.default_rng(9)
+    wraws, wexp, araws, aexp = [], [], [], []
+    for i in range(30):
+        frame = ('base_link' + 'x' * (i % 5)) if mixed else 'base_link'
+        tau = rng.normal(size=6)
+        stamp = 12.0 + 0.01 * i
+        wraws.append(ts.serialize_cdr(bagio.make_wrench(stamp, tau, frame), bagio.WRENCH))
+        back = ts.deserialize_cdr(wraws[-1], bagio.WRENCH)
+        f, k = back.wrench.force, back.wrench.torque
+        wexp.append([back.header.stamp.sec + 1e-9 * back.header.stamp.nanosec,
+                     f.x, f.y, f.z, k.x, k.y, k.z])
+        values = rng.normal(size=6 if not mixed or i % 2 else 4)
+        araws.append(ts.serialize_cdr(bagio.make_float_array(values), bagio.FLOAT_ARRAY))
+        aexp.append(np.r_[values, np.full(6 - values.size, np.nan)])
+    t, tau, frames = bagio._read_wrench(wraws)
+    assert_allclose(np.column_stack([t, tau]), np.array(wexp), rtol=0.0, atol=0.0)
+    assert len(frames) == (5 if mixed else 1)
+    assert_allclose(bagio._read_arrays(araws), np.array(aexp), rtol=0.0, atol=0.0)
+
+
+def test_array_decoder_falls_back_for_a_layout():
+    ts = bagio.typestore()
+    types = ts.types
+    dim = types['std_msgs/msg/MultiArrayDimension'](label='dof', size=6, stride=6)
+    msg = types[bagio.FLOAT_ARRAY](
+        layout=types['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0),
+        data=np.arange(6.0))
+    raw = ts.serialize_cdr(msg, bagio.FLOAT_ARRAY)
+    assert bagio._read_arrays_fast([raw]) is None
+    assert_allclose(bagio._read_arrays([raw, raw]), [np.arange(6.0)] * 2, atol=0.0)

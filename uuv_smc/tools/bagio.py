@@ -391,18 +391,13 @@ class OdometrySeries:
 
 @dataclass
 class TrajectoryMessage:
-    """One trajectory message: absolute point times and world-frame arrays."""
+    """One trajectory message as recorded (decoded per the contract by the evaluator)."""
 
     log_t: float             #: receive (log) time (s)
     t0: float                #: header stamp (s)
-    t: np.ndarray            #: (M,) absolute time of each point (s)
-    p: np.ndarray            #: (M, 3)
-    q: np.ndarray            #: (M, 4) [w, x, y, z]
-    v: np.ndarray            #: (M, 3)
-    w: np.ndarray            #: (M, 3)
-    a: np.ndarray            #: (M, 3)
-    alpha: np.ndarray        #: (M, 3)
-    frame_id: str = ''
+    frame_id: str            #: header.frame_id
+    points: int              #: number of points
+    msg: object              #: the deserialized message (rosbags dataclass)
 
 
 @dataclass
@@ -487,7 +482,6 @@ def _stamp(stamp):
 # end the message, so they start at ``len(raw) - 680`` whatever the frame ids are.
 _ODOM_DOUBLES = 85
 _ODOM_TAIL = 8 * _ODOM_DOUBLES
-_ODOM_FIELDS = np.array([0, 1, 2, 6, 3, 4, 5, 43, 44, 45, 46, 47, 48], dtype=np.int64)
 
 
 def _odom_frames(raw):
@@ -508,7 +502,7 @@ def _read_odometry_fast(raws):
     Decode serialized odometry messages with numpy.
 
     Equivalent to deserializing each message with rosbags and copying the fields (checked
-    in the tests), about an order of magnitude faster.
+    in the tests), several times faster.
 
     Returns
     -------
@@ -517,13 +511,9 @@ def _read_odometry_fast(raws):
         ``frames`` the set of ``(frame_id, child_frame_id)`` pairs seen.
 
     """
-    n = len(raws)
-    lengths = np.fromiter((len(r) for r in raws), dtype=np.int64, count=n)
+    buf, starts, lengths, stride = _concat(raws)
     if np.any(lengths < 24 + _ODOM_TAIL):
         raise ValueError('truncated odometry message')
-    starts = np.zeros(n, dtype=np.int64)
-    np.cumsum(lengths[:-1], out=starts[1:])
-    buf = np.frombuffer(b''.join(raws), dtype=np.uint8)
     if np.any(buf[starts + 1] != 1):
         raise _BigEndian('odometry is not little-endian CDR')
     frames = set()
@@ -533,16 +523,11 @@ def _read_odometry_fast(raws):
         if head != last:
             frames.add(_odom_frames(raw))
             last = head
-    stamp_idx = (starts + 4)[:, None] + np.arange(8, dtype=np.int64)
-    stamp_bytes = buf[stamp_idx].copy()
-    sec = stamp_bytes[:, :4].copy().view('<i4').reshape(n)
-    nsec = stamp_bytes[:, 4:].copy().view('<u4').reshape(n)
-    stamps = sec + 1e-9 * nsec
     first = starts + lengths - _ODOM_TAIL
-    byte_idx = (first[:, None, None] + 8 * _ODOM_FIELDS[None, :, None]
-                + np.arange(8, dtype=np.int64)[None, None, :])
-    vals = buf[byte_idx].reshape(n, -1).copy().view('<f8').reshape(n, _ODOM_FIELDS.size)
-    return stamps, vals[:, 0:3], vals[:, 3:7], vals[:, 7:13], frames
+    pose = _gather(buf, first, '<f8', 7, stride)            # position, orientation xyzw
+    twist = _gather(buf, first + 8 * 43, '<f8', 6, stride)  # linear, angular
+    return (_stamps(buf, starts, stride), pose[:, 0:3], pose[:, [6, 3, 4, 5]], twist,
+            frames)
 
 
 class _BigEndian(ValueError):
@@ -565,7 +550,74 @@ def _read_odometry_slow(raws):
     return rows[:, 0], rows[:, 1:4], rows[:, 4:8], rows[:, 8:14], frames
 
 
-def _read_wrench(raws):
+def _concat(raws):
+    """Return ``(buffer, starts, lengths, stride)`` of messages joined in one array."""
+    n = len(raws)
+    lengths = np.fromiter((len(r) for r in raws), dtype=np.int64, count=n)
+    starts = np.zeros(n, dtype=np.int64)
+    if n > 1:
+        np.cumsum(lengths[:-1], out=starts[1:])
+    stride = int(lengths[0]) if n and np.all(lengths == lengths[0]) else None
+    return np.frombuffer(b''.join(raws), dtype=np.uint8), starts, lengths, stride
+
+
+def _gather(buf, offsets, dtype, count, stride=None):
+    """
+    Read ``count`` consecutive values of ``dtype`` at each byte offset, (N, count).
+
+    With ``stride`` (all messages the same length, laid out back to back) the offsets
+    form a regular grid and the values are read through a strided view; otherwise by
+    fancy indexing in chunks that bound the temporary index arrays.
+    """
+    size = np.dtype(dtype).itemsize
+    width = size * count
+    n = offsets.size
+    if n == 0:
+        return np.zeros((0, count), dtype=dtype)
+    if stride is not None and n > 1 and np.all(np.diff(offsets) == stride):
+        view = np.lib.stride_tricks.as_strided(
+            buf[offsets[0]:], shape=(n, width), strides=(stride, 1), writeable=False)
+        return np.ascontiguousarray(view).view(dtype).reshape(n, count)
+    out = np.empty((n, width), dtype=np.uint8)
+    cols = np.arange(width, dtype=np.int64)[None, :]
+    chunk = max(1, 2_000_000 // max(width, 1))
+    for i in range(0, n, chunk):
+        out[i:i + chunk] = buf[offsets[i:i + chunk, None] + cols]
+    return out.view(dtype).reshape(n, count)
+
+
+def _stamps(buf, starts, stride):
+    sec = _gather(buf, starts + 4, '<i4', 1, stride)[:, 0]
+    nsec = _gather(buf, starts + 8, '<u4', 1, stride)[:, 0]
+    return sec + 1e-9 * nsec
+
+
+def _read_wrench_fast(raws):
+    """
+    Decode ``WrenchStamped`` messages with numpy: the 6 doubles end the message.
+
+    Layout: stamp, frame_id (uint32 length, chars), then force and torque (aligned 8).
+    """
+    buf, starts, lengths, stride = _concat(raws)
+    if np.any(lengths < 16 + 48):
+        raise ValueError('truncated wrench message')
+    if np.any(buf[starts + 1] != 1):
+        raise _BigEndian('wrench is not little-endian CDR')
+    frames = set()
+    last = None
+    for raw, length in zip(raws, lengths.tolist()):
+        head = bytes(raw[12:length - 48])
+        if head != last:
+            (n1,) = struct.unpack_from('<I', raw, 12)
+            if 16 + n1 > length - 48:
+                raise ValueError('malformed wrench message')
+            frames.add(bytes(raw[16:16 + n1 - 1]).decode())
+            last = head
+    tau = _gather(buf, starts + lengths - 48, '<f8', 6, stride)
+    return _stamps(buf, starts, stride), tau, frames
+
+
+def _read_wrench_slow(raws):
     ts = typestore()
     n = len(raws)
     t = np.empty(n)
@@ -580,37 +632,42 @@ def _read_wrench(raws):
     return t, tau, frames
 
 
+def _read_wrench(raws):
+    try:
+        return _read_wrench_fast(raws)
+    except _BigEndian:
+        return _read_wrench_slow(raws)
+
+
 def _read_trajectory(raw, log_t):
     m = typestore().deserialize_cdr(raw, TRAJECTORY)
-    t0 = _stamp(m.header.stamp)
-    n = len(m.points)
-    if n == 0:
-        raise ValueError('trajectory message without points')
-    rows = np.empty((n, 20))
-    for i, pt in enumerate(m.points):
-        if not pt.transforms:
-            raise ValueError(f'trajectory point {i} has no transform')
-        tr = pt.transforms[0]
-        tt, r = tr.translation, tr.rotation
-        rows[i, 0] = pt.time_from_start.sec + 1e-9 * pt.time_from_start.nanosec
-        rows[i, 1:8] = (tt.x, tt.y, tt.z, r.w, r.x, r.y, r.z)
-        if pt.velocities:
-            lv, av = pt.velocities[0].linear, pt.velocities[0].angular
-            rows[i, 8:14] = (lv.x, lv.y, lv.z, av.x, av.y, av.z)
-        else:
-            rows[i, 8:14] = 0.0
-        if pt.accelerations:
-            la, aa = pt.accelerations[0].linear, pt.accelerations[0].angular
-            rows[i, 14:20] = (la.x, la.y, la.z, aa.x, aa.y, aa.z)
-        else:
-            rows[i, 14:20] = 0.0
-    return TrajectoryMessage(
-        log_t=log_t, t0=t0, t=t0 + rows[:, 0], p=rows[:, 1:4], q=rows[:, 4:8],
-        v=rows[:, 8:11], w=rows[:, 11:14], a=rows[:, 14:17], alpha=rows[:, 17:20],
-        frame_id=m.header.frame_id)
+    return TrajectoryMessage(log_t=log_t, t0=_stamp(m.header.stamp),
+                             frame_id=m.header.frame_id, points=len(m.points), msg=m)
+
+
+def _read_arrays_fast(raws):
+    """
+    Decode ``Float64MultiArray`` messages with an empty layout and equal sizes (numpy).
+
+    Layout then: dim count 0 (uint32), data_offset (uint32), data count k (uint32),
+    padding to 8, k doubles: ``20 + 8 k`` bytes. Returns None when another layout is met.
+    """
+    buf, starts, lengths, stride = _concat(raws)
+    if np.any(lengths < 20) or np.any(buf[starts + 1] != 1):
+        return None
+    dims = _gather(buf, starts + 4, '<u4', 1, stride)[:, 0]
+    count = _gather(buf, starts + 12, '<u4', 1, stride)[:, 0].astype(np.int64)
+    if np.any(dims != 0) or np.any(lengths != 20 + 8 * count) or np.any(count != count[0]):
+        return None
+    if count[0] == 0:
+        return np.zeros((len(raws), 0))
+    return _gather(buf, starts + 20, '<f8', int(count[0]), stride)
 
 
 def _read_arrays(raws):
+    fast = _read_arrays_fast(raws)
+    if fast is not None:
+        return fast
     ts = typestore()
     rows = [ts.deserialize_cdr(raw, FLOAT_ARRAY).data for raw in raws]
     width = max((r.size for r in rows), default=0)

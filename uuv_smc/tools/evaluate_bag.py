@@ -106,53 +106,83 @@ def infer_convention(frame_id, child_frame_id):
     return 'enu_flu', f'default: frame ids {ids} not recognised, assuming REP-103'
 
 
-def _to_ned_trajectory(msg, convention):
-    from uuv_smc.core.sampled import SampledTrajectory
-    return SampledTrajectory(
-        msg.t, frames.world_position_to_ned(msg.p, convention),
-        frames.quat_to_ned_frd(msg.q, convention),
-        frames.world_vector_to_ned(msg.v, convention),
-        frames.world_vector_to_ned(msg.w, convention),
-        frames.world_vector_to_ned(msg.a, convention),
-        frames.world_vector_to_ned(msg.alpha, convention))
+class _FrameIds:
+    """The frame parameters a controller on this bag's vehicle would have."""
+
+    def __init__(self, convention, world_frame, body_frame):
+        self.convention = convention
+        self.world_frame = world_frame
+        self.body_frame = body_frame
 
 
-def reference_at(data, t, log_t, convention):
+def sampled_trajectories(data, convention):
     """
-    Sample the trajectory in force at each odometry message, as the controller does.
+    Decode the trajectory messages exactly as the controller node does.
+
+    Each message goes through :func:`uuv_smc.nodes.conversions.trajectory_to_arrays`
+    (frame ids checked against the odometry's, as the controller checks them against
+    its ``world_frame``/``body_frame``) and becomes a
+    :class:`~uuv_smc.core.sampled.SampledTrajectory`; a message the controller would
+    reject is skipped, so the previous plan stays in force.
 
     Parameters
     ----------
     data : bagio.BagData
         The bag content.
-    t, log_t : ndarray, shape (N,)
-        Odometry stamps and log times (s).
     convention : str
         Frame convention of the bag.
 
     Returns
     -------
     tuple
-        ``(index, desired)``: ``index`` (N,) of the trajectory message in force
-        (``-1`` before the first one) and ``desired``, a dict of NED arrays ``p``,
-        ``q``, ``v``, ``w``, ``a``, ``alpha`` of shape (N, 3)/(N, 4), NaN where
-        ``index < 0``.
+        ``(valid, rejected)``: list of ``(log_t, SampledTrajectory)`` in log-time order,
+        and a list of ``'#i: reason'`` strings.
 
     """
-    trajs = data.trajectories
-    traj_log = np.array([m.log_t for m in trajs])
+    from uuv_smc.core.sampled import SampledTrajectory
+    from uuv_smc.nodes import conversions
+    ids = _FrameIds(convention, data.odom.frame_id, data.odom.child_frame_id)
+    valid, rejected = [], []
+    for i, m in enumerate(data.trajectories):
+        try:
+            arr = conversions.trajectory_to_arrays(m.msg, ids)
+            traj = SampledTrajectory(arr['t'], arr['p'], arr['q'], arr['v'], arr['w'],
+                                     arr['a'], arr['alpha'])
+        except UuvSmcError as exc:
+            rejected.append(f'#{i}: {exc}')
+            continue
+        valid.append((m.log_t, traj))
+    return valid, rejected
+
+
+def reference_at(trajectories, t, log_t):
+    """
+    Sample the trajectory in force at each odometry message, as the controller does.
+
+    Parameters
+    ----------
+    trajectories : list
+        ``(log_t, SampledTrajectory)`` in log-time order (:func:`sampled_trajectories`).
+    t, log_t : ndarray, shape (N,)
+        Odometry stamps and log times (s).
+
+    Returns
+    -------
+    tuple
+        ``(index, desired)``: ``index`` (N,) of the trajectory in force (the latest
+        received up to the odometry message; ``-1`` before the first one) and
+        ``desired``, a dict of NED arrays ``p``, ``q``, ``v``, ``w``, ``a``, ``alpha``
+        of shape (N, 3)/(N, 4), sampled at the stamps, NaN where ``index < 0``.
+
+    """
+    traj_log = np.array([lt for lt, _ in trajectories])
     index = np.searchsorted(traj_log, log_t, side='right') - 1
     n = t.size
     desired = {k: np.full((n, 4 if k == 'q' else 3), np.nan)
                for k in ('p', 'q', 'v', 'w', 'a', 'alpha')}
     for k in np.unique(index[index >= 0]):
         sel = index == k
-        try:
-            traj = _to_ned_trajectory(trajs[k], convention)
-        except UuvSmcError as exc:
-            raise UuvSmcError(f'{data.path}: trajectory message {k} is invalid: {exc}') \
-                from None
-        sampled = traj.sample_many(t[sel])
+        sampled = trajectories[k][1].sample_many(t[sel])
         for key in desired:
             desired[key][sel] = np.asarray(sampled[key], dtype=float)
     return index, desired
@@ -202,16 +232,18 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     frames.check_convention(convention)
     if len(odom.frame_ids) > 1:
         notes.append(f'odometry uses several frame id pairs: {sorted(odom.frame_ids)}')
-    traj_frames = sorted({m.frame_id for m in data.trajectories})
-    if traj_frames and traj_frames != [odom.frame_id]:
-        notes.append(f'trajectory frame ids {traj_frames} differ from the odometry '
-                     f'frame {odom.frame_id!r}')
+    trajectories, rejected = sampled_trajectories(data, convention)
+    if rejected:
+        notes.append(f'{len(rejected)} trajectory message(s) rejected as the controller '
+                     f'would: {"; ".join(rejected[:3])}')
+    if not trajectories:
+        raise UuvSmcError(f'{path}: no valid trajectory message ({rejected[0]})')
 
     t = odom.t
     increasing = np.ones(t.size, dtype=bool)
     if t.size > 1:
         increasing[1:] = t[1:] > np.maximum.accumulate(t)[:-1]
-    index, desired = reference_at(data, t, odom.log_t, convention)
+    index, desired = reference_at(trajectories, t, odom.log_t)
     tracked = increasing & (index >= 0)
     if not np.any(tracked):
         raise UuvSmcError(f'{path}: no odometry message after the first trajectory '
@@ -235,6 +267,7 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     res = {
         'odom_messages': int(t.size),
         'trajectory_messages': len(data.trajectories),
+        'trajectories_rejected': len(rejected),
         'dropped_out_of_order': int(np.count_nonzero(~increasing)),
         'before_trajectory': int(np.count_nonzero(increasing & (index < 0))),
         'settle_time_s': float(settle_time),

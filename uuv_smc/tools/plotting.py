@@ -27,6 +27,14 @@ import numpy as np
 
 _AXES = ('X [N]', 'Y [N]', 'Z [N]', 'K [N m]', 'M [N m]', 'N [N m]')
 
+#: Longest series drawn per line; longer ones are decimated by an integer stride (a
+#: 100 Hz hour is 360 000 points, far more than a figure's pixels).
+MAX_POINTS = 20000
+
+
+def _every(n):
+    return slice(None, None, max(1, -(-n // MAX_POINTS)))
+
 
 def _pyplot():
     import matplotlib
@@ -48,11 +56,13 @@ def plot_path(evaluations, path):
     ax3 = fig.add_subplot(1, 2, 1, projection='3d')
     ax2 = fig.add_subplot(1, 2, 2)
     for ev, c in zip(evaluations, _colors(len(evaluations))):
-        ax3.plot(ev.p[:, 1], ev.p[:, 0], ev.p[:, 2], color=c, label=ev.label)
-        ax3.plot(ev.p_d[:, 1], ev.p_d[:, 0], ev.p_d[:, 2], color=c, ls='--', lw=0.8,
+        k = _every(ev.p.shape[0])
+        p, p_d = ev.p[k], ev.p_d[k]
+        ax3.plot(p[:, 1], p[:, 0], p[:, 2], color=c, label=ev.label)
+        ax3.plot(p_d[:, 1], p_d[:, 0], p_d[:, 2], color=c, ls='--', lw=0.8,
                  label=f'{ev.label} reference')
-        ax2.plot(ev.p[:, 1], ev.p[:, 0], color=c, label=ev.label)
-        ax2.plot(ev.p_d[:, 1], ev.p_d[:, 0], color=c, ls='--', lw=0.8,
+        ax2.plot(p[:, 1], p[:, 0], color=c, label=ev.label)
+        ax2.plot(p_d[:, 1], p_d[:, 0], color=c, ls='--', lw=0.8,
                  label=f'{ev.label} reference')
         ax2.plot(ev.p[:1, 1], ev.p[:1, 0], 'o', color=c, ms=4)
     ax3.set_xlabel('east [m]')
@@ -78,10 +88,12 @@ def plot_errors(evaluations, path):
     names = ('|e_p| [m]', 'north error [m]', 'east error [m]', 'down error [m]',
              'attitude error [deg]')
     for ev, c in zip(evaluations, _colors(len(evaluations))):
-        axes[0].plot(ev.t, np.linalg.norm(ev.e_p, axis=1), color=c, label=ev.label)
+        k = _every(ev.t.size)
+        t, e_p = ev.t[k], ev.e_p[k]
+        axes[0].plot(t, np.linalg.norm(e_p, axis=1), color=c, label=ev.label)
         for i in range(3):
-            axes[i + 1].plot(ev.t, ev.e_p[:, i], color=c)
-        axes[4].plot(ev.t, np.rad2deg(ev.e_att), color=c)
+            axes[i + 1].plot(t, e_p[:, i], color=c)
+        axes[4].plot(t, np.rad2deg(ev.e_att[k]), color=c)
     for ax, name in zip(axes, names):
         ax.set_ylabel(name)
         ax.grid(True, alpha=0.3)
@@ -98,12 +110,14 @@ def plot_wrench(evaluations, path):
     plt = _pyplot()
     fig, axes = plt.subplots(6, 1, figsize=(11, 13), sharex=True)
     for ev, c in zip(evaluations, _colors(len(evaluations))):
+        kr = _every(ev.t.size)
+        kt = _every(0 if ev.tau_t is None else ev.tau_t.size)
         for i in range(6):
             if ev.tau is not None:
-                axes[i].plot(ev.tau_t, ev.tau[:, i], color=c, lw=0.8,
+                axes[i].plot(ev.tau_t[kt], ev.tau[kt, i], color=c, lw=0.8,
                              label=ev.label if i == 0 else None)
             if ev.tau_replay is not None:
-                axes[i].plot(ev.t, ev.tau_replay[:, i], color=c, ls='--', lw=0.8,
+                axes[i].plot(ev.t[kr], ev.tau_replay[kr, i], color=c, ls='--', lw=0.8,
                              label=f'{ev.label} replay' if i == 0 else None)
     for ax, name in zip(axes, _AXES):
         ax.set_ylabel(name)
@@ -123,8 +137,9 @@ def plot_sliding(evaluations, path):
     for ev, c in zip(evaluations, _colors(len(evaluations))):
         if ev.s is None:
             continue
+        k = _every(ev.s_t.size)
         for i in range(min(6, ev.s.shape[1])):
-            axes[i].plot(ev.s_t, ev.s[:, i], color=c, lw=0.8,
+            axes[i].plot(ev.s_t[k], ev.s[k, i], color=c, lw=0.8,
                          label=ev.label if i == 0 else None)
     for i, ax in enumerate(axes):
         ax.set_ylabel(f's[{i}]')
