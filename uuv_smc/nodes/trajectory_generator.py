@@ -445,7 +445,7 @@ class TrajectoryGenerator(Node):
 
     @property
     def trajectory(self):
-        """The current continuous plan (core :class:`Trajectory`), or None before t0."""
+        """Return the current continuous plan (core :class:`Trajectory`), or None before t0."""
         return self._traj
 
 
