@@ -1,0 +1,39 @@
+# smc_controller parameters for the BlueROV2 Heavy (ROS 2 params file).
+#
+# The nominal model is deliberately the published WU parameter set
+# (config/bluerov2_heavy_wu.yaml), not the VB set the default plant uses: the
+# gains below were tuned on that mismatch (docs/theory.md, section 8), so they
+# are what a user with an imperfect model should start from.
+# Switch controllers with -p controller_type:=pid (or inverse_dynamics); every
+# type's gains are here. Units: SI (see uuv_smc/core/control.py GAIN_SCHEMAS);
+# six-element lists are per DOF [X, Y, Z, K, M, N] (surge .. yaw).
+/**:
+  ros__parameters:
+    vehicle_config: bluerov2_heavy_wu   # nominal model used by the controller
+    controller_type: smc                # smc | inverse_dynamics | pid
+    smc:                                # also used by inverse_dynamics (delta_a = 0)
+      surface: integral                 # s = nu_tilde + 2 Lambda e + Lambda^2 int(e)
+      robust_term: super_twisting       # unit_vector | saturation | super_twisting
+      lambda: [1.0, 1.0, 1.0, 5.6, 5.6, 4.2]          # 1/s
+      k: [2.0, 2.0, 2.0, 2.8, 2.8, 2.1]               # 1/s
+      rho: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]             # m/s^2, rad/s^2
+      boundary_layer: [0.1, 0.1, 0.1, 0.2, 0.2, 0.2]  # m/s, rad/s
+      integral_limit: [2.0, 2.0, 2.0, 0.5, 0.5, 0.5]  # m s, rad s
+      sta_k1: [0.7, 0.7, 0.7, 1.0, 1.0, 1.0]
+      sta_k2: [3.92, 3.92, 3.92, 1.0, 1.0, 1.0]
+      sta_v_limit: [2.0, 2.0, 2.0, 5.0, 5.0, 5.0]     # m/s^2, rad/s^2
+      adaptive: false
+      adapt_rate: 1.0
+      adapt_leakage: 0.1
+      adapt_max: 5.0
+      rho_mode: direct
+      mass_uncertainty: 0.3
+      damping_uncertainty: 0.5
+      restoring_uncertainty: 0.5
+      disturbance_bound: [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]  # N, N m
+    pid:
+      kp: [168.0, 168.0, 168.0, 56.0, 56.0, 42.0]     # N/m, N m/rad
+      ki: [78.4, 78.4, 78.4, 31.4, 31.4, 23.5]        # N/(m s), N m/(rad s)
+      kd: [70.0, 70.0, 70.0, 16.8, 16.8, 14.0]        # N s/m, N m s/rad
+      integral_limit: [30.0, 30.0, 30.0, 5.0, 5.0, 5.0]  # N, N m
+      restoring_feedforward: true
