@@ -212,3 +212,51 @@ def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp
     assert meta['message_count'] >= n
     msgs = _read(out)
     assert [m.header.stamp.sec for m in msgs['/bluerov2/odom']] == list(range(n))
+
+
+def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):
+    # With use_sim_time the log time is the /clock time; the recorded bag evaluates.
+    from rosgraph_msgs.msg import Clock
+    from uuv_smc.tools import evaluate_bag
+    node = Node('sim', context=ros_context)
+    executor.add_node(node)
+    clock_pub = node.create_publisher(Clock, '/clock', 10)
+    traj_pub = node.create_publisher(MultiDOFJointTrajectory, 'trajectory', LATCHED)
+    odom_pub = node.create_publisher(Odometry, 'odom', 10)
+    out = tmp_path / 'bag'
+    rec = BagRecorder(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(out)), Parameter('use_sim_time', value=True),
+        Parameter('record_clock', value=True)])
+    executor.add_node(rec)
+    assert spin_until(executor, lambda: odom_pub.get_subscription_count() > 0
+                      and clock_pub.get_subscription_count() > 0, 10.0)
+    spin_until(executor, lambda: False, 0.5)
+
+    def tick(sec):
+        clock = Clock()
+        clock.clock.sec = sec
+        clock_pub.publish(clock)
+        return spin_until(executor, lambda: rec.get_clock().now().nanoseconds
+                          == sec * 1_000_000_000, 5.0)
+
+    assert tick(100)
+    traj_pub.publish(_make_trajectory())     # points at x = 0, 2, 4 for t = 0, 1, 2 s
+    assert spin_until(executor, lambda: rec.counts['/trajectory'] == 1, 5.0)
+    n = 5
+    for i in range(n):
+        assert tick(101 + i)
+        msg = _odom(0)
+        msg.header.stamp.sec = i
+        msg.pose.pose.position.x = 0.25     # constant: |e| = |2 min(t, 2) - 0.25|
+        msg.pose.pose.position.y = 0.0
+        odom_pub.publish(msg)
+        assert spin_until(executor, lambda k=i: rec.counts['/odom'] == k + 1, 5.0)
+    rec.close()
+    with Reader(out) as reader:
+        stamps = [t for c, t, _ in reader.messages() if c.topic == '/odom']
+    assert stamps == [(101 + i) * 1_000_000_000 for i in range(n)]
+    ev = evaluate_bag.evaluate(bagio.read_bag(out))
+    # Samples at t = 0..4 s; reference x = 0, 2, 4, 4, 4 (held after the last point).
+    err = np.abs(np.array([0.0, 2.0, 4.0, 4.0, 4.0]) - 0.25)
+    assert_allclose(ev.metrics['position_max_m'], err.max(), rtol=1e-9)
+    assert_allclose(ev.metrics['position_rmse_m'], np.sqrt(np.mean(err ** 2)), rtol=1e-9)
