@@ -1,0 +1,138 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The main demo: closed loop in the lockstep simulator, recorded, evaluated and plotted.
+
+``uuv_smc_demo`` runs the BlueROV2 Heavy simulator (with ocean current and odometry
+noise) against the sliding mode controller, whose nominal model is the *other* published
+parameter set (Wu 2018) so the robustness is real, on a helix reference; it records
+everything to a rosbag2, then evaluates the bag (metrics table, JSON, plots). With
+``--compare`` it runs the three controller types on the same seeded scenario and
+evaluates them side by side.
+"""
+
+import argparse
+import contextlib
+import datetime
+import io
+import os
+from pathlib import Path
+import sys
+
+from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.tools.scenario import run_scenario
+from uuv_smc.tools.scenario import Scenario
+
+CONTROLLER_TYPES = ('smc', 'inverse_dynamics', 'pid')
+VEHICLES = {
+    'bluerov2_heavy': ('plant_bluerov2_heavy', 'smc_bluerov2_heavy'),
+    'rexrov': ('plant_rexrov', 'smc_rexrov'),
+}
+
+
+class _Tee(io.TextIOBase):
+    """Write to several text streams at once."""
+
+    def __init__(self, *streams):
+        self.streams = streams
+
+    def write(self, text):
+        for stream in self.streams:
+            stream.write(text)
+        return len(text)
+
+    def flush(self):
+        for stream in self.streams:
+            stream.flush()
+
+
+def build_parser():
+    """Return the demo's argument parser."""
+    parser = argparse.ArgumentParser(
+        prog='uuv_smc_demo', description=__doc__.strip().splitlines()[0],
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    parser.add_argument('--output', type=Path, default=None,
+                        help='output folder (default: output/demo_<date-time>)')
+    parser.add_argument('--duration', type=float, default=60.0,
+                        help='simulated seconds per run')
+    parser.add_argument('--compare', action='store_true',
+                        help='run smc, inverse_dynamics and pid on the same scenario')
+    parser.add_argument('--controller', choices=CONTROLLER_TYPES, default=None,
+                        help='controller type of a single run (default: as in the file, smc)')
+    parser.add_argument('--vehicle', choices=sorted(VEHICLES), default='bluerov2_heavy',
+                        help='vehicle (plant and controller parameter files)')
+    parser.add_argument('--trajectory', default='trajectory_helix',
+                        help='trajectory generator parameter file (name in config/ or path)')
+    parser.add_argument('--seed', type=int, default=None,
+                        help='simulator random seed (default: as in the file)')
+    parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
+    parser.add_argument('--domain-id', type=int, default=None,
+                        help='ROS domain id (default: $ROS_DOMAIN_ID or 0)')
+    parser.add_argument('--no-progress', action='store_true', help='no progress lines')
+    return parser
+
+
+def main(argv=None):
+    """Run the demo; return the process exit code."""
+    args = build_parser().parse_args(argv)
+    if args.duration <= 0:
+        print('uuv_smc_demo: --duration must be positive', file=sys.stderr)
+        return 2
+    out = args.output or Path('output') / datetime.datetime.now().strftime(
+        'demo_%Y%m%d-%H%M%S')
+    if out.exists() and any(out.iterdir()):
+        print(f'uuv_smc_demo: output folder {out} exists and is not empty', file=sys.stderr)
+        return 2
+    out.mkdir(parents=True, exist_ok=True)
+    plant_config, controller_config = VEHICLES[args.vehicle]
+    types = CONTROLLER_TYPES if args.compare else (args.controller,)
+    plant_overrides = {} if args.seed is None else {'seed': args.seed}
+    bags = []
+    try:
+        for controller_type in types:
+            name = controller_type or 'smc'
+            scenario = Scenario(
+                duration=args.duration, plant_config=plant_config,
+                controller_config=controller_config, trajectory_config=args.trajectory,
+                controller_type=controller_type, plant_overrides=plant_overrides,
+                storage=args.storage)
+            result = run_scenario(scenario, out / f'bag_{name}', domain_id=args.domain_id,
+                                  label=name, progress=not args.no_progress)
+            print(f'[{name}] {result["sim_time"]:.1f} s simulated in '
+                  f'{result["wall_time"]:.1f} s wall ({result["real_time_factor"]:.1f}x '
+                  f'real time) -> {result["bag"]}', file=sys.stderr)
+            bags.append(result['bag'])
+            if result['interrupted']:
+                print('uuv_smc_demo: interrupted; evaluating what was recorded',
+                      file=sys.stderr)
+                break
+    except UuvSmcError as exc:
+        print(f'uuv_smc_demo: {exc}', file=sys.stderr)
+        return 1
+
+    from uuv_smc.tools import evaluate_bag
+    report = io.StringIO()
+    with contextlib.redirect_stdout(_Tee(sys.stdout, report)):
+        code = evaluate_bag.main(
+            [*bags, '--json', os.fspath(out / 'metrics.json'),
+             '--plot', os.fspath(out / 'plots')]
+            + (['--no-progress'] if args.no_progress else []))
+    (out / 'report.txt').write_text(report.getvalue(), encoding='utf-8')
+    print(f'\nuuv_smc_demo: bags, report.txt, metrics.json and plots/ are in {out.resolve()}')
+    return code
+
+
+if __name__ == '__main__':  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,259 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Run a closed-loop scenario in one process: simulator, controller, generator, recorder.
+
+This is the launch-free equivalent of a launch file. All nodes share one rclpy
+:class:`~rclpy.context.Context` (on its own domain id, discovery on localhost) and one
+:class:`~rclpy.executors.SingleThreadedExecutor`; each node gets the same command-line
+arguments a user would give ``ros2 run`` (``--ros-args --params-file F.yaml -p k:=v``), so
+the shipped ``config/`` files are exercised exactly as on a robot. The simulator runs in
+lockstep and publishes ``/clock``; the other nodes use simulated time. The run stops when
+the simulated clock reaches the requested duration, then the bag is closed cleanly.
+
+Used by the demo (``uuv_smc_demo``) and by the integration tests.
+"""
+
+from dataclasses import dataclass
+from dataclasses import field
+import math
+import os
+import signal
+import sys
+import time
+
+from uuv_smc.config import resolve_config
+from uuv_smc.core.errors import UuvSmcError
+
+
+class ScenarioError(UuvSmcError):
+    """A scenario could not run to its end (wall-clock timeout, a node failed to start)."""
+
+
+@dataclass
+class Scenario:
+    """
+    What to run: configuration files, overrides and the simulated duration.
+
+    Attributes
+    ----------
+    duration : float
+        Simulated seconds to run.
+    plant_config, controller_config, trajectory_config : str
+        Names in ``config/`` or paths of the ROS parameter files of the three nodes.
+    controller_type : str or None
+        Override of the controller's ``controller_type`` (``smc``, ``inverse_dynamics``,
+        ``pid``); None keeps the file's choice.
+    namespace : str
+        ROS namespace for every node (topics are relative, so they move with it).
+    plant_overrides, controller_overrides, trajectory_overrides, recorder_overrides : dict
+        Extra ``name: value`` parameters (applied after the files, like ``-p``).
+    storage : str
+        Bag storage plugin, ``mcap`` or ``sqlite3``.
+
+    """
+
+    duration: float = 60.0
+    plant_config: str = 'plant_bluerov2_heavy'
+    controller_config: str = 'smc_bluerov2_heavy'
+    trajectory_config: str = 'trajectory_helix'
+    controller_type: str = None
+    namespace: str = ''
+    plant_overrides: dict = field(default_factory=dict)
+    controller_overrides: dict = field(default_factory=dict)
+    trajectory_overrides: dict = field(default_factory=dict)
+    recorder_overrides: dict = field(default_factory=dict)
+    storage: str = 'mcap'
+
+
+def _param_text(value):
+    """Format a Python value as the YAML of a ``-p name:=value`` argument."""
+    if isinstance(value, bool):
+        return 'true' if value else 'false'
+    if isinstance(value, (list, tuple)):
+        return '[' + ', '.join(_param_text(v) for v in value) + ']'
+    if isinstance(value, float):
+        return repr(value)
+    if isinstance(value, str):
+        return "'" + value.replace("'", "''") + "'"
+    return str(value)
+
+
+def node_arguments(config=None, overrides=None):
+    """
+    Return the ROS arguments of one node: ``--ros-args [--params-file F] [-p k:=v ...]``.
+
+    Parameters
+    ----------
+    config : str, optional
+        A name in ``config/`` or a path; resolved with :func:`uuv_smc.config.resolve_config`.
+    overrides : dict, optional
+        Parameters set after the file.
+
+    Returns
+    -------
+    list of str
+        The arguments, for ``cli_args=`` of a node or a process command line.
+
+    """
+    args = ['--ros-args']
+    if config:
+        args += ['--params-file', str(resolve_config(config))]
+    for name, value in (overrides or {}).items():
+        args += ['-p', f'{name}:={_param_text(value)}']
+    return args
+
+
+class _Progress:
+    """A one-line progress report on stderr, at most every ``period`` wall seconds."""
+
+    def __init__(self, label, total, enabled, period=1.0):
+        self.label = label
+        self.total = total
+        self.enabled = enabled and total > 0
+        self.period = period
+        self.start = time.monotonic()
+        self.last = -math.inf
+
+    def update(self, sim_time, force=False):
+        now = time.monotonic()
+        if not self.enabled or (not force and now - self.last < self.period):
+            return
+        self.last = now
+        frac = min(max(sim_time / self.total, 0.0), 1.0)
+        wall = now - self.start
+        rtf = sim_time / wall if wall > 0 else 0.0
+        bar = '#' * int(30 * frac)
+        sys.stderr.write(f'\r[{self.label}] |{bar:<30}| {sim_time:6.1f}/{self.total:.0f} s '
+                         f'simulated, {rtf:5.1f}x real time')
+        if force:
+            sys.stderr.write('\n')
+        sys.stderr.flush()
+
+
+def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=True,
+                 wall_timeout=None):
+    """
+    Run ``scenario`` in lockstep and record it to ``bag_dir``.
+
+    Parameters
+    ----------
+    scenario : Scenario
+        What to run.
+    bag_dir : str or os.PathLike
+        Bag directory to create (must not exist).
+    domain_id : int, optional
+        ROS domain id of the run; default ``ROS_DOMAIN_ID`` or 0.
+    label : str
+        Name shown in the progress line.
+    progress : bool
+        Print a progress line on stderr.
+    wall_timeout : float, optional
+        Give up (:class:`ScenarioError`) after this many wall seconds; default
+        ``60 + 10 * duration``.
+
+    Returns
+    -------
+    dict
+        ``bag`` (path), ``sim_time`` (s reached), ``wall_time`` (s), ``real_time_factor``,
+        ``interrupted`` (True if SIGINT/SIGTERM stopped the run early).
+
+    """
+    import rclpy
+    from rclpy.context import Context
+    from rclpy.executors import SingleThreadedExecutor
+    from rclpy.qos import QoSProfile
+    from rclpy.qos import ReliabilityPolicy
+    from rclpy.signals import SignalHandlerOptions
+    from rosgraph_msgs.msg import Clock
+
+    from uuv_smc.nodes.bag_recorder import BagRecorder
+    from uuv_smc.nodes.plant_simulator import PlantSimulator
+    from uuv_smc.nodes.smc_controller import SmcController
+    from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator
+
+    if domain_id is None:
+        domain_id = int(os.environ.get('ROS_DOMAIN_ID', '0'))
+    if wall_timeout is None:
+        wall_timeout = 60.0 + 10.0 * scenario.duration
+    os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
+
+    controller_overrides = dict(scenario.controller_overrides)
+    if scenario.controller_type:
+        controller_overrides['controller_type'] = scenario.controller_type
+    sim = {'use_sim_time': True}
+    recorder_overrides = dict(sim, output=os.fspath(bag_dir), storage=scenario.storage)
+    recorder_overrides.update(scenario.recorder_overrides)
+    plant_overrides = dict({'mode': 'lockstep'}, **scenario.plant_overrides)
+
+    context = Context()
+    rclpy.init(context=context, domain_id=domain_id,
+               signal_handler_options=SignalHandlerOptions.NO)
+    stop = {'signal': None}
+
+    def on_signal(signum, frame):
+        stop['signal'] = signum
+
+    previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
+    executor = SingleThreadedExecutor(context=context)
+    nodes = []
+    clock = {'t': 0.0}
+    try:
+        common = {'context': context, 'namespace': scenario.namespace}
+        # The recorder and the controller come up before the simulator starts stepping.
+        recorder = BagRecorder(cli_args=node_arguments(None, recorder_overrides), **common)
+        nodes.append(recorder)
+        nodes.append(TrajectoryGenerator(cli_args=node_arguments(
+            scenario.trajectory_config, dict(sim, **scenario.trajectory_overrides)), **common))
+        controller = SmcController(cli_args=node_arguments(
+            scenario.controller_config, dict(sim, **controller_overrides)), **common)
+        nodes.append(controller)
+        monitor = rclpy.create_node('scenario_monitor', context=context,
+                                    namespace=scenario.namespace)
+        nodes.append(monitor)
+        monitor.create_subscription(
+            Clock, '/clock', lambda msg: clock.__setitem__(
+                't', msg.clock.sec + 1e-9 * msg.clock.nanosec),
+            QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+        nodes.append(PlantSimulator(cli_args=node_arguments(
+            scenario.plant_config, plant_overrides), **common))
+        for node in nodes:
+            executor.add_node(node)
+        bar = _Progress(label, scenario.duration, progress)
+        start = time.monotonic()
+        while clock['t'] < scenario.duration and stop['signal'] is None:
+            if time.monotonic() - start > wall_timeout:
+                raise ScenarioError(
+                    f'scenario {label!r} reached only {clock["t"]:.1f} of '
+                    f'{scenario.duration:.1f} simulated s in {wall_timeout:.0f} wall s')
+            executor.spin_once(timeout_sec=0.05)
+            bar.update(clock['t'])
+        wall = time.monotonic() - start
+        bar.update(clock['t'], force=True)
+        controller.on_shutdown()
+        recorder.on_shutdown()
+        return {'bag': os.fspath(bag_dir), 'sim_time': clock['t'], 'wall_time': wall,
+                'real_time_factor': clock['t'] / wall if wall > 0 else math.inf,
+                'interrupted': stop['signal'] is not None}
+    finally:
+        added = set(executor.get_nodes())
+        for node in nodes:
+            if node in added:
+                executor.remove_node(node)
+            node.destroy_node()
+        executor.shutdown()
+        context.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
