@@ -421,7 +421,7 @@ class PlantSimulator(Node):
 
     def _advance(self):
         self._waiting = False
-        self._step(self._period)
+        self._step(self._period_ns * 1e-9)  # exactly the stamp increment
         self._t_ns += self._period_ns
         self._publish_current()
 

@@ -425,7 +425,7 @@ class SmcController(Node):
             out = self._controller.update(t, p, q, nu, desired, dt)
         tau = out.tau
         if not np.all(np.isfinite(tau)):  # the core guarantees this; never trust it
-            self._drop('non_finite', 'controller output was not finite')
+            self._drop('non_finite_output', 'controller output was not finite; zero sent')
             self._controller.reset()
             tau = None
         self.saturated += bool(out.saturated)
@@ -474,13 +474,14 @@ class SmcController(Node):
         return response
 
     # ------------------------------------------------------------------ outputs
-    def _publish_wrench(self, stamp, tau):
+    def _publish_wrench(self, stamp, tau, answer=True):
+        """Publish ``tau`` (FRD; None = zero) stamped ``stamp``, and its thrusts."""
         msg = self._wrench_msg
         zero = tau is None
         conversions.fill_wrench(msg, conversions.stamp_to_ns(stamp),
                                 np.zeros(6) if zero else tau, self._frames)
         self._wrench_pub.publish(msg)
-        self.answered += 1
+        self.answered += bool(answer)
         if self._thrust_pub is not None:
             thrust = (np.zeros(len(self._vehicle.thrusters)) if zero
                       else self._allocator.allocate(tau))
@@ -493,9 +494,7 @@ class SmcController(Node):
             data=out.tau_eq.tolist() + out.tau_robust.tolist()))
 
     def _publish_zero(self):
-        stamp = self.get_clock().now().to_msg()
-        self._publish_wrench(stamp, None)
-        self.answered -= 1  # not an answer to odometry
+        self._publish_wrench(self.get_clock().now().to_msg(), None, answer=False)
 
     def _on_watchdog(self):
         now_ns = self.get_clock().now().nanoseconds
