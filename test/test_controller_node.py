@@ -204,6 +204,22 @@ def _call_enable(executor, probe, value):
     return future.result()
 
 
+def test_non_finite_controller_output_is_never_published(ros_context, executor):
+    node, probe = make_pair(ros_context, executor)
+    good = node.controller.update
+
+    def broken(*args):
+        out = good(*args)
+        out.tau = np.full(6, math.nan)
+        return out
+
+    node.controller.update = broken
+    probe.odom(1_000_000_000)
+    assert send_and_wait(executor, probe, 1)
+    np.testing.assert_array_equal(wrench_array(probe.wrenches[-1]), 0.0)
+    assert node.dropped['non_finite_output'] == 1
+
+
 def test_enable_service_disarms_to_zero_wrench_and_rearms(ros_context, executor):
     node, probe = make_pair(ros_context, executor)
     t = [1_000_000_000]

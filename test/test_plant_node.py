@@ -134,6 +134,25 @@ def test_lockstep_is_bit_for_bit_reproducible(ros_context, executor):
     assert not np.array_equal(rows_a[1:], rows_c[1:])  # the seed matters
 
 
+def test_lockstep_timeout_continues_with_the_last_wrench(ros_context, executor):
+    plant = PlantSimulator(context=ros_context, parameter_overrides=[
+        Parameter('mode', value='lockstep'), Parameter('lockstep_timeout', value=0.1)])
+    silent = Node('silent_controller', context=ros_context)
+    pub = silent.create_publisher(WrenchStamped, 'cmd_wrench', RELIABLE)
+    got = []
+    silent.create_subscription(Odometry, 'odom', got.append, RELIABLE)
+    executor.add_node(plant)
+    executor.add_node(silent)
+    assert spin_until(executor, lambda: len(got) >= 1, 10.0)
+    # Answers with a wrong stamp do not count: the plant waits for the timeout.
+    wrong = _wrench(got[-1].header.stamp, 'base_link', (5.0, 0.0, 0.0))
+    wrong.header.stamp.nanosec += 1
+    pub.publish(wrong)
+    assert spin_until(executor, lambda: plant.timeouts >= 3, 5.0)
+    assert plant.sim_time == pytest.approx(plant.timeouts * 0.02, abs=1e-12)
+    np.testing.assert_array_equal(plant.applied_wrench, 0.0)
+
+
 def test_realtime_odometry_rate(ros_context, executor):
     rate = 50.0
     plant = PlantSimulator(context=ros_context, parameter_overrides=[
