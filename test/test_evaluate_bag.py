@@ -28,6 +28,7 @@ from pathlib import Path
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
+from rosbags.rosbag2 import Reader
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.rotations import quat_from_axis_angle
 from uuv_smc.core.rotations import quat_multiply
@@ -138,6 +139,25 @@ def test_namespaced_topics_and_storage(tmp_path, storage):
     ev = evaluate_bag.evaluate(data)
     assert_allclose(ev.metrics['position_rmse_m'], np.linalg.norm([0.1, 0.2, -0.3]),
                     rtol=1e-9)
+
+
+def test_namespace_selects_one_vehicle(tmp_path, capsys):
+    bag = tmp_path / 'two'
+    with bagio.BagWriter(bag) as out:
+        for ns, offset in (('/a', 0.1), ('/a_b', 0.7)):
+            src = write_run(tmp_path / ns.strip('/'), ns=ns, offset=(offset, 0.0, 0.0),
+                            duration=1.0)
+            for topic, kind in (('odom', bagio.ODOMETRY), ('trajectory', bagio.TRAJECTORY)):
+                out.add_topic(f'{ns}/{topic}', kind)
+            with Reader(src) as reader:
+                for conn, t_ns, raw in reader.messages():
+                    if bagio.topic_basename(conn.topic) in ('odom', 'trajectory'):
+                        out.write_raw(conn.topic, t_ns, raw)
+    code, _, err = _run(capsys, [str(bag), '--no-progress'])
+    assert code == 1 and 'several' in _one_error_line(err)
+    for ns, offset in (('/a', 0.1), ('a_b', 0.7)):
+        ev = evaluate_bag.evaluate(bagio.read_bag(bag, namespace=ns))
+        assert_allclose(ev.metrics['position_rmse_m'], offset, rtol=1e-9)
 
 
 def test_latest_trajectory_in_force(tmp_path):
@@ -416,6 +436,9 @@ def test_replay_with_other_gains_differs_and_cli(tmp_path, capsys):
     assert code == 0, err
     (obj,) = json.loads(out)
     assert obj['replay_force_rms_diff_N'] > 0.5
+    # Saturation is measured against the replayed vehicle's thruster limits.
+    assert obj['saturation_limits_source'] == 'given'
+    assert all(x > 10.0 for x in obj['saturation_limits'])
     assert 'replay: force RMS diff' in err
     assert (plots / 'wrench.png').is_file()
 

@@ -434,8 +434,9 @@ class BagData:
 
 def _pick_topic(connections, role, namespace, required, path):
     expected = TOPIC_TYPES[role]
+    prefix = '/' + namespace.strip('/') + '/' if namespace.strip('/') else ''
     found = [c for c in connections if topic_basename(c.topic) == role
-             and (not namespace or c.topic.startswith(namespace))]
+             and c.topic.startswith(prefix)]
     names = sorted({c.topic for c in found})
     if not names:
         if required:

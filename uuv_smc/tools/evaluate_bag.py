@@ -55,6 +55,17 @@ from uuv_smc.tools import bagio
 
 PROGRESS_MIN_MESSAGES = 20000
 
+EPILOG = """\
+A bag needs odom (nav_msgs/Odometry) and trajectory (MultiDOFJointTrajectory) topics,
+matched by basename (/bluerov2/odom works); cmd_wrench and the controller's
+sliding_surface are used when present. The reference at each odometry message is the
+latest trajectory received, sampled at the odometry stamp as the controller does.
+Errors are in world NED (x north, y east, z down), attitude error = rotation angle.
+chattering = sum_k ||tau_k - tau_(k-1)|| over the 6-vector; IAE/ITAE integrate ||e_p||;
+settling time: from the reference's last change until the error stays in a 2 % band
+(at least 5 cm, 2 deg). Exit status: 0 all bags evaluated, 1 some bag failed (one
+line each on stderr), 2 invalid arguments or --replay file."""
+
 
 @dataclass
 class BagEvaluation:
@@ -270,7 +281,7 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
         'trajectories_rejected': len(rejected),
         'dropped_out_of_order': int(np.count_nonzero(~increasing)),
         'before_trajectory': int(np.count_nonzero(increasing & (index < 0))),
-        'settle_time_s': float(settle_time),
+        'transient_skipped_s': float(settle_time),
         'start_time_s': float(tw[0]),
     }
     res.update(metrics.tracking_metrics(tw, p, q, des['p'], des['q']))
@@ -634,9 +645,10 @@ def load_replay(params_path):
 
 def _parser():
     parser = argparse.ArgumentParser(
-        prog='evaluate_bag',
+        prog='evaluate_bag', formatter_class=argparse.RawDescriptionHelpFormatter,
         description='Evaluate rosbag2 recordings of uuv_smc runs: tracking metrics (table '
-                    'and JSON), plots, and an offline replay of a controller.')
+                    'and JSON), plots, and an offline replay of a controller.',
+        epilog=EPILOG)
     parser.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 directories')
     parser.add_argument('--json', metavar='PATH',
                         help="write the metrics as a JSON list (one object per bag); '-' "
@@ -649,7 +661,8 @@ def _parser():
                         help='leave the first S seconds of tracking out of the metrics')
     parser.add_argument('--wrench-limits', type=float, nargs=6, metavar='L',
                         help='per-axis wrench limits X Y Z K M N (N, N m) for the time '
-                             'at saturation (default: detected from plateaus)')
+                             'at saturation (default: the thruster limits of the --replay '
+                             'vehicle, else detected from plateaus)')
     parser.add_argument('--namespace', default='',
                         help="only use topics under this prefix (e.g. '/bluerov2') when "
                              'a bag holds several vehicles')
@@ -694,6 +707,9 @@ def main(argv=None):
         except (UuvSmcError, OSError) as exc:
             _error(f'--replay {args.replay}: {exc}')
             return 2
+    limits = args.wrench_limits
+    if limits is None and replay is not None and replay.wrench_limits is not None:
+        limits = replay.wrench_limits     # the replayed vehicle's thruster limits
     labels = args.label or _labels(args.bags)
     evaluations = []
     failed = 0
@@ -703,7 +719,7 @@ def main(argv=None):
             data = bagio.read_bag(bag, namespace=args.namespace, progress=progress)
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
-                wrench_limits=args.wrench_limits, replay=replay, label=label))
+                wrench_limits=limits, replay=replay, label=label))
         except UuvSmcError as exc:
             _error(str(exc))
             failed += 1
