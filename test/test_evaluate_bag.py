@@ -197,6 +197,33 @@ def test_odometry_before_the_first_trajectory_is_not_evaluated(tmp_path):
     assert_allclose(ev.metrics['start_time_s'], 2.0)
 
 
+def test_invalid_and_out_of_order_odometry_dropped_like_the_controller(tmp_path):
+    bag = tmp_path / 'bag'
+    p_ok = np.array([1.0, 2.0, 3.0])
+    q_ok = np.array([1.0, 0.0, 0.0, 0.0])
+    rows = [(0.0, p_ok, q_ok), (0.1, p_ok, q_ok), (0.2, [np.nan, 0, 0], q_ok),
+            (0.3, p_ok, [0.0, 0.0, 0.0, 0.0]), (0.25, p_ok, q_ok), (0.1, p_ok, q_ok),
+            (0.4, p_ok, 2.0 * q_ok), (0.5, p_ok + [0.0, 0.0, 0.5], q_ok)]
+    with bagio.BagWriter(bag) as out:
+        out.add_topic('/odom', bagio.ODOMETRY)
+        out.add_topic('/trajectory', bagio.TRAJECTORY)
+        out.add_topic('/cmd_wrench', bagio.WRENCH)
+        out.write('/trajectory', 0, bagio.make_trajectory(0.0, [0.0], [p_ok], [q_ok]))
+        for k, (t, p, q) in enumerate(rows):
+            out.write('/odom', k + 1, bagio.make_odometry(t, p, q, np.zeros(6)))
+            tau = np.full(6, np.nan) if k == 2 else np.ones(6)
+            out.write('/cmd_wrench', k + 1, bagio.make_wrench(t, tau))
+    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    m = ev.metrics
+    # Kept: t = 0, 0.1, 0.25, 0.4 (q normalised), 0.5; NaN and zero quaternion invalid;
+    # t = 0.1 after 0.25 is out of order.
+    assert (m['dropped_invalid'], m['dropped_out_of_order'], m['samples']) == (2, 1, 5)
+    assert_allclose(m['position_max_m'], 0.5, rtol=1e-12)
+    assert_allclose(m['attitude_max_deg'], 0.0, atol=1e-6)
+    assert m['commands'] == 7
+    assert any('non-finite cmd_wrench' in note for note in ev.notes)
+
+
 def test_settle_time_leaves_the_transient_out(tmp_path):
     # 1 m extra error during the first 3 s; with --settle-time 3 only the offset remains.
     def bump(t):

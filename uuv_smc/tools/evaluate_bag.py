@@ -251,9 +251,15 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
         raise UuvSmcError(f'{path}: no valid trajectory message ({rejected[0]})')
 
     t = odom.t
-    increasing = np.ones(t.size, dtype=bool)
-    if t.size > 1:
-        increasing[1:] = t[1:] > np.maximum.accumulate(t)[:-1]
+    # What the controller drops: non-finite values or a (near) zero quaternion, and a
+    # stamp not newer than the last accepted one.
+    qn = np.linalg.norm(odom.q, axis=1)
+    valid = (np.all(np.isfinite(odom.p), axis=1) & np.all(np.isfinite(odom.nu), axis=1)
+             & np.isfinite(qn) & (qn >= 1e-6))
+    t_valid = np.where(valid, t, -np.inf)
+    newest = np.maximum.accumulate(t_valid)
+    increasing = valid.copy()
+    increasing[1:] &= t[1:] > newest[:-1]
     index, desired = reference_at(trajectories, t, odom.log_t)
     tracked = increasing & (index >= 0)
     if not np.any(tracked):
@@ -269,7 +275,7 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
                           f'{settle_time:g} s (tracked for {tracked_s:.3g} s)')
 
     p_all = frames.world_position_to_ned(odom.p[tracked], convention)
-    q_all = frames.quat_to_ned_frd(odom.q[tracked], convention)
+    q_all = frames.quat_to_ned_frd(odom.q[tracked] / qn[tracked, None], convention)
     in_window = window[tracked]
     p = p_all[in_window]
     q = q_all[in_window]
@@ -279,7 +285,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
         'odom_messages': int(t.size),
         'trajectory_messages': len(data.trajectories),
         'trajectories_rejected': len(rejected),
-        'dropped_out_of_order': int(np.count_nonzero(~increasing)),
+        'dropped_invalid': int(np.count_nonzero(~valid)),
+        'dropped_out_of_order': int(np.count_nonzero(valid & ~increasing)),
         'before_trajectory': int(np.count_nonzero(increasing & (index < 0))),
         'transient_skipped_s': float(settle_time),
         'start_time_s': float(tw[0]),
@@ -293,9 +300,13 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
                        p_d=des['p'], q_d=des['q'], e_p=e_p, e_att=e_att, notes=notes)
 
     if data.wrench is not None:
-        order = np.argsort(data.wrench.t, kind='stable')
-        wt = data.wrench.t[order]
-        tau = frames.wrench_to_frd(data.wrench.tau[order], convention)
+        finite = np.all(np.isfinite(data.wrench.tau), axis=1)
+        if not np.all(finite):
+            notes.append(f'{int(np.count_nonzero(~finite))} non-finite cmd_wrench '
+                         'message(s) ignored')
+        order = np.argsort(data.wrench.t[finite], kind='stable')
+        wt = data.wrench.t[finite][order]
+        tau = frames.wrench_to_frd(data.wrench.tau[finite][order], convention)
         sel = (wt >= tw[0]) & (wt <= tw[-1])
         if np.any(sel):
             res.update(metrics.wrench_metrics(wt[sel], tau[sel], wrench_limits))
@@ -721,7 +732,8 @@ def main(argv=None):
                 data, convention=args.frame_convention, settle_time=args.settle_time,
                 wrench_limits=limits, replay=replay, label=label))
         except UuvSmcError as exc:
-            _error(str(exc))
+            text = str(exc)
+            _error(text if text.startswith(str(bag)) else f'{bag}: {text}')
             failed += 1
         except Exception as exc:  # noqa: B902 - one line per bag, never a traceback
             _error(f'{bag}: cannot evaluate: {type(exc).__name__}: {exc}')
