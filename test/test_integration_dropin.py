@@ -1,0 +1,172 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Drop-in use: the controller flies a "real" vehicle stack it knows nothing about.
+
+The test vehicle behaves like a robot running robot_localization and a thruster driver:
+it publishes ENU/FLU odometry (``odom`` -> ``base_link``, twist in the child frame) with the
+sensor-data QoS (best effort) on the wall clock, and applies whatever ``cmd_wrench`` it
+receives (FLU) to its own simulated body. Its conversions are written here with explicit
+matrices, independently of :mod:`uuv_smc.core.frames`, so a convention error in the
+controller cannot cancel out. A mission planner (also this test) sends a waypoint plan as
+an ENU trajectory; the vehicle must end on the last waypoint.
+"""
+
+import math
+
+from conftest import spin_until
+from geometry_msgs.msg import WrenchStamped
+from nav_msgs.msg import Odometry
+import numpy as np
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy
+from rclpy.qos import qos_profile_sensor_data
+from rclpy.qos import QoSProfile
+from rclpy.qos import ReliabilityPolicy
+
+from uuv_smc.config import resolve_config
+from uuv_smc.core.dynamics import Plant
+from uuv_smc.core.rotations import quat_from_euler
+from uuv_smc.core.rotations import quat_to_rotmat
+from uuv_smc.core.rotations import rotmat_to_quat
+from uuv_smc.core.state import DesiredState
+from uuv_smc.core.trajectory import make_trajectory
+from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.nodes.smc_controller import SmcController
+
+A_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED <-> ENU
+A_B = np.diag([1.0, -1.0, -1.0])                                       # FRD <-> FLU
+RATE = 50.0
+
+
+def _enu_quat_xyzw(q_ned_frd):
+    """Attitude FLU -> ENU of a FRD -> NED attitude, as ROS (x, y, z, w)."""
+    w, x, y, z = rotmat_to_quat(A_W @ quat_to_rotmat(q_ned_frd) @ A_B)
+    return x, y, z, w
+
+
+class FakeVehicle(Node):
+    """A vehicle stack publishing ENU/FLU odometry and applying FLU wrenches."""
+
+    def __init__(self, **kwargs):
+        super().__init__('fake_vehicle', **kwargs)
+        params = load_vehicle('bluerov2_heavy')
+        x0 = np.zeros(13)
+        x0[2] = 2.0
+        x0[3:7] = quat_from_euler(0.0, 0.0, 0.3)
+        self.plant = Plant(params, x0=x0)
+        self.tau_frd = np.zeros(6)
+        self.wrenches = []
+        self.bad_frames = 0
+        self.pub = self.create_publisher(Odometry, 'odom', qos_profile_sensor_data)
+        self.create_subscription(WrenchStamped, 'cmd_wrench', self._on_wrench, 10)
+        self.create_timer(1.0 / RATE, self._tick)
+
+    def _on_wrench(self, msg):
+        if msg.header.frame_id != 'base_link':
+            self.bad_frames += 1
+            return
+        f, m = msg.wrench.force, msg.wrench.torque
+        flu = np.array([f.x, f.y, f.z, m.x, m.y, m.z])
+        self.tau_frd = np.concatenate([A_B @ flu[:3], A_B @ flu[3:]])
+        self.wrenches.append(flu)
+
+    def _tick(self):
+        self.plant.step(1.0 / RATE, tau=self.tau_frd)
+        msg = Odometry()
+        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.frame_id = 'odom'
+        msg.child_frame_id = 'base_link'
+        p_enu = A_W @ self.plant.p
+        msg.pose.pose.position.x, msg.pose.pose.position.y, msg.pose.pose.position.z = p_enu
+        o = msg.pose.pose.orientation
+        o.x, o.y, o.z, o.w = _enu_quat_xyzw(self.plant.q)
+        v_flu, w_flu = A_B @ self.plant.nu[:3], A_B @ self.plant.nu[3:]
+        tw = msg.twist.twist
+        tw.linear.x, tw.linear.y, tw.linear.z = v_flu
+        tw.angular.x, tw.angular.y, tw.angular.z = w_flu
+        msg.pose.covariance[0] = 0.01  # a real filter fills covariances; ignored here
+        self.pub.publish(msg)
+
+
+def _enu_trajectory_msg(traj, t0_msg, times):
+    """Build the mission planner's ENU/FLU trajectory, converted with explicit matrices."""
+    from geometry_msgs.msg import Transform
+    from geometry_msgs.msg import Twist
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
+
+    msg = MultiDOFJointTrajectory()
+    msg.header.stamp = t0_msg
+    msg.header.frame_id = 'odom'
+    msg.joint_names = ['base_link']
+    for t in times:
+        d = traj.sample(t)
+        point = MultiDOFJointTrajectoryPoint()
+        tf = Transform()
+        tf.translation.x, tf.translation.y, tf.translation.z = A_W @ d.p
+        tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = _enu_quat_xyzw(d.q)
+        vel, acc = Twist(), Twist()
+        vel.linear.x, vel.linear.y, vel.linear.z = A_W @ d.v
+        vel.angular.x, vel.angular.y, vel.angular.z = A_W @ d.w
+        acc.linear.x, acc.linear.y, acc.linear.z = A_W @ d.a
+        acc.angular.x, acc.angular.y, acc.angular.z = A_W @ d.alpha
+        point.transforms, point.velocities, point.accelerations = [tf], [vel], [acc]
+        point.time_from_start.sec = int(t)
+        point.time_from_start.nanosec = int(round((t - int(t)) * 1e9))
+        msg.points.append(point)
+    return msg
+
+
+def test_controller_flies_an_enu_vehicle_stack(ros_context, executor):
+    vehicle = FakeVehicle(context=ros_context)
+    controller = SmcController(context=ros_context, cli_args=[
+        '--ros-args', '--params-file', str(resolve_config('smc_bluerov2_heavy'))])
+    planner = Node('mission_planner', context=ros_context)
+    for node in (vehicle, controller, planner):
+        executor.add_node(node)
+    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
+    from trajectory_msgs.msg import MultiDOFJointTrajectory
+    pub = planner.create_publisher(MultiDOFJointTrajectory, 'trajectory', latched)
+
+    # Let the controller station-keep for a moment on the first pose it received.
+    assert spin_until(executor, lambda: len(vehicle.wrenches) > 25, timeout_sec=20.0)
+    start_ned = vehicle.plant.p.copy()
+    goal_ned = start_ned + np.array([1.2, -0.8, 0.5])
+    goal_yaw = -1.0
+    start = DesiredState(p=start_ned, q=quat_from_euler(0.0, 0.0, 0.3))
+    traj = make_trajectory(
+        'waypoints', {'positions': [goal_ned.tolist()], 'yaws': [goal_yaw],
+                      'yaw_mode': 'waypoint'}, start,
+        {'max_speed': 0.4, 'max_accel': 0.2, 'max_yaw_rate': 0.4, 'max_yaw_accel': 0.4})
+    assert math.isfinite(traj.duration) and traj.duration < 12.0
+    times = np.arange(0.0, traj.duration + 0.05, 0.05)
+    t0 = planner.get_clock().now()
+    pub.publish(_enu_trajectory_msg(traj, t0.to_msg(), times))
+
+    settle = traj.duration + 6.0
+    spin_until(executor, lambda: (planner.get_clock().now() - t0).nanoseconds * 1e-9 > settle,
+               timeout_sec=settle + 30.0)
+
+    error = np.linalg.norm(vehicle.plant.p - goal_ned)
+    yaw = math.atan2(*(quat_to_rotmat(vehicle.plant.q)[[1, 0], 0]))
+    assert vehicle.bad_frames == 0
+    assert sum(controller.dropped.values()) == 0, controller.dropped
+    # The vehicle must arrive: within 5 cm and 2 deg of the goal (real time, [WU] nominal
+    # model on the [VB] vehicle, no current: the integral surface removes the offset).
+    assert error < 0.05, f'final position error {error:.3f} m'
+    assert abs(math.remainder(yaw - goal_yaw, 2 * math.pi)) < math.radians(2.0), yaw
+    assert all(np.all(np.isfinite(w)) for w in vehicle.wrenches)
