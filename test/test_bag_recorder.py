@@ -140,6 +140,15 @@ def test_records_topics_in_process(ros_context, executor, tmp_path, storage):
         types = {c.topic: c.msgtype for c in reader.connections}
     meta = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     assert meta['storage_identifier'] == storage
+    # The recorded type hashes are those the live publishers announce (what ros2 bag play
+    # checks), and the trajectory keeps its latched QoS for playback.
+    topics = {t['topic_metadata']['name']: t['topic_metadata']
+              for t in meta['topics_with_message_count']}
+    for name in ('/bluerov2/odom', '/bluerov2/trajectory', '/bluerov2/cmd_wrench'):
+        (info,) = pub_node.get_publishers_info_by_topic(name)
+        assert topics[name]['type_description_hash'] == str(info.topic_type_hash)
+    assert topics['/bluerov2/trajectory']['offered_qos_profiles'][0]['durability'] == \
+        'transient_local'
     assert types['/bluerov2/odom'] == 'nav_msgs/msg/Odometry'
     assert types['/bluerov2/trajectory'] == 'trajectory_msgs/msg/MultiDOFJointTrajectory'
 

@@ -69,7 +69,8 @@ def _qos(reliable, latched):
 class _Topic:
     """State of one recorded topic."""
 
-    __slots__ = ('name', 'msgtype', 'subscription', 'reliable', 'latched', 'count')
+    __slots__ = ('name', 'msgtype', 'subscription', 'reliable', 'latched', 'count',
+                 'hash_checked')
 
     def __init__(self, name, msgtype):
         self.name = name
@@ -78,6 +79,7 @@ class _Topic:
         self.reliable = True
         self.latched = False
         self.count = 0
+        self.hash_checked = False
 
 
 class BagRecorder(Node):
@@ -196,6 +198,7 @@ class BagRecorder(Node):
                 if topic.subscription is None:
                     self._subscribe(topic)
                 continue
+            self._check_hash(topic, infos)
             reliable = all(i.qos_profile.reliability == ReliabilityPolicy.RELIABLE
                            for i in infos)
             latched = all(i.qos_profile.durability == DurabilityPolicy.TRANSIENT_LOCAL
@@ -209,6 +212,19 @@ class BagRecorder(Node):
                         f'{", transient local" if latched else ""}; re-subscribing')
                 topic.reliable, topic.latched = reliable, latched
                 self._subscribe(topic)
+
+    def _check_hash(self, topic, infos):
+        """Warn once if a publisher's type hash is not the Jazzy definition recorded."""
+        if topic.hash_checked:
+            return
+        topic.hash_checked = True
+        expected = bagio.typestore().hash_rihs01(topic.msgtype)
+        offered = {str(i.topic_type_hash) for i in infos} - {expected}
+        offered = {h for h in offered if h.startswith('RIHS01_')}
+        if offered:
+            self.get_logger().warning(
+                f'{topic.name}: publisher type hash {sorted(offered)[0]} differs from the '
+                f'ROS 2 Jazzy definition of {topic.msgtype} written to the bag ({expected})')
 
     def close(self):
         """Close the bag (metadata written); later messages are ignored. Idempotent."""
