@@ -136,6 +136,12 @@ def main(argv=None):
         if code != 0:
             print('evaluate_bag failed', file=sys.stderr)
             return 1
+        params = tmp / 'smc.yaml'
+        params.write_text('smc_controller:\n  ros__parameters:\n    controller_type: smc\n'
+                          '    vehicle_config: bluerov2_heavy\n', encoding='utf-8')
+        start = time.perf_counter()
+        ev_replay = evaluate_bag.evaluate(data, replay=evaluate_bag.load_replay(params))
+        t_replay = time.perf_counter() - start
         print(f'rosbags raw read only (no deserialize):    {t_raw:7.2f} s  '
               f'{count / t_raw:10.0f} msg/s')
         print(f'baseline (rosbags read + deserialize all): {t_base:7.2f} s  '
@@ -147,6 +153,8 @@ def main(argv=None):
               f'{count / t_core:10.0f} msg/s   ratio vs baseline {t_base / t_core:5.2f}x')
         print(f'CLI with JSON and plots:                   {t_cli:7.2f} s  '
               f'{count / t_cli:10.0f} msg/s   ratio vs baseline {t_base / t_cli:5.2f}x')
+        print(f'evaluate with --replay (smc core):         {t_replay:7.2f} s  '
+              f'{1e6 * t_replay / ev_replay.metrics["samples"]:6.1f} us per odometry sample')
         print(f'goal: < 10 s for the CLI -> {"met" if t_cli < 10.0 else "NOT met"}; '
               f'position RMSE {ev.metrics["position_rmse_m"]:.4f} m '
               f'(expected ~{0.05 * np.sqrt(3):.4f} m from the 5 cm noise per axis)')
