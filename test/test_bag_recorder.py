@@ -269,3 +269,11 @@ def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):
     err = np.abs(np.array([0.0, 2.0, 4.0, 4.0, 4.0]) - 0.25)
     assert_allclose(ev.metrics['position_max_m'], err.max(), rtol=1e-9)
     assert_allclose(ev.metrics['position_rmse_m'], np.sqrt(np.mean(err ** 2)), rtol=1e-9)
+
+
+def test_console_script_refuses_existing_output(ros_env, tmp_path):
+    exe = Path(sys.executable).parent / 'bag_recorder'
+    proc = subprocess.run([str(exe), '--ros-args', '-p', f'output:={tmp_path}'], env=ros_env,
+                          capture_output=True, text=True, timeout=30)
+    assert proc.returncode == 2
+    assert 'exists already' in proc.stderr and 'Traceback' not in proc.stderr

@@ -336,7 +336,7 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
             t[tracked], p_all, q_all, nu_all, {k: v[tracked] for k, v in desired.items()},
             index[tracked]), dtype=float)[in_window]
         ev.tau_replay = tau_r
-        notes.append(f'replay: {replay.controller_type} controller from '
+        notes.append(f'replay: {getattr(replay, "controller_type", "?")} controller from '
                      f'{getattr(replay, "source", "?")}')
         res.update(_replay_metrics(ev, tau_r))
     return ev
