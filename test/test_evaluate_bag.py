@@ -470,6 +470,20 @@ def test_replay_with_other_gains_differs_and_cli(tmp_path, capsys):
     assert (plots / 'wrench.png').is_file()
 
 
+@pytest.mark.parametrize('controller_type', ['pid', 'inverse_dynamics'])
+def test_replay_type_override_with_the_shipped_params(tmp_path, capsys, controller_type):
+    from uuv_smc.config import resolve_config
+    bag = _write_controlled_run(tmp_path / 'bag', duration=2.0)
+    params = resolve_config('smc_bluerov2_heavy')
+    code, out, err = _run(capsys, [str(bag), '--replay', str(params), '--replay-type',
+                                   controller_type, '--json', '-', '--no-progress'])
+    assert code == 0, err
+    (obj,) = json.loads(out)
+    assert f'replay: {controller_type} controller' in ' '.join(obj['notes'])
+    assert obj['replay_matched'] == obj['samples']
+    assert math.isfinite(obj['replay_force_rms_diff_N'])
+
+
 @pytest.mark.parametrize('content, match', [
     ({'smc_controller': {'ros__parameters': {'smc': {'k': [-1.0] * 6}}}}, 'k'),
     ({'smc_controller': {'ros__parameters': {'vehicle_config': 'no_such_vehicle'}}},

@@ -557,15 +557,17 @@ class Replay:
     ----------
     params_path : str or os.PathLike
         The parameters file.
+    controller_type : str, optional
+        Overrides the file's ``controller_type`` (``-p controller_type:=pid``).
 
     """
 
-    def __init__(self, params_path):
+    def __init__(self, params_path, controller_type=None):
         from uuv_smc.core.control import make_controller
         from uuv_smc.core.thrusters import ThrusterAllocator
         from uuv_smc.core.vehicle import load_vehicle
         params = read_ros_params(params_path)
-        self.controller_type = str(params.get('controller_type', 'smc'))
+        self.controller_type = str(controller_type or params.get('controller_type', 'smc'))
         vehicle = load_vehicle(params.get('vehicle_config', 'bluerov2_heavy'))
         changes = {}
         for name in _VEHICLE_SCALARS:
@@ -628,7 +630,7 @@ class Replay:
         return tau
 
 
-def load_replay(params_path):
+def load_replay(params_path, controller_type=None):
     """
     Build the offline replay of a controller from a ROS parameters file.
 
@@ -637,6 +639,8 @@ def load_replay(params_path):
     params_path : str or os.PathLike
         A ``--params-file`` of ``smc_controller`` (``<node>: ros__parameters: ...``)
         naming ``controller_type``, the gains and ``vehicle_config`` (nominal model).
+    controller_type : str, optional
+        Replay this controller type instead of the file's.
 
     Returns
     -------
@@ -649,7 +653,7 @@ def load_replay(params_path):
         If the file, the vehicle or a gain is invalid (the message names it).
 
     """
-    return Replay(params_path)
+    return Replay(params_path, controller_type)
 
 
 # --------------------------------------------------------------------------- CLI
@@ -680,6 +684,9 @@ def _parser():
     parser.add_argument('--replay', metavar='PARAMS.yaml',
                         help='replay the controller of this ROS parameters file over the '
                              'recorded odometry and compare its wrench with the recorded one')
+    parser.add_argument('--replay-type', choices=('smc', 'inverse_dynamics', 'pid'),
+                        help="controller type to replay instead of the file's "
+                             'controller_type')
     parser.add_argument('--label', action='append',
                         help='column label of a bag (repeat once per bag, in order)')
     parser.add_argument('--no-progress', action='store_true',
@@ -712,9 +719,12 @@ def main(argv=None):
         _error(f'--label given {len(args.label)} times for {len(args.bags)} bags')
         return 2
     replay = None
+    if args.replay_type and not args.replay:
+        _error('--replay-type needs --replay PARAMS.yaml')
+        return 2
     if args.replay:
         try:
-            replay = load_replay(args.replay)
+            replay = load_replay(args.replay, args.replay_type)
         except (UuvSmcError, OSError) as exc:
             _error(f'--replay {args.replay}: {exc}')
             return 2
