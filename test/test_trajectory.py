@@ -338,3 +338,34 @@ def test_invalid_start_raises():
     bad = DesiredState(p=[0.0, float('inf'), 0.0])
     with pytest.raises(TrajectoryError, match='start.p'):
         make_trajectory('hold', {}, bad, LIM)
+
+
+@settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(case=st.sampled_from(sorted(CASES)), seed=st.integers(0, 2 ** 31 - 1),
+       vfrac=st.floats(0.0, 0.9), afrac=st.floats(0.0, 0.9), wfrac=st.floats(-0.9, 0.9),
+       alfrac=st.floats(-0.5, 0.5), tilt=st.floats(0.0, 0.4))
+def test_random_start_states_within_limits_stay_within_limits(case, seed, vfrac, afrac,
+                                                              wfrac, alfrac, tilt):
+    """
+    Start states well inside the limits (as a replan sees them): limits and continuity.
+
+    Not every state inside the limits has a continuation within them (a yaw rate near
+    its limit with the yaw acceleration pushing further needs a jerk the quintic family
+    does not have), hence |alpha| <= 0.5 of its limit here.
+    """
+    rng = np.random.default_rng(seed)
+    dirs = rng.normal(size=(2, 3))
+    dirs /= np.linalg.norm(dirs, axis=1)[:, None]
+    start = DesiredState(
+        p=rng.uniform(-3.0, 3.0, 3), q=quat_from_euler(tilt, -0.5 * tilt, rng.uniform(-4, 4)),
+        v=vfrac * LIM.max_speed * dirs[0], a=afrac * LIM.max_accel * dirs[1],
+        w=[0.0, 0.0, wfrac * LIM.max_yaw_rate], alpha=[0.0, 0.0, alfrac * LIM.max_yaw_accel])
+    traj = make_trajectory(*CASES[case], start, LIM, t_start=2.0)
+    out = traj.sample_many(np.arange(2.0, 2.0 + min(traj.duration + 1.0, 60.0), 0.01))
+    _check_limits(out, LIM)
+    assert np.abs(np.diff(out['v'], axis=0)).max() <= LIM.max_accel * 0.01 * 1.001
+    assert np.linalg.norm(np.diff(out['q'], axis=0), axis=1).max() <= \
+        0.5 * LIM.max_yaw_rate * 0.01 * 1.001
+    got = traj.sample(2.0)
+    for name in ('p', 'v', 'a', 'q'):
+        assert_allclose(getattr(got, name), getattr(start, name), atol=1e-9, err_msg=name)

@@ -18,6 +18,7 @@ import math
 
 from conftest import spin_until
 from geometry_msgs.msg import PoseStamped
+from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path
 import numpy as np
 from numpy.testing import assert_allclose
@@ -54,6 +55,7 @@ class Probe:
         self.goal_pub = self.node.create_publisher(PoseStamped, 'goal_pose',
                                                    common.COMMAND_QOS)
         self.clock_pub = self.node.create_publisher(ClockMsg, '/clock', common.CLOCK_QOS)
+        self.odom_pub = self.node.create_publisher(Odometry, 'odom', common.state_qos())
 
     def path(self, points, frame='odom', yaw=0.0):
         msg = Path()
@@ -227,6 +229,34 @@ def test_ned_convention_publishes_in_ned(ros_context, executor):
     tr = msg.points[0].transforms[0]
     assert_allclose([tr.translation.x, tr.translation.y, tr.translation.z], [3, 4, 5])
     assert_allclose(2 * math.atan2(tr.rotation.z, tr.rotation.w), 1.0, atol=1e-12)
+
+
+def test_start_from_odometry(ros_context, executor):
+    gen = _generator(ros_context, executor, {'pattern': 'circle', 'circle.radius': 3.0,
+                                             'start_from_odom': True})
+    probe = Probe(ros_context, executor)
+    spin_until(executor, lambda: bool(probe.msgs), 0.5)
+    assert not probe.msgs, 'no trajectory before the first odometry'
+    odom = Odometry()
+    odom.header.frame_id = 'odom'
+    odom.child_frame_id = 'base_link'
+    odom.header.stamp = gen.get_clock().now().to_msg()
+    odom.pose.pose.position.x, odom.pose.pose.position.y = 3.0, -1.0
+    odom.pose.pose.position.z = -2.0
+    odom.pose.pose.orientation.w = math.cos(0.25)
+    odom.pose.pose.orientation.z = math.sin(0.25)
+
+    def tick():
+        probe.odom_pub.publish(odom)
+        return bool(probe.msgs)
+
+    assert spin_until(executor, tick, TIMEOUT)
+    first = probe.msgs[0].points[0]
+    tr = first.transforms[0]
+    assert_allclose([tr.translation.x, tr.translation.y, tr.translation.z], [3, -1, -2],
+                    atol=1e-6)
+    assert_allclose(2 * math.atan2(tr.rotation.z, tr.rotation.w), 0.5, atol=1e-6)
+    assert gen.trajectory.endless
 
 
 @pytest.mark.parametrize('overrides', [
