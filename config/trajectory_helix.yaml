@@ -19,5 +19,5 @@
       max_accel: 0.2
       max_yaw_rate: 0.3
       max_yaw_accel: 0.2
-    horizon: 20.0             # s
-    publish_period: 1.0       # s
+    horizon: 60.0             # s
+    publish_period: 10.0      # s (same header.stamp for every message of one plan)

@@ -189,7 +189,8 @@ def test_params_file_with_namespace_and_rolling_horizon(ros_context, executor):
     second = _wait_for(executor, probe, 3)
     a1, t1 = _read(first)
     a2, t2 = _read(second)
-    assert a2['t0_ns'] > a1['t0_ns']
+    assert a2['t0_ns'] == a1['t0_ns'], 'one plan: every message has the plan start as t0'
+    assert a2['t'][0] > a1['t'][0]
     for arrays in (a1, a2):
         assert_allclose(arrays['t'][-1] - arrays['t'][0], 5.0, atol=1e-6)
     # Overlapping horizons agree: both come from one continuous plan.

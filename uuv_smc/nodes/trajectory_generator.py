@@ -36,10 +36,12 @@ latched QoS :data:`uuv_smc.nodes.common.LATCHED_QOS`):
   receives it. If the plan would need more than ``max_points`` points the spacing grows
   to fit (a long mission at 20000 points).
 * Endless patterns (circle, helix, figure_eight) are published as a rolling horizon of
-  ``horizon`` seconds (default 20 s), republished every ``publish_period`` seconds of
-  node clock (default 1 s); each message starts one grid step before "now" and is
-  stamped with its first point's time. A controller that misses messages keeps a plan
-  that is valid for ``horizon - publish_period`` seconds more.
+  ``horizon`` seconds (default 60 s), republished every ``publish_period`` seconds of
+  node clock (default 10 s); each message starts one grid step before "now". All
+  messages of one plan have the same ``header.stamp`` (the plan's start, t0), so a
+  receiver can tell a continuation (same stamp, identical values on the overlap) from a
+  new plan (new stamp). A controller that misses messages keeps a plan that is valid
+  for ``horizon - publish_period`` seconds more.
 
 Time: the node clock (``use_sim_time`` works; the simulator's ``/clock`` in lockstep
 mode). With simulated time the plan's ``t_start`` is the first non-zero clock value: a
@@ -217,10 +219,10 @@ class TrajectoryGenerator(Node):
                 'instead of start.position / start.yaw', **ro)).value
         self._dt = common.declare_numeric(self, 'sample_period', 0.1, common.descriptor(
             'spacing of the published points (s)', float_range=(1e-3, 10.0), **ro))
-        self._period = common.declare_numeric(self, 'publish_period', 1.0, common.descriptor(
+        self._period = common.declare_numeric(self, 'publish_period', 10.0, common.descriptor(
             'republishing period of the rolling horizon of endless patterns (s, node '
             'clock)', float_range=(1e-2, 3600.0), **ro))
-        self._horizon = common.declare_numeric(self, 'horizon', 20.0, common.descriptor(
+        self._horizon = common.declare_numeric(self, 'horizon', 60.0, common.descriptor(
             'length of the rolling horizon of endless patterns (s)',
             float_range=(0.1, 3600.0), **ro))
         self._max_points = self.declare_parameter(
@@ -434,10 +436,12 @@ class TrajectoryGenerator(Node):
             t_start = traj.t_start + k0 * self._dt
             t_end = t_start + self._horizon
             dt = self._dt
-            t0_ns = int(round(t_start * _NS))
+            # Every message of one plan carries the plan's start as t0 (header.stamp), so
+            # a receiver can tell a continuation from a new plan.
+            t0_ns = int(round(traj.t_start * _NS))
         sampled = from_trajectory(traj, 0.0, t_start, t_end, dt)
         msg = conversions.make_trajectory_msg(
-            t0_ns, sampled.t - t_start, sampled.p, sampled.q, sampled.v, sampled.w,
+            t0_ns, sampled.t - t0_ns * 1e-9, sampled.p, sampled.q, sampled.v, sampled.w,
             sampled.a, sampled.alpha, self._frames)
         self._pub.publish(msg)
         self._last_pub_ns = now
