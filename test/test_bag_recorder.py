@@ -277,3 +277,34 @@ def test_console_script_refuses_existing_output(ros_env, tmp_path):
                           capture_output=True, text=True, timeout=30)
     assert proc.returncode == 2
     assert 'exists already' in proc.stderr and 'Traceback' not in proc.stderr
+
+
+@pytest.mark.parametrize('controller_type', ['smc', 'pid'])
+def test_replay_reproduces_a_recorded_closed_loop(domain_id, tmp_path, controller_type):
+    # Lockstep closed loop (plant, controller, generator with replanning, this recorder),
+    # then the evaluator replays the controller core over the recorded odometry and
+    # trajectories: the wrench must be the one the live controller published, which
+    # checks the recorder's log times and the evaluator's "trajectory in force",
+    # station-keeping and frame semantics against the real node.
+    from uuv_smc.config import resolve_config
+    from uuv_smc.tools import evaluate_bag
+    from uuv_smc.tools.scenario import run_scenario
+    from uuv_smc.tools.scenario import Scenario
+    # A helix republished (replanned) every simulated second.
+    scenario = Scenario(duration=6.0, controller_type=controller_type,
+                        trajectory_config='trajectory_helix',
+                        trajectory_overrides={'publish_period': 1.0})
+    result = run_scenario(scenario, tmp_path / 'bag', domain_id=domain_id, progress=False)
+    assert result['sim_time'] >= 6.0
+    replay = evaluate_bag.load_replay(resolve_config('smc_bluerov2_heavy'), controller_type)
+    ev = evaluate_bag.evaluate(bagio.read_bag(tmp_path / 'bag'), replay=replay)
+    m = ev.metrics
+    assert m['trajectory_messages'] >= 4
+    # The answer to the very last odometry may still be in flight when the run stops.
+    assert m['samples'] - 1 <= m['replay_matched'] <= m['samples']
+    if m['replay_matched'] < m['samples']:
+        assert ev.tau_t[-1] < ev.t[-1]            # it is the last one that is missing
+    assert m['samples'] > 250
+    assert m['force_rms_N'] > 1.0
+    assert_allclose(m['replay_force_rms_diff_N'], 0.0, atol=1e-6)
+    assert_allclose(m['replay_torque_rms_diff_Nm'], 0.0, atol=1e-6)

@@ -81,7 +81,7 @@ def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
             pos = pk[0] + np.asarray(offset)
             if extra_error is not None:
                 pos = pos + extra_error(t[k])
-            t_ns = int(round(t[k] * 1e9))
+            t_ns = int(round(t[k] * 1e9)) + 1_000_000   # received 1 ms after its stamp
             bag.write(f'{ns}/odom', t_ns, bagio.make_odometry(
                 t[k], pos, quat_multiply(qk[0], tilt_q), np.zeros(6), world, body))
             tau = np.zeros(6) if wrench is None else wrench(k)
@@ -168,6 +168,14 @@ def test_latest_trajectory_in_force(tmp_path):
     ev = evaluate_bag.evaluate(bagio.read_bag(bag))
     assert ev.metrics['trajectory_messages'] == 2
     assert_allclose(ev.metrics['position_rmse_m'], 0.3, rtol=1e-9)
+    assert_allclose(ev.metrics['position_max_m'], 0.3, rtol=1e-9)
+
+
+def test_trajectory_logged_with_an_odometry_message_applies_after_it(tmp_path):
+    # Plan 2 is logged at exactly the log time of the odometry stamped 4.0 s (received
+    # 1 ms late): that message was answered with plan 1, the next ones with plan 2.
+    bag = write_run(tmp_path / 'bag', offset=(0.0, 0.3, 0.0), second_plan_at=4.001)
+    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
     assert_allclose(ev.metrics['position_max_m'], 0.3, rtol=1e-9)
 
 
@@ -434,7 +442,7 @@ def _write_controlled_run(path, duration=6.0, rate=50.0):
                               frames.quat_to_ned_frd(q_enu, 'enu_flu'),
                               frames.twist_to_frd(nu_flu, 'enu_flu'), desired,
                               0.0 if k == 0 else 1.0 / rate)
-            t_ns = int(round(t[k] * 1e9))
+            t_ns = int(round(t[k] * 1e9)) + 1_000_000
             bag.write('/odom', t_ns, bagio.make_odometry(t[k], p_enu, q_enu, nu_flu))
             bag.write('/cmd_wrench', t_ns, bagio.make_wrench(
                 t[k], frames.wrench_from_frd(out.tau, 'enu_flu')))

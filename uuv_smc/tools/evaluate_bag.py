@@ -185,9 +185,16 @@ def reference_at(trajectories, t, log_t):
         ``desired``, a dict of NED arrays ``p``, ``q``, ``v``, ``w``, ``a``, ``alpha``
         of shape (N, 3)/(N, 4), sampled at the stamps, NaN where ``index < 0``.
 
+    Notes
+    -----
+    A trajectory logged at the same time as an odometry message counts as received
+    after it: in lockstep simulation both carry the same simulated time, and the
+    odometry of a step is published (and answered) before the generator's timer for
+    that time fires. Replaying recorded closed loops confirms this order.
+
     """
     traj_log = np.array([lt for lt, _ in trajectories])
-    index = np.searchsorted(traj_log, log_t, side='right') - 1
+    index = np.searchsorted(traj_log, log_t, side='left') - 1
     n = t.size
     desired = {k: np.full((n, 4 if k == 'q' else 3), np.nan)
                for k in ('p', 'q', 'v', 'w', 'a', 'alpha')}
@@ -216,7 +223,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
         Per-axis wrench limits for the time at saturation (detected when omitted).
     replay : callable, optional
         ``replay(t, p, q, nu, desired, index) -> tau (N, 6)``, NED/FRD, over the
-        tracked samples (``index``: trajectory message in force); see :class:`Replay`.
+        odometry the controller answered (``index``: trajectory message in force, -1
+        while station keeping); see :class:`Replay`.
     label : str, optional
         Column name in the table; the bag directory name by default.
 
@@ -274,11 +282,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
         raise UuvSmcError(f'{path}: no tracked sample after the settle time of '
                           f'{settle_time:g} s (tracked for {tracked_s:.3g} s)')
 
-    p_all = frames.world_position_to_ned(odom.p[tracked], convention)
-    q_all = frames.quat_to_ned_frd(odom.q[tracked] / qn[tracked, None], convention)
-    in_window = window[tracked]
-    p = p_all[in_window]
-    q = q_all[in_window]
+    p = frames.world_position_to_ned(odom.p[window], convention)
+    q = frames.quat_to_ned_frd(odom.q[window] / qn[window, None], convention)
     des = {k: v[window] for k, v in desired.items()}
     tw = t[window]
     res = {
@@ -329,12 +334,22 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
             res['sliding_rms'] = float(np.sqrt(np.mean(sn * sn)))
 
     if replay is not None:
-        # Run over every tracked sample (the settle time only trims the comparison), so
-        # the controller's integral states evolve as they did on the vehicle.
-        nu_all = frames.twist_to_frd(odom.nu[tracked], convention)
-        tau_r = np.asarray(replay(
-            t[tracked], p_all, q_all, nu_all, {k: v[tracked] for k, v in desired.items()},
-            index[tracked]), dtype=float)[in_window]
+        # Run over every odometry message the controller answered (the settle time only
+        # trims the comparison), station keeping at the first pose until the first
+        # trajectory as the controller does, so its states evolve as they did live.
+        run = increasing
+        p_run = frames.world_position_to_ned(odom.p[run], convention)
+        q_run = frames.quat_to_ned_frd(odom.q[run] / qn[run, None], convention)
+        nu_run = frames.twist_to_frd(odom.nu[run], convention)
+        des_run = {k: v[run].copy() for k, v in desired.items()}
+        hold = index[run] < 0
+        if np.any(hold):
+            for key in ('v', 'w', 'a', 'alpha'):
+                des_run[key][hold] = 0.0
+            des_run['p'][hold] = p_run[0]
+            des_run['q'][hold] = q_run[0]
+        tau_r = np.asarray(replay(t[run], p_run, q_run, nu_run, des_run, index[run]),
+                           dtype=float)[window[run]]
         ev.tau_replay = tau_r
         notes.append(f'replay: {getattr(replay, "controller_type", "?")} controller from '
                      f'{getattr(replay, "source", "?")}')
