@@ -24,6 +24,8 @@ constant angle has closed-form metrics.
 import json
 import math
 from pathlib import Path
+import subprocess
+import sys
 
 import numpy as np
 from numpy.testing import assert_allclose
@@ -545,3 +547,21 @@ def test_array_decoder_falls_back_for_a_layout():
     raw = ts.serialize_cdr(msg, bagio.FLOAT_ARRAY)
     assert bagio._read_arrays_fast([raw]) is None
     assert_allclose(bagio._read_arrays([raw, raw]), [np.arange(6.0)] * 2, atol=0.0)
+
+
+def test_runs_without_ros(tmp_path):
+    # evaluate_bag must not need a ROS install: block rclpy and the message packages.
+    bag = write_run(tmp_path / 'bag', duration=1.0)
+    code = (
+        'import sys\n'
+        "for name in ('rclpy', 'nav_msgs', 'geometry_msgs', 'std_msgs', 'trajectory_msgs',\n"
+        "             'rosgraph_msgs', 'builtin_interfaces', 'rcl_interfaces'):\n"
+        '    sys.modules[name] = None\n'
+        'from uuv_smc.tools import evaluate_bag\n'
+        f'sys.exit(evaluate_bag.main([{str(bag)!r}, "--json", "-", "--plot", '
+        f'{str(tmp_path / "plots")!r}, "--no-progress"]))\n')
+    proc = subprocess.run([sys.executable, '-c', code], capture_output=True, text=True,
+                          timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    (obj,) = json.loads(proc.stdout)
+    assert_allclose(obj['position_rmse_m'], np.linalg.norm([0.1, 0.2, -0.3]), rtol=1e-9)
