@@ -53,12 +53,14 @@ TOPIC_TYPES = {
     'clock': CLOCK,
     'sliding_surface': FLOAT_ARRAY,
     'tracking_error': FLOAT_ARRAY,
+    'control_terms': FLOAT_ARRAY,
 }
 
 #: Topics recorded by default (relative names, so a node namespace applies).
 DEFAULT_TOPICS = (
     'odom', 'trajectory', 'cmd_wrench', 'thruster_cmd', 'waypoints', 'goal_pose',
     'smc_controller/sliding_surface', 'smc_controller/tracking_error',
+    'smc_controller/control_terms',
 )
 
 #: Topics the recorder subscribes to as transient local (latched) so a late start works.
