@@ -123,7 +123,9 @@ def plot_wrench(evaluations, path):
         ax.set_ylabel(name)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize='small')
-    axes[0].set_title('body wrench (FRD): recorded (solid), replayed (dashed)')
+    replayed = any(ev.tau_replay is not None for ev in evaluations)
+    axes[0].set_title('body wrench (FRD): recorded (solid), replayed (dashed)' if replayed
+                      else 'commanded body wrench (FRD)')
     axes[-1].set_xlabel('time [s]')
     fig.tight_layout()
     fig.savefig(path, dpi=100)
