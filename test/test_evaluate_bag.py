@@ -379,7 +379,7 @@ def test_fast_odometry_decoder_matches_rosbags(frame_id, child):
     stamps, p, q, nu, frames = bagio._read_odometry_fast(raws)
     got = np.column_stack([stamps, p, q, nu])
     assert_allclose(got, np.array(expected), rtol=0.0, atol=0.0)
-    assert frames == {(frame_id, child)}
+    assert list(frames) == [(frame_id, child)]
     slow = bagio._read_odometry_slow(raws)
     assert_allclose(np.column_stack(slow[:4]), got, rtol=0.0, atol=0.0)
 
@@ -533,7 +533,7 @@ def test_fast_wrench_and_array_decoders_match_rosbags(mixed):
         aexp.append(np.r_[values, np.full(6 - values.size, np.nan)])
     t, tau, frames = bagio._read_wrench(wraws)
     assert_allclose(np.column_stack([t, tau]), np.array(wexp), rtol=0.0, atol=0.0)
-    assert len(frames) == (5 if mixed else 1)
+    assert list(frames)[0] == 'base_link' and len(frames) == (5 if mixed else 1)
     assert_allclose(bagio._read_arrays(araws), np.array(aexp), rtol=0.0, atol=0.0)
 
 
@@ -565,3 +565,17 @@ def test_runs_without_ros(tmp_path):
     assert proc.returncode == 0, proc.stderr
     (obj,) = json.loads(proc.stdout)
     assert_allclose(obj['position_rmse_m'], np.linalg.norm([0.1, 0.2, -0.3]), rtol=1e-9)
+
+
+def test_chunked_decoding_matches(tmp_path, monkeypatch):
+    bag = write_run(tmp_path / 'bag', duration=1.0, second_plan_at=0.5,
+                    wrench=lambda k: np.arange(6.0) * k)
+    whole = bagio.read_bag(bag)
+    monkeypatch.setattr(bagio, 'CHUNK', 7)
+    chunked = bagio.read_bag(bag)
+    for name in ('t', 'log_t', 'p', 'q', 'nu'):
+        assert_allclose(getattr(chunked.odom, name), getattr(whole.odom, name), atol=0.0)
+    assert_allclose(chunked.wrench.tau, whole.wrench.tau, atol=0.0)
+    assert_allclose(chunked.sliding_surface.values, whole.sliding_surface.values, atol=0.0)
+    assert chunked.odom.frame_ids == whole.odom.frame_ids == [('odom', 'base_link')]
+    assert [m.log_t for m in chunked.trajectories] == [0.0, 0.5]

@@ -388,7 +388,7 @@ class OdometrySeries:
     nu: np.ndarray           #: (N, 6) body twist [v; omega]
     frame_id: str = ''
     child_frame_id: str = ''
-    frame_ids: set = field(default_factory=set)   #: every (frame_id, child) pair seen
+    frame_ids: list = field(default_factory=list)  #: (frame_id, child) pairs, first first
 
 
 @dataclass
@@ -511,7 +511,8 @@ def _read_odometry_fast(raws):
     -------
     tuple
         ``(stamps (N,), p (N, 3), q (N, 4) [w, x, y, z], nu (N, 6), frames)`` with
-        ``frames`` the set of ``(frame_id, child_frame_id)`` pairs seen.
+        ``frames`` a dict whose keys are the ``(frame_id, child_frame_id)`` pairs seen,
+        in order of first appearance.
 
     """
     buf, starts, lengths, stride = _concat(raws)
@@ -519,12 +520,12 @@ def _read_odometry_fast(raws):
         raise ValueError('truncated odometry message')
     if np.any(buf[starts + 1] != 1):
         raise _BigEndian('odometry is not little-endian CDR')
-    frames = set()
+    frames = {}
     last = None
     for raw, length in zip(raws, lengths.tolist()):
         head = bytes(raw[12:length - _ODOM_TAIL])
         if head != last:
-            frames.add(_odom_frames(raw))
+            frames.setdefault(_odom_frames(raw))
             last = head
     first = starts + lengths - _ODOM_TAIL
     pose = _gather(buf, first, '<f8', 7, stride)            # position, orientation xyzw
@@ -542,14 +543,14 @@ def _read_odometry_slow(raws):
     ts = typestore()
     n = len(raws)
     rows = np.empty((n, 14))
-    frames = set()
+    frames = {}
     for i, raw in enumerate(raws):
         m = ts.deserialize_cdr(raw, ODOMETRY)
         pp, o = m.pose.pose.position, m.pose.pose.orientation
         lv, av = m.twist.twist.linear, m.twist.twist.angular
         rows[i] = (_stamp(m.header.stamp), pp.x, pp.y, pp.z, o.w, o.x, o.y, o.z,
                    lv.x, lv.y, lv.z, av.x, av.y, av.z)
-        frames.add((m.header.frame_id, m.child_frame_id))
+        frames.setdefault((m.header.frame_id, m.child_frame_id))
     return rows[:, 0], rows[:, 1:4], rows[:, 4:8], rows[:, 8:14], frames
 
 
@@ -606,7 +607,7 @@ def _read_wrench_fast(raws):
         raise ValueError('truncated wrench message')
     if np.any(buf[starts + 1] != 1):
         raise _BigEndian('wrench is not little-endian CDR')
-    frames = set()
+    frames = {}
     last = None
     for raw, length in zip(raws, lengths.tolist()):
         head = bytes(raw[12:length - 48])
@@ -614,7 +615,7 @@ def _read_wrench_fast(raws):
             (n1,) = struct.unpack_from('<I', raw, 12)
             if 16 + n1 > length - 48:
                 raise ValueError('malformed wrench message')
-            frames.add(bytes(raw[16:16 + n1 - 1]).decode())
+            frames.setdefault(bytes(raw[16:16 + n1 - 1]).decode())
             last = head
     tau = _gather(buf, starts + lengths - 48, '<f8', 6, stride)
     return _stamps(buf, starts, stride), tau, frames
@@ -625,13 +626,13 @@ def _read_wrench_slow(raws):
     n = len(raws)
     t = np.empty(n)
     tau = np.empty((n, 6))
-    frames = set()
+    frames = {}
     for i, raw in enumerate(raws):
         m = ts.deserialize_cdr(raw, WRENCH)
         t[i] = _stamp(m.header.stamp)
         f, k = m.wrench.force, m.wrench.torque
         tau[i] = (f.x, f.y, f.z, k.x, k.y, k.z)
-        frames.add(m.header.frame_id)
+        frames.setdefault(m.header.frame_id)
     return t, tau, frames
 
 
@@ -739,6 +740,61 @@ def _reason(exc):
     return f'{type(exc).__name__}: {text[0]}' if text else type(exc).__name__
 
 
+#: Messages decoded at once: bounds the memory of long bags (the serialized messages of
+#: one chunk and their joined copy) without costing throughput.
+CHUNK = 50000
+
+
+def _odometry(raws):
+    try:
+        return _read_odometry_fast(raws)
+    except _BigEndian:
+        return _read_odometry_slow(raws)
+
+
+class _Chunks:
+    """Collect serialized messages of one role and decode them ``CHUNK`` at a time."""
+
+    def __init__(self, role, decode, path):
+        self.role = role
+        self.decode = decode
+        self.path = path
+        self.raws = []
+        self.parts = []
+        self.count = 0
+
+    def add(self, raw):
+        self.raws.append(raw)
+        self.count += 1
+        if len(self.raws) >= CHUNK:
+            self.flush()
+
+    def flush(self):
+        if not self.raws:
+            return
+        try:
+            self.parts.append(self.decode(self.raws))
+        except (ValueError, IndexError, KeyError, struct.error, UnicodeDecodeError,
+                AssertionError) as exc:
+            raise BagError(f'{self.path}: cannot decode {self.role} messages: '
+                           f'{_reason(exc)}') from None
+        self.raws = []
+
+
+def _merge_frames(parts, index):
+    merged = {}
+    for part in parts:
+        for key in part[index]:
+            merged.setdefault(key)
+    return list(merged)
+
+
+def _merge_arrays(parts):
+    width = max(p.shape[1] for p in parts)
+    return np.vstack([np.pad(p, ((0, 0), (0, width - p.shape[1])), constant_values=np.nan)
+                      for p in parts])
+
+
 def _read_open(reader, path, namespace, progress):
     connections = list(reader.connections)
     topics = {}
@@ -752,41 +808,52 @@ def _read_open(reader, path, namespace, progress):
                 selected[c.id] = role
     conns = [c for c in connections if c.id in selected]
     total = sum(c.msgcount for c in conns)
-    raws = {role: [] for role in topics}
+    decoders = {'odom': _odometry, 'cmd_wrench': _read_wrench,
+                'sliding_surface': _read_arrays, 'tracking_error': _read_arrays}
+    chunks = {role: _Chunks(role, decoders[role], path) for role in topics
+              if role in decoders}
+    trajectories = []
     logs = {role: [] for role in topics}
     tick = _Progress(progress, total)
     done = 0
     for conn, t_ns, raw in reader.messages(connections=conns):
         role = selected[conn.id]
-        raws[role].append(raw)
         logs[role].append(t_ns)
+        if role == 'trajectory':
+            try:
+                trajectories.append(_read_trajectory(raw, t_ns * 1e-9))
+            except Exception as exc:  # noqa: B902 - rosbags raises several types
+                raise BagError(f'{path}: cannot decode trajectory message '
+                               f'{len(trajectories)}: {_reason(exc)}') from None
+        else:
+            chunks[role].add(raw)
         done += 1
         tick(done)
     tick.finish(done)
-    if not raws['odom']:
+    if not chunks['odom'].count:
         raise BagError(f'{path}: topic {topics["odom"]!r} holds no messages')
-    if not raws['trajectory']:
+    if not trajectories:
         raise BagError(f'{path}: topic {topics["trajectory"]!r} holds no messages')
+    for chunk in chunks.values():
+        chunk.flush()
 
     log = {role: np.asarray(v, dtype=np.int64) * 1e-9 for role, v in logs.items()}
-    try:
-        stamps, p, q, nu, frames = _read_odometry_fast(raws['odom'])
-    except _BigEndian:
-        stamps, p, q, nu, frames = _read_odometry_slow(raws['odom'])
-    except (ValueError, IndexError, struct.error, UnicodeDecodeError) as exc:
-        raise BagError(f'{path}: cannot decode odometry: {_reason(exc)}') from None
-    frame_id, child = sorted(frames)[0] if len(frames) > 1 else next(iter(frames))
-    odom = OdometrySeries(t=stamps, log_t=log['odom'], p=p, q=q, nu=nu, frame_id=frame_id,
-                          child_frame_id=child, frame_ids=frames)
-    trajectories = [_read_trajectory(raw, lt)
-                    for raw, lt in zip(raws['trajectory'], log['trajectory'])]
+    parts = chunks['odom'].parts
+    frames = _merge_frames(parts, 4)
+    odom = OdometrySeries(
+        t=np.concatenate([x[0] for x in parts]), log_t=log['odom'],
+        p=np.vstack([x[1] for x in parts]), q=np.vstack([x[2] for x in parts]),
+        nu=np.vstack([x[3] for x in parts]), frame_id=frames[0][0],
+        child_frame_id=frames[0][1], frame_ids=frames)
     data = BagData(path=path, topics=topics, message_count=reader.message_count, odom=odom,
                    trajectories=trajectories)
-    if raws.get('cmd_wrench'):
-        t, tau, wframes = _read_wrench(raws['cmd_wrench'])
-        data.wrench = WrenchSeries(t=t, log_t=log['cmd_wrench'], tau=tau,
-                                   frame_id=sorted(wframes)[0])
+    if 'cmd_wrench' in chunks and chunks['cmd_wrench'].parts:
+        parts = chunks['cmd_wrench'].parts
+        data.wrench = WrenchSeries(
+            t=np.concatenate([x[0] for x in parts]), log_t=log['cmd_wrench'],
+            tau=np.vstack([x[1] for x in parts]), frame_id=_merge_frames(parts, 2)[0])
     for role in ('sliding_surface', 'tracking_error'):
-        if raws.get(role):
-            setattr(data, role, ArraySeries(log_t=log[role], values=_read_arrays(raws[role])))
+        if role in chunks and chunks[role].parts:
+            setattr(data, role, ArraySeries(log_t=log[role],
+                                            values=_merge_arrays(chunks[role].parts)))
     return data
