@@ -21,11 +21,13 @@ current (``closed_loop.ROBUSTNESS_CURRENT``), odometry noise
 Objective (the same for every controller): ``J = RMSE_helix + RMSE_station +
 0.01 m/deg * attitude_RMSE_helix``, after a 10 s settling time, subject to the
 chattering budget ``max(chattering_mean) <= BUDGET`` (penalised otherwise).
-Search: coordinate descent on log-scaled gain groups (factors 0.25 ... 4), up to
+Search: coordinate descent on log-scaled gain groups (factors 0.5 ... 2), up to
 ``SWEEPS`` sweeps (stops when a sweep improves nothing), from every start in
 ``STARTS`` (the best start wins); the same budget of evaluations for every controller.
 
-Run: ``python bench/tune_controllers.py [controller ...]``; prints the best gains.
+Run: ``python bench/tune_controllers.py [candidate ...] > tuned.jsonl`` prints the best
+gains (JSON lines); ``python bench/tune_controllers.py --table tuned.jsonl ...`` evaluates
+them on seeds 0, 1, 2 and prints the Markdown table of docs/theory.md.
 """
 
 import json
@@ -109,8 +111,8 @@ def scale(gains, gain, sl, factor):
     return g
 
 
-FACTORS = (0.25, 0.5, 0.7, 1.4, 2.0, 4.0)
-SWEEPS = 4
+FACTORS = (0.5, 0.7, 1.4, 2.0)
+SWEEPS = 3
 STARTS = [
     {},   # the schema defaults with the candidate's options
     {'lambda': [1.0, 1.0, 1.0, 4.0, 4.0, 3.0], 'k': [2.0, 2.0, 2.0, 3.0, 3.0, 2.0],
@@ -159,8 +161,50 @@ def tune_from_starts(name, plant, nominal, log=print):
     return best
 
 
+def table(paths, seeds=(0, 1, 2)):
+    """
+    Print a Markdown table of tuned gain sets (JSON lines written by this script).
+
+    Each entry is evaluated on the helix and in station keeping for every seed of
+    ``seeds`` (seed 0 is the tuning seed); the shipped ``inverse_dynamics`` (the
+    ``smc_sta`` gains with ``delta_a = 0``) is added as a row.
+    """
+    plant, nominal = load_scenario()
+    entries = {}
+    for path in paths:
+        with open(path, encoding='utf-8') as stream:
+            for line in stream:
+                if line.startswith('{'):
+                    for name, res in json.loads(line).items():
+                        if name not in entries or res['J'] < entries[name]['J']:
+                            entries[name] = res
+    if 'smc_sta' in entries:
+        entries['inverse_dynamics (smc gains)'] = dict(entries['smc_sta'],
+                                                       ctype='inverse_dynamics')
+    print('| candidate | helix RMSE (m) | station RMSE (m) | helix att. RMSE (deg) '
+          '| chattering (N/step) |')
+    print('|---|---|---|---|---|')
+    for name, res in entries.items():
+        ctype = res.get('ctype', CANDIDATES.get(name, (name,))[0])
+        rows = [evaluate(ctype, res['gains'], plant, nominal, seed=seed)[1]
+                for seed in seeds]
+        rows = [r for r in rows if r]
+        if not rows:
+            print(f'| {name} | unstable | | | |')
+            continue
+
+        def cell(key, fmt):
+            vals = [r[key] for r in rows]
+            return f'{vals[0]:{fmt}} ({np.mean(vals):{fmt}})'
+        print(f'| {name} | {cell("helix", ".3f")} | {cell("station", ".4f")} | '
+              f'{cell("att", ".2f")} | {cell("chattering", ".2f")} |', flush=True)
+    return 0
+
+
 def main(argv):
     """Tune the candidates named in ``argv`` (all by default) and print JSON."""
+    if argv and argv[0] == '--table':
+        return table(argv[1:])
     plant, nominal = load_scenario()
     names = argv or list(CANDIDATES)
     results = {}

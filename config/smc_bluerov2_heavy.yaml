@@ -32,8 +32,8 @@
       restoring_uncertainty: 0.5
       disturbance_bound: [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]  # N, N m
     pid:
-      kp: [168.0, 168.0, 168.0, 56.0, 56.0, 42.0]     # N/m, N m/rad
-      ki: [78.4, 78.4, 78.4, 31.4, 31.4, 23.5]        # N/(m s), N m/(rad s)
+      kp: [168.0, 168.0, 168.0, 39.2, 39.2, 29.4]     # N/m, N m/rad
+      ki: [219.5, 219.5, 219.5, 43.9, 43.9, 32.9]     # N/(m s), N m/(rad s)
       kd: [70.0, 70.0, 70.0, 16.8, 16.8, 14.0]        # N s/m, N m s/rad
       integral_limit: [30.0, 30.0, 30.0, 5.0, 5.0, 5.0]  # N, N m
       restoring_feedforward: true

@@ -210,3 +210,18 @@ def test_chattering_index_definition():
     tau[2, 5] = 4.0
     # steps: |3|, |(0..4)| = 4, |(-3, .., -4)| = 5, 0  -> mean 3
     assert cl.chattering_index(tau) == pytest.approx(3.0)
+
+
+def test_same_code_flies_the_rexrov():
+    # A 1.9 t vehicle with its own params file and a deliberately wrong nominal model.
+    cfg = load_controller_config('smc_rexrov')
+    plant = load_vehicle('rexrov')
+    nominal = plant.replace(added_mass=0.8 * np.diag(np.diag(plant.added_mass)),
+                            linear_damping=0.6 * plant.linear_damping,
+                            quadratic_damping=0.6 * plant.quadratic_damping)
+    out = cl.simulate(plant, nominal, 'smc', cfg['smc'], cl.AnalyticHelix(radius=4.0, period=80.0),
+                      40.0, current=cl.ROBUSTNESS_CURRENT, noise=cl.ROBUSTNESS_NOISE)
+    m = cl.metrics(out, settle_time=10.0)
+    assert m['position_rmse_m'] < 0.02
+    assert m['attitude_max_deg'] < 2.0
+    assert m['saturation_fraction'] == 0.0

@@ -31,10 +31,12 @@ from uuv_smc.core.state import DesiredState
 from uuv_smc.core.vehicle import load_vehicle
 
 TYPES = ('smc', 'inverse_dynamics', 'pid')
+RHO = [0.3, 0.3, 0.3, 1.0, 1.0, 1.0]
 SMC_VARIANTS = [
-    {'robust_term': 'unit_vector'}, {'robust_term': 'saturation'},
-    {'robust_term': 'super_twisting'}, {'robust_term': 'unit_vector', 'adaptive': True},
-    {'surface': 'plain'}, {'rho_mode': 'bounds'},
+    {'robust_term': 'unit_vector', 'rho': RHO}, {'robust_term': 'saturation', 'rho': RHO},
+    {'robust_term': 'super_twisting'},
+    {'robust_term': 'unit_vector', 'adaptive': True, 'rho': RHO},
+    {'surface': 'plain', 'robust_term': 'unit_vector', 'rho': RHO}, {'rho_mode': 'bounds'},
 ]
 
 
@@ -166,7 +168,7 @@ def test_inverse_dynamics_decouples_with_the_exact_model(vb, variant):
     assert_allclose(out.tau, out.tau_eq + out.tau_robust, atol=1e-9)
     # the robust term points along s in each 3-block (sliding condition s' delta_a >= 0)
     delta_a = np.linalg.solve(vb.M, out.tau_robust)
-    assert s[:3] @ delta_a[:3] >= 0.0 and s[3:] @ delta_a[3:] >= 0.0
+    assert s[:3] @ delta_a[:3] > 0.0 and s[3:] @ delta_a[3:] > 0.0
 
 
 def test_unit_vector_term_outside_and_inside_the_boundary_layer(vb):
@@ -255,12 +257,13 @@ def test_integral_freezes_while_saturated_and_resets(vb, ctype):
 
 
 def test_adaptive_gain_grows_outside_the_layer_and_is_bounded(vb):
-    ctrl = make_controller('smc', vb, {'adaptive': True, 'adapt_rate': 10.0,
+    ctrl = make_controller('smc', vb, {'adaptive': True, 'adapt_rate': 10.0, 'rho': RHO,
                                        'adapt_max': 3.0, 'robust_term': 'unit_vector'})
     rho0 = np.array(ctrl.gains['rho'])
     d = DesiredState.hold([3.0, 0.0, 0.0], [1.0, 0, 0, 0])
     for k in range(200):
         ctrl.update(0.02 * k, np.zeros(3), [1.0, 0, 0, 0], np.zeros(6), d, 0.02)
+    assert np.all(rho0 > 0.0)
     assert_allclose(ctrl.rho[:3], 3.0 * rho0[:3])          # clamped at adapt_max
     assert_allclose(ctrl.rho[3:], rho0[3:])                # rotation block inside the layer
     ctrl.reset()
@@ -268,8 +271,9 @@ def test_adaptive_gain_grows_outside_the_layer_and_is_bounded(vb):
 
 
 def test_rho_from_bounds_exceeds_the_direct_margin(vb):
-    direct = make_controller('smc', vb, {'robust_term': 'saturation'})
-    bounds = make_controller('smc', vb, {'robust_term': 'saturation', 'rho_mode': 'bounds'})
+    direct = make_controller('smc', vb, {'robust_term': 'saturation', 'rho': RHO})
+    bounds = make_controller('smc', vb, {'robust_term': 'saturation', 'rho': RHO,
+                                         'rho_mode': 'bounds'})
     p, q, nu, d = _state(4)
     a = direct.update(0.0, p, q, nu, d, 0.0)
     b = bounds.update(0.0, p, q, nu, d, 0.0)
@@ -286,3 +290,25 @@ def test_set_nominal_swaps_the_model(vb, wu):
     assert np.linalg.norm(a - b) > 1.0
     with pytest.raises(ControllerConfigError, match='nominal'):
         ctrl.set_nominal(None)
+
+
+@pytest.mark.parametrize('name', ['smc_bluerov2_heavy', 'smc_rexrov'])
+def test_shipped_configs_are_valid(name):
+    from uuv_smc.core.control import load_controller_config
+    cfg = load_controller_config(name)
+    assert cfg['controller_type'] in TYPES
+    params = load_vehicle(cfg['vehicle_config'])
+    for ctype in TYPES:
+        make_controller(ctype, params, cfg['pid' if ctype == 'pid' else 'smc'])
+
+
+def test_config_with_a_bad_gain_names_file_and_gain(tmp_path):
+    from uuv_smc.core.control import load_controller_config
+    path = tmp_path / 'bad.yaml'
+    path.write_text('/**:\n  ros__parameters:\n    controller_type: smc\n'
+                    '    smc: {boundary_layer: [0.1, 0.1, 0.1, 0.1, 0.1, 0.0]}\n')
+    with pytest.raises(ControllerConfigError, match=r'bad\.yaml.*smc\.boundary_layer'):
+        load_controller_config(path)
+    path.write_text('just: a vehicle file\n')
+    with pytest.raises(ControllerConfigError, match='ros__parameters'):
+        load_controller_config(path)
