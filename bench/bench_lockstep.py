@@ -33,6 +33,7 @@ import tempfile
 import time
 
 HERE = os.path.abspath(__file__)
+TEST_DIR = os.path.join(os.path.dirname(os.path.dirname(HERE)), 'test')
 BIN = os.path.dirname(sys.executable)
 
 
@@ -131,11 +132,24 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
     parser.add_argument('--seconds', type=float, default=5.0)
-    parser.add_argument('--domain', type=int, default=(os.getpid() % 50) + 100)
+    parser.add_argument('--domain', type=int, default=None,
+                        help='ROS domain id (default: a free one, reserved like the tests)')
     args, _ = parser.parse_known_args()
     if args.echo:
         run_echo()
         return 0
+    if args.domain is not None:
+        return run(args)
+    sys.path.insert(0, TEST_DIR)
+    from conftest import reserve_domain_id  # the tests' lock files: no shared domain
+
+    with reserve_domain_id() as domain:
+        args.domain = domain
+        return run(args)
+
+
+def run(args):
+    """Run the benchmark on ``args.domain``."""
     env = dict(os.environ)
     env['ROS_DOMAIN_ID'] = str(args.domain)
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'

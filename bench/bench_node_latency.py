@@ -40,6 +40,7 @@ import time
 import numpy as np
 
 HERE = os.path.abspath(__file__)
+TEST_DIR = os.path.join(os.path.dirname(os.path.dirname(HERE)), 'test')
 BIN = os.path.dirname(sys.executable)
 
 
@@ -176,12 +177,24 @@ def main():
     parser.add_argument('--samples', type=int, default=2000)
     parser.add_argument('--rate', type=float, default=500.0)
     parser.add_argument('--seconds', type=float, default=4.0)
-    parser.add_argument('--domain', type=int, default=(os.getpid() % 50) + 150)
+    parser.add_argument('--domain', type=int, default=None,
+                        help='ROS domain id (default: a free one, reserved like the tests)')
     args, _ = parser.parse_known_args()
     if args.echo:
         run_echo()
         return 0
+    if args.domain is not None:
+        return run(args)
+    sys.path.insert(0, TEST_DIR)
+    from conftest import reserve_domain_id  # the tests' lock files: no shared domain
 
+    with reserve_domain_id() as domain:
+        args.domain = domain
+        return run(args)
+
+
+def run(args):
+    """Run the benchmark on ``args.domain``."""
     env = _env(args.domain)
     os.environ.update(env)
     procs = [
