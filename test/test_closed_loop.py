@@ -153,11 +153,21 @@ def test_sliding_condition_outside_the_boundary_layer(vb):
     assert checked > 100
 
 
-@pytest.mark.parametrize('reference', ['helix', 'station'])
+def _reference(name):
+    if name == 'helix':
+        return cl.AnalyticHelix()
+    if name == 'planned_helix':     # the project's planner, starting from rest
+        from uuv_smc.core.trajectory import make_trajectory
+        return make_trajectory('helix', {'radius': 2.0, 'speed': 0.3, 'pitch': 1.0},
+                               DesiredState.hold([0.0, 0.0, 2.0], [1.0, 0.0, 0.0, 0.0]))
+    return cl.StationKeeping()
+
+
+@pytest.mark.parametrize('reference', ['helix', 'station', 'planned_helix'])
 def test_robustness_default_smc_beats_the_baselines(vb, wu, reference):
     # WU nominal on the VB plant, 0.3 m/s current, odometry noise, same seed, the
     # shipped gains of config/smc_bluerov2_heavy.yaml.
-    ref = cl.AnalyticHelix() if reference == 'helix' else cl.StationKeeping()
+    ref = _reference(reference)
     res = {}
     for ctype in ('smc', 'inverse_dynamics', 'pid'):
         out = cl.simulate(vb, wu, ctype, _gains(ctype), ref, 40.0,

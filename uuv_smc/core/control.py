@@ -262,8 +262,8 @@ class ControlOutput:
     tau : ndarray
         Commanded wrench after saturation (N, N m); always finite.
     s : ndarray
-        Sliding variable (m/s, rad/s); for the PID the velocity error plus
-        ``kd^-1 kp e`` is not defined, so ``s = nu_tilde``.
+        Sliding variable (m/s, rad/s); the PID has none and reports
+        ``s = nu_tilde``.
     e : ndarray
         Pose error ``[e_p; e_theta]`` (m, rad).
     nu_tilde : ndarray

@@ -150,10 +150,10 @@ def tracking_errors(p, q, nu, desired):
 
     nu_l = np.asarray(nu, dtype=float).tolist()
     om = nu_l[3:]
-    pd = desired.p.tolist()
+    pd = np.asarray(desired.p, dtype=float).tolist()
     pp = np.asarray(p, dtype=float).tolist()
     e_p = rt((pd[0] - pp[0], pd[1] - pp[1], pd[2] - pp[2]))
-    b0, b1, b2, b3 = desired.q.tolist()
+    b0, b1, b2, b3 = np.asarray(desired.q, dtype=float).tolist()
     nb = (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3) ** 0.5
     b0, b1, b2, b3 = b0 / nb, b1 / nb, b2 / nb, b3 / nb
     # q_e = conj(q) * q_d
@@ -162,8 +162,8 @@ def tracking_errors(p, q, nu, desired):
            w * b2 + x * b3 - y * b0 - z * b1,
            w * b3 - x * b2 + y * b1 - z * b0)
     sgn = 1.0 if we >= 0.0 else -1.0
-    vd = rt(desired.v.tolist())
-    wd = rt(desired.w.tolist())
+    vd = rt(np.asarray(desired.v, dtype=float).tolist())
+    wd = rt(np.asarray(desired.w, dtype=float).tolist())
     nu_d = vd + wd
     nt = [a - b for a, b in zip(nu_d, nu_l)]
     nta = nt[3:]
@@ -171,8 +171,8 @@ def tracking_errors(p, q, nu, desired):
     exn = _cross(eps, nta)
     oxv = _cross(om, vd)
     oxw = _cross(om, wd)
-    ad = rt(desired.a.tolist())
-    al = rt(desired.alpha.tolist())
+    ad = rt(np.asarray(desired.a, dtype=float).tolist())
+    al = rt(np.asarray(desired.alpha, dtype=float).tolist())
     e = np.array(e_p + (2.0 * sgn * eps[0], 2.0 * sgn * eps[1], 2.0 * sgn * eps[2]))
     e_dot = np.array((nt[0] - oxe[0], nt[1] - oxe[1], nt[2] - oxe[2],
                       sgn * (we * nta[0] - exn[0]), sgn * (we * nta[1] - exn[1]),
