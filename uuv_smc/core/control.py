@@ -21,10 +21,10 @@ measured state ``(p, q, nu)`` and a :class:`~uuv_smc.core.state.DesiredState`
 ``M_hat, C_hat, D_hat, g_hat`` of a :class:`~uuv_smc.core.vehicle.VehicleParams`:
 
 - ``'smc'``: inverse dynamics ``tau = M_hat a + C_hat(nu) nu + D_hat(nu) nu +
-  g_hat(q)`` (theory eq. 3.6) with the sliding-mode outer loop
+  g_hat(q)`` (theory eq. 3.4) with the sliding-mode outer loop
   ``a = nu_d_dot + 2 Lambda e_dot + Lambda^2 e + K s + delta_a`` on the integral
   sliding surface ``s = nu_tilde + 2 Lambda e + Lambda^2 z``, ``z_dot = e``
-  (eqs. 3.1-3.5); robust term ``delta_a``: unit vector with boundary layer,
+  (eqs. 3.1-3.3); robust term ``delta_a``: unit vector with boundary layer,
   per-axis saturation or super-twisting, optionally with an adaptive gain.
 - ``'inverse_dynamics'``: the same law and gains with ``delta_a = 0``.
 - ``'pid'``: body-frame PID on ``e`` and ``nu_tilde`` with anti-windup and an
@@ -114,7 +114,8 @@ _SMC_SPECS = (
              'bound on |z_i|, the integral of the pose error (m s, rad s)'),
     GainSpec('adaptive', False, 'bool', None, None,
              'adapt the robust gain: rho = kappa rho_0 with '
-             'kappa_dot = gamma (||s/eps|| - 1)_+ - sigma (kappa - 1)'),
+             'kappa_dot = gamma (||s/eps|| - 1)_+ - sigma (kappa - 1) per 3-block '
+             '(super_twisting: kappa scales k1 and rho)'),
     GainSpec('adapt_rate', 1.0, 'float', 0.0, 1000.0, 'adaptation rate gamma (1/s)'),
     GainSpec('adapt_leakage', 0.1, 'float', 0.0, 1000.0, 'adaptation leakage sigma (1/s)'),
     GainSpec('adapt_max', 5.0, 'float', 1.0, 1000.0, 'upper bound of kappa (-)'),
