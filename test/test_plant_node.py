@@ -98,28 +98,33 @@ def lockstep_params(seed=7, rate=50.0):
 
 
 def run_lockstep(ros_context, executor, seed, steps=150):
-    plant = PlantSimulator(context=ros_context, parameter_overrides=lockstep_params(seed))
+    plant = PlantSimulator(context=ros_context, parameter_overrides=lockstep_params(seed) + [
+        Parameter('publish_ground_truth', value=True)])
     echo = EchoPD(ros_context)
     clocks = []
+    truth = []
     clock_node = Node('clock_listener', context=ros_context)
     clock_node.create_subscription(ClockMsg, '/clock', clocks.append, RELIABLE)
+    clock_node.create_subscription(Odometry, 'plant_simulator/ground_truth',
+                                   lambda m: truth.append(odom_row(m)), RELIABLE)
     nodes = (plant, echo, clock_node)
     for node in nodes:
         executor.add_node(node)
     try:
-        assert spin_until(executor, lambda: len(echo.rows) >= steps, 20.0)
+        assert spin_until(executor, lambda: len(echo.rows) >= steps
+                          and len(truth) >= steps, 20.0)
         timeouts = plant.timeouts
     finally:
         for node in nodes:
             executor.remove_node(node)
             node.destroy_node()
-    return np.array(echo.rows[:steps]), timeouts, clocks
+    return np.array(echo.rows[:steps]), timeouts, clocks, np.array(truth[:steps])
 
 
 def test_lockstep_is_bit_for_bit_reproducible(ros_context, executor):
-    rows_a, timeouts_a, clocks = run_lockstep(ros_context, executor, seed=7)
-    rows_b, timeouts_b, _ = run_lockstep(ros_context, executor, seed=7)
-    rows_c, _, _ = run_lockstep(ros_context, executor, seed=8)
+    rows_a, timeouts_a, clocks, truth = run_lockstep(ros_context, executor, seed=7)
+    rows_b, timeouts_b, _, _ = run_lockstep(ros_context, executor, seed=7)
+    rows_c, _, _, _ = run_lockstep(ros_context, executor, seed=8)
     assert timeouts_a == 0 and timeouts_b == 0
     # Stamps advance by exactly one period, starting at t = 0, and /clock follows.
     np.testing.assert_array_equal(np.diff(rows_a[:, 0]), 20_000_000)
@@ -132,6 +137,11 @@ def test_lockstep_is_bit_for_bit_reproducible(ros_context, executor):
     assert np.linalg.norm(rows_a[-1, 1:4] - rows_a[0, 1:4]) > 0.1
     np.testing.assert_array_equal(rows_a, rows_b)  # bit for bit, noise and current on
     assert not np.array_equal(rows_a[1:], rows_c[1:])  # the seed matters
+    # Ground truth: same stamps, and the odometry differs from it by the noise only
+    # (position sigma 0.01 m: every error below 6 sigma, and not all zero).
+    np.testing.assert_array_equal(truth[:, 0], rows_a[:, 0])
+    pos_err = rows_a[:, 1:4] - truth[:, 1:4]
+    assert np.max(np.abs(pos_err)) < 0.06 and np.std(pos_err) > 0.005
 
 
 def test_lockstep_timeout_continues_with_the_last_wrench(ros_context, executor):

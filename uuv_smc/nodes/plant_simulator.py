@@ -147,6 +147,11 @@ class PlantSimulator(Node):
 
         self._odom_msg = Odometry()
         self._odom_pub = self.create_publisher(Odometry, 'odom', common.state_qos())
+        self._truth_pub = None
+        if cfg['publish_ground_truth']:
+            self._truth_msg = Odometry()
+            self._truth_pub = self.create_publisher(Odometry, '~/ground_truth',
+                                                    common.DEBUG_QOS)
         if self._input == 'wrench':
             self._input_sub = self.create_subscription(
                 WrenchStamped, 'cmd_wrench', self._on_wrench, common.COMMAND_QOS)
@@ -241,6 +246,9 @@ class PlantSimulator(Node):
                 description='random seed of the current and the odometry noise',
                 integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)],
                 **ro)),
+            ('publish_ground_truth', False, ParameterDescriptor(
+                description='also publish the noise-free state on ~/ground_truth '
+                            '(nav_msgs/Odometry, same stamp and frames as odom)', **ro)),
         ]
         for name, default, descriptor in specs:
             common.declare_numeric(self, name, default, descriptor)
@@ -250,7 +258,8 @@ class PlantSimulator(Node):
                  'initial.velocity', 'odom_rate', 'substep', 'mode', 'lockstep_timeout',
                  'ideal_actuators', 'input', 'current.mean', 'current.sigma',
                  'current.time_constant', 'noise.position_sigma', 'noise.orientation_sigma',
-                 'noise.linear_velocity_sigma', 'noise.angular_velocity_sigma', 'seed']
+                 'noise.linear_velocity_sigma', 'noise.angular_velocity_sigma', 'seed',
+                 'publish_ground_truth']
         cfg = {name: self.get_parameter(name).value for name in names}
         for name, n in (('initial.position', 3), ('initial.velocity', 6),
                         ('current.mean', 3), ('current.sigma', 3)):
@@ -384,6 +393,10 @@ class PlantSimulator(Node):
         conversions.fill_odometry(msg, stamp_ns, p, q, nu, self._frames)
         msg.pose.covariance, msg.twist.covariance = self._covariance
         self._odom_pub.publish(msg)
+        if self._truth_pub is not None:
+            truth = conversions.fill_odometry(self._truth_msg, stamp_ns, self._plant.p,
+                                              self._plant.q, self._plant.nu, self._frames)
+            self._truth_pub.publish(truth)
 
     def _on_realtime_tick(self):
         now_ns = self.get_clock().now().nanoseconds
