@@ -26,4 +26,5 @@
       orientation_sigma: 0.0    # rad
       linear_velocity_sigma: 0.0   # m/s
       angular_velocity_sigma: 0.0  # rad/s
-    seed: 0
+    seed: 0                     # seeds the current and the noise (lockstep: reproducible)
+    publish_ground_truth: false # true: noise-free state on ~/ground_truth

@@ -19,7 +19,8 @@ The node wraps :class:`uuv_smc.core.dynamics.Plant`. It subscribes to ``cmd_wren
 (``geometry_msgs/WrenchStamped``, body frame) or, with ``input:=thrusters``, to
 ``thruster_cmd`` (``std_msgs/Float64MultiArray``, one force per thruster), and publishes
 ``odom`` (``nav_msgs/Odometry``: pose of ``body_frame`` in ``world_frame``, twist in the
-body frame).
+body frame; noise per ``noise.*``, covariance diagonal = sigma^2) and, with
+``publish_ground_truth``, the noise-free state on ``~/ground_truth``.
 
 Two modes:
 
