@@ -235,3 +235,29 @@ def test_same_code_flies_the_rexrov():
     assert m['position_rmse_m'] < 0.02
     assert m['attitude_max_deg'] < 2.0
     assert m['saturation_fraction'] == 0.0
+
+
+@pytest.mark.parametrize('ctype', ['smc', 'inverse_dynamics', 'pid'])
+def test_wu_nominal_capsizing_trap(vb, wu, ctype):
+    # The WU nominal cancels ~2.26 N m/rad of righting moment, the VB vehicle has
+    # ~1.32: with weak rotational gains the inverse dynamics capsizes the vehicle from
+    # a 20 deg roll; the shipped gains recover it.
+    q0 = quat_from_axis_angle([1.0, 0.0, 0.0], math.radians(20.0))
+    x0 = np.concatenate(([0.0, 0.0, 2.0], q0, np.zeros(6)))
+    ref = cl.StationKeeping()
+    shipped = cl.simulate(vb, wu, ctype, _gains(ctype), ref, 20.0, x0=x0)
+    ea = np.degrees([quat_angle(a, b) for a, b in zip(shipped['q'], shipped['q_d'])])
+    assert np.max(ea[shipped['t'] >= 10.0]) < 1.0
+    if ctype != 'pid':
+        weak = dict(_gains(ctype), **{'lambda': [1.0, 1.0, 1.0, 0.3, 0.3, 0.3],
+                                      'k': [2.0, 2.0, 2.0, 0.1, 0.1, 0.1],
+                                      'sta_k1': [0.7, 0.7, 0.7, 0.0, 0.0, 0.0],
+                                      'sta_k2': [3.92, 3.92, 3.92, 0.0, 0.0, 0.0]})
+        bad = cl.simulate(vb, wu, ctype, weak, ref, 20.0, x0=x0)
+        eb = np.degrees([quat_angle(a, b) for a, b in zip(bad['q'], bad['q_d'])])
+        assert np.max(eb) > 60.0
+        # control experiment: the same weak gains with the right (VB) nominal model
+        # do not capsize, so it is the model's r_g that does
+        fine = cl.simulate(vb, vb, ctype, weak, ref, 20.0, x0=x0)
+        ef = np.degrees([quat_angle(a, b) for a, b in zip(fine['q'], fine['q_d'])])
+        assert np.max(ef) < 25.0
