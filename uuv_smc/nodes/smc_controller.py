@@ -503,9 +503,11 @@ class SmcController(Node):
             return
         if not self._timed_out:
             self._timed_out = True
+            what = ('no odometry received yet' if self._last_stamp_ns is None
+                    else f'no valid odometry for {age:.2f} s')
             self.get_logger().warning(
-                f'no valid odometry for {age:.2f} s (odom_timeout {self._odom_timeout:g} s): '
-                f'publishing a zero wrench at {self._zero_rate:g} Hz until it returns')
+                f'{what} (odom_timeout {self._odom_timeout:g} s): publishing a zero wrench '
+                f'at {self._zero_rate:g} Hz until odometry arrives')
             self._last_zero_ns = None
         if self._last_zero_ns is None or now_ns - self._last_zero_ns >= \
                 self._zero_period_ns * 0.999:
