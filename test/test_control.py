@@ -234,6 +234,11 @@ def test_wrench_is_saturated_and_finite(vb, ctype):
     assert np.max(np.abs(out.tau) / lim) == pytest.approx(1.0)
     bad = ctrl.update(0.0, np.zeros(3), [1.0, 0, 0, 0], [np.nan] * 6, d, 0.02)
     assert np.all(np.isfinite(bad.tau))
+    for q, qd in (([0.0] * 4, d.q), ([1.0, 0, 0, 0], [0.0] * 4)):
+        zero_q = DesiredState(p=d.p, q=qd)
+        out = ctrl.update(0.0, np.zeros(3), q, np.zeros(6), zero_q, 0.02)
+        assert_allclose(out.tau, 0.0)
+        assert out.saturated
 
 
 @pytest.mark.parametrize('ctype', ['smc', 'pid'])

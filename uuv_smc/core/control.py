@@ -338,7 +338,7 @@ class NominalModel:
     def restoring(self, q):
         """Return ``g(q)`` (eq. 4.6): ``-[(W-B) k; (W r_g - B r_b) x k]``, ``k = R^T e_z``."""
         w, x, y, z = np.asarray(q, dtype=float).tolist()
-        n2 = w * w + x * x + y * y + z * z
+        n2 = w * w + x * x + y * y + z * z or math.nan
         k = (2.0 * (x * z - w * y) / n2, 2.0 * (y * z + w * x) / n2,
              (w * w - x * x - y * y + z * z) / n2)
         f = -self.W_minus_B

@@ -36,6 +36,7 @@ callers do).
 """
 
 from collections import namedtuple
+import math
 
 import numpy as np
 
@@ -136,7 +137,8 @@ def tracking_errors(p, q, nu, desired):
     """
     # Plain float arithmetic: on 3-vectors it is several times faster than numpy.
     w, x, y, z = np.asarray(q, dtype=float).tolist()
-    n = (w * w + x * x + y * y + z * z) ** 0.5
+    # a zero quaternion gives NaN errors (the controller then outputs zero), not a crash
+    n = (w * w + x * x + y * y + z * z) ** 0.5 or math.nan
     w, x, y, z = w / n, x / n, y / n, z / n
     # columns of R (body axes in the world frame); R^T v = (c0 . v, c1 . v, c2 . v)
     c0 = (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y + w * z), 2.0 * (x * z - w * y))
@@ -154,7 +156,7 @@ def tracking_errors(p, q, nu, desired):
     pp = np.asarray(p, dtype=float).tolist()
     e_p = rt((pd[0] - pp[0], pd[1] - pp[1], pd[2] - pp[2]))
     b0, b1, b2, b3 = np.asarray(desired.q, dtype=float).tolist()
-    nb = (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3) ** 0.5
+    nb = (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3) ** 0.5 or math.nan
     b0, b1, b2, b3 = b0 / nb, b1 / nb, b2 / nb, b3 / nb
     # q_e = conj(q) * q_d
     we = w * b0 + x * b1 + y * b2 + z * b3
