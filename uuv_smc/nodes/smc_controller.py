@@ -223,8 +223,15 @@ class SmcController(Node):
         self._check_geometry_overrides()
 
         self._gains = {prefix: self._declare_gains(prefix) for prefix in GAIN_SCHEMAS}
-        self._allocator = ThrusterAllocator(self._vehicle.thrusters)
-        self._limits = np.asarray(self._allocator.wrench_limits, dtype=float)
+        self._allocator = None
+        self._limits = None  # a vehicle file without thrusters: no wrench limits
+        if self._vehicle.thrusters:
+            self._allocator = ThrusterAllocator(self._vehicle.thrusters)
+            self._limits = np.asarray(self._allocator.wrench_limits, dtype=float)
+        elif self._allocate:
+            raise SmcControllerError(
+                f'parameter thruster_allocation: vehicle {self._vehicle.name!r} has no '
+                f'thrusters to allocate to')
         prefix = _schema_prefix(self._controller_type)
         self._controller = make_controller(self._controller_type, self._vehicle,
                                            self._gains[prefix], self._limits)
@@ -272,7 +279,8 @@ class SmcController(Node):
         self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
             f'{self._controller_type} controller for {self._vehicle.name!r}, wrench limits '
-            f'{np.array2string(self._limits, precision=1)}, frames {self._frames}, '
+            f'{"none" if self._limits is None else np.array2string(self._limits, precision=1)}'
+            f', frames {self._frames}, '
             f'{"armed" if self._enabled else "disarmed"}')
 
     # ------------------------------------------------------------------ parameters
