@@ -336,9 +336,15 @@ def test_trajectory_is_sampled_at_the_odometry_stamp(ros_context, executor):
     probe.odom(16_000_000_000, p=(0.0, 8.0, 0.0), q_xyzw=q_north)
     assert send_and_wait(executor, probe, 2)
     assert wrench_array(probe.wrenches[-1])[0] < 0.0
-    # A new trajectory replaces the old one and resets the integral.
+    # A new trajectory that jumps away from the reference in force (6 m north at the last
+    # stamp, 16 s, against the new plan's first point at the origin) resets the integral.
     traj_pub.publish(_trajectory_msg(20_000_000_000, -10.0))
     assert spin_until(executor, lambda: len(resets) == 2, 5.0)
+    # The same plan published again (a rolling-horizon republication) continues the
+    # reference: accepted, but the integral (the current/buoyancy estimate) is kept.
+    traj_pub.publish(_trajectory_msg(20_000_000_000, -10.0))
+    assert spin_until(executor, lambda: node.trajectories_accepted == 3, 5.0)
+    assert len(resets) == 2
     # After its end (t0 + 10 s): hold the last pose (10 m south) with zero velocity.
     probe.odom(40_000_000_000, q_xyzw=q_north)
     assert send_and_wait(executor, probe, 3)

@@ -21,7 +21,11 @@ All quantities are in the core's conventions: world NED, body FRD, quaternion
 
 from dataclasses import dataclass, field
 
+import math
+
 import numpy as np
+
+from uuv_smc.core.rotations import quat_angle
 
 
 def _vec(value, n):
@@ -70,3 +74,24 @@ class DesiredState:
     def hold(cls, p, q):
         """Return a desired state that holds pose ``(p, q)`` with zero velocity."""
         return cls(p=np.array(p, dtype=float), q=np.array(q, dtype=float))
+
+
+def desired_distance(a, b):
+    """
+    Return how far apart two desired states are in pose.
+
+    Parameters
+    ----------
+    a, b : DesiredState
+        The two references.
+
+    Returns
+    -------
+    position : float
+        Distance between the desired positions (m).
+    angle : float
+        Rotation angle between the desired attitudes (rad, in [0, pi]; q and -q are the
+        same attitude).
+
+    """
+    return float(math.dist(a.p, b.p)), float(quat_angle(a.q, b.q))

@@ -22,8 +22,10 @@ behaviour around it:
 * Odometry-driven: every valid ``odom`` message is answered by exactly one
   ``cmd_wrench`` carrying the same ``header.stamp``. The latest ``trajectory`` is sampled
   at that stamp (:class:`uuv_smc.core.sampled.SampledTrajectory`); without one the node
-  holds the first pose it received (station keeping). A new trajectory resets the
-  integral states of the controller.
+  holds the first pose it received (station keeping). A new trajectory that jumps away
+  from the reference in force (more than 1 cm or 1 deg at the last stamp) resets the
+  integral states of the controller; a rolling-horizon republication or a smooth replan
+  keeps them, since they hold the estimate of the current and buoyancy offsets.
 * Malformed input (NaN/Inf, zero quaternion, wrong frame id, a stamp not newer than the
   previous one) is dropped and counted (:attr:`SmcController.dropped`) with a throttled
   warning. The published wrench is always finite and saturated to the wrench limits of
@@ -58,6 +60,7 @@ from uuv_smc.core.control import GAIN_SCHEMAS
 from uuv_smc.core.control import make_controller
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.sampled import SampledTrajectory
+from uuv_smc.core.state import desired_distance
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.thrusters import ThrusterAllocator
 from uuv_smc.core.vehicle import load_vehicle
@@ -65,6 +68,9 @@ from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
 _THROTTLE_S = 2.0
+#: A new trajectory within these of the reference in force continues it (no reset).
+CONTINUITY_POSITION_M = 0.01
+CONTINUITY_ANGLE_RAD = 0.017453292519943295  # 1 deg
 _NS = 1_000_000_000
 ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
@@ -245,6 +251,7 @@ class SmcController(Node):
         self._last_zero_ns = None
         self.dropped = dict.fromkeys(DROP_REASONS, 0)
         self.trajectories_rejected = 0
+        self.trajectories_accepted = 0
         self.answered = 0
         self.saturated = 0
 
@@ -461,11 +468,33 @@ class SmcController(Node):
                                       throttle_duration_sec=_THROTTLE_S)
             return
         with self._lock:
+            continues = self._continues(trajectory)
             self._trajectory = trajectory
-            self._controller.reset_integral()
-        self.get_logger().info(
-            f'new trajectory: {len(arr["t"])} points, t = {arr["t"][0]:.3f} .. '
-            f'{arr["t"][-1]:.3f} s')
+            self.trajectories_accepted += 1
+            if not continues:
+                self._controller.reset_integral()
+        log = self.get_logger().debug if continues else self.get_logger().info
+        note = 'continues the reference in force' if continues else 'integral reset'
+        log(f'new trajectory: {len(arr["t"])} points, t = {arr["t"][0]:.3f} .. '
+            f'{arr["t"][-1]:.3f} s ({note})')
+
+    def _continues(self, trajectory):
+        """
+        Tell whether ``trajectory`` continues the reference in force at the last stamp.
+
+        A rolling-horizon republication or a replan that starts from the current desired
+        state continues it; the integral states (the estimate of current and buoyancy
+        offsets) stay valid then and are kept. A plan that jumps by more than
+        :data:`CONTINUITY_POSITION_M` or :data:`CONTINUITY_ANGLE_RAD` resets them.
+        """
+        if self._last_stamp_ns is None:
+            return False
+        t = self._last_stamp_ns * 1e-9
+        old = self._trajectory.sample(t) if self._trajectory is not None else self._hold
+        if old is None:
+            return False
+        position, angle = desired_distance(old, trajectory.sample(t))
+        return position <= CONTINUITY_POSITION_M and angle <= CONTINUITY_ANGLE_RAD
 
     def _on_enable(self, request, response):
         enable = bool(request.data)

@@ -37,7 +37,7 @@ from uuv_smc.tools.scenario import Scenario
 
 CONTROLLER_TYPES = ('smc', 'inverse_dynamics', 'pid')
 VEHICLES = {
-    'bluerov2_heavy': ('plant_bluerov2_heavy', 'smc_bluerov2_heavy'),
+    'bluerov2_heavy': ('plant_bluerov2_heavy_current', 'smc_bluerov2_heavy'),
     'rexrov': ('plant_rexrov', 'smc_rexrov'),
 }
 
@@ -73,6 +73,9 @@ def build_parser():
                         help='controller type of a single run (default: as in the file, smc)')
     parser.add_argument('--vehicle', choices=sorted(VEHICLES), default='bluerov2_heavy',
                         help='vehicle (plant and controller parameter files)')
+    parser.add_argument('--plant', default=None,
+                        help='plant_simulator parameter file (name in config/ or path); '
+                        'default: per vehicle; the BlueROV2 one has current and odometry noise')
     parser.add_argument('--trajectory', default='trajectory_helix',
                         help='trajectory generator parameter file (name in config/ or path)')
     parser.add_argument('--seed', type=int, default=None,
@@ -97,6 +100,7 @@ def main(argv=None):
         return 2
     out.mkdir(parents=True, exist_ok=True)
     plant_config, controller_config = VEHICLES[args.vehicle]
+    plant_config = args.plant or plant_config
     types = CONTROLLER_TYPES if args.compare else (args.controller,)
     plant_overrides = {} if args.seed is None else {'seed': args.seed}
     bags = []
