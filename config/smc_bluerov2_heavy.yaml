@@ -14,13 +14,13 @@
     smc:                                # also used by inverse_dynamics (delta_a = 0)
       surface: integral                 # s = nu_tilde + 2 Lambda e + Lambda^2 int(e)
       robust_term: super_twisting       # unit_vector | saturation | super_twisting
-      lambda: [1.0, 1.0, 1.0, 5.6, 5.6, 4.2]          # 1/s
-      k: [2.0, 2.0, 2.0, 2.8, 2.8, 2.1]               # 1/s
+      lambda: [1.0, 1.0, 1.0, 3.58, 3.58, 2.69]       # 1/s
+      k: [2.0, 2.0, 2.0, 5.47, 5.47, 4.1]             # 1/s
       rho: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]             # m/s^2, rad/s^2
-      boundary_layer: [0.1, 0.1, 0.1, 0.2, 0.2, 0.2]  # m/s, rad/s
+      boundary_layer: [0.195, 0.195, 0.195, 0.2, 0.2, 0.2]  # m/s, rad/s
       integral_limit: [2.0, 2.0, 2.0, 0.5, 0.5, 0.5]  # m s, rad s
-      sta_k1: [0.7, 0.7, 0.7, 1.0, 1.0, 1.0]
-      sta_k2: [3.92, 3.92, 3.92, 1.0, 1.0, 1.0]
+      sta_k1: [1.09, 1.09, 1.09, 1.95, 1.95, 1.95]
+      sta_k2: [4.9, 4.9, 4.9, 0.8, 0.8, 0.8]
       sta_v_limit: [2.0, 2.0, 2.0, 5.0, 5.0, 5.0]     # m/s^2, rad/s^2
       adaptive: false
       adapt_rate: 1.0
@@ -32,8 +32,8 @@
       restoring_uncertainty: 0.5
       disturbance_bound: [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]  # N, N m
     pid:
-      kp: [168.0, 168.0, 168.0, 39.2, 39.2, 29.4]     # N/m, N m/rad
-      ki: [219.5, 219.5, 219.5, 43.9, 43.9, 32.9]     # N/(m s), N m/(rad s)
-      kd: [70.0, 70.0, 70.0, 16.8, 16.8, 14.0]        # N s/m, N m s/rad
+      kp: [168.0, 168.0, 168.0, 49.0, 49.0, 36.8]     # N/m, N m/rad
+      ki: [343.0, 343.0, 343.0, 43.9, 43.9, 32.9]     # N/(m s), N m/(rad s)
+      kd: [70.0, 70.0, 70.0, 21.0, 21.0, 17.5]        # N s/m, N m s/rad
       integral_limit: [30.0, 30.0, 30.0, 5.0, 5.0, 5.0]  # N, N m
       restoring_feedforward: true

@@ -100,15 +100,15 @@ _SMC_SPECS = (
              "robust term delta_a: 'unit_vector' (rho s/||s|| per 3-block with boundary "
              "layer), 'saturation' (rho_i sat(s_i/eps_i)), 'super_twisting'",
              ('unit_vector', 'saturation', 'super_twisting')),
-    GainSpec('lambda', _f6(1.0, 1.0, 1.0, 5.6, 5.6, 4.2), 'float6', 1e-3, 100.0,
+    GainSpec('lambda', _f6(1.0, 1.0, 1.0, 3.58, 3.58, 2.69), 'float6', 1e-3, 100.0,
              'surface bandwidth Lambda per DOF (1/s)'),
-    GainSpec('k', _f6(2.0, 2.0, 2.0, 2.8, 2.8, 2.1), 'float6', 0.0, 200.0,
+    GainSpec('k', _f6(2.0, 2.0, 2.0, 5.47, 5.47, 4.1), 'float6', 0.0, 200.0,
              'reaching gain K on s per DOF (1/s)'),
     GainSpec('rho', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
              'robust gain rho (m/s^2 translation, rad/s^2 rotation); with rho_mode '
              "'bounds' the margin added to the computed bound; with super_twisting an "
              'added term rho sat(s/eps)'),
-    GainSpec('boundary_layer', _f6(0.1, 0.1, 0.1, 0.2, 0.2, 0.2), 'float6', 1e-6, 100.0,
+    GainSpec('boundary_layer', _f6(0.195, 0.195, 0.195, 0.2, 0.2, 0.2), 'float6', 1e-6, 100.0,
              'boundary layer width epsilon of s per DOF (m/s, rad/s); zero is refused'),
     GainSpec('integral_limit', _f6(2.0, 2.0, 2.0, 0.5, 0.5, 0.5), 'float6', 0.0, 1e6,
              'bound on |z_i|, the integral of the pose error (m s, rad s)'),
@@ -119,10 +119,10 @@ _SMC_SPECS = (
     GainSpec('adapt_rate', 1.0, 'float', 0.0, 1000.0, 'adaptation rate gamma (1/s)'),
     GainSpec('adapt_leakage', 0.1, 'float', 0.0, 1000.0, 'adaptation leakage sigma (1/s)'),
     GainSpec('adapt_max', 5.0, 'float', 1.0, 1000.0, 'upper bound of kappa (-)'),
-    GainSpec('sta_k1', _f6(0.7, 0.7, 0.7, 1.0, 1.0, 1.0), 'float6', 0.0, 1000.0,
+    GainSpec('sta_k1', _f6(1.09, 1.09, 1.09, 1.95, 1.95, 1.95), 'float6', 0.0, 1000.0,
              'super-twisting k1 of k1 |s|^(1/2) sat(s/eps) ((m/s^2)/(m/s)^(1/2), '
              '(rad/s^2)/(rad/s)^(1/2))'),
-    GainSpec('sta_k2', _f6(3.92, 3.92, 3.92, 1.0, 1.0, 1.0), 'float6', 0.0, 1000.0,
+    GainSpec('sta_k2', _f6(4.9, 4.9, 4.9, 0.8, 0.8, 0.8), 'float6', 0.0, 1000.0,
              'super-twisting k2 of v_dot = k2 sat(s/eps) (m/s^3, rad/s^3)'),
     GainSpec('sta_v_limit', _f6(2.0, 2.0, 2.0, 5.0, 5.0, 5.0), 'float6', 0.0, 1e6,
              'bound on |v_i|, the super-twisting integral state (m/s^2, rad/s^2)'),
@@ -141,11 +141,11 @@ _SMC_SPECS = (
 )
 
 _PID_SPECS = (
-    GainSpec('kp', _f6(168.0, 168.0, 168.0, 39.2, 39.2, 29.4), 'float6', 0.0, 1e7,
+    GainSpec('kp', _f6(168.0, 168.0, 168.0, 49.0, 49.0, 36.8), 'float6', 0.0, 1e7,
              'proportional gain on e (N/m translation, N m/rad rotation)'),
-    GainSpec('ki', _f6(219.5, 219.5, 219.5, 43.9, 43.9, 32.9), 'float6', 0.0, 1e7,
+    GainSpec('ki', _f6(343.0, 343.0, 343.0, 43.9, 43.9, 32.9), 'float6', 0.0, 1e7,
              'integral gain on the integral of e (N/(m s), N m/(rad s))'),
-    GainSpec('kd', _f6(70.0, 70.0, 70.0, 16.8, 16.8, 14.0), 'float6', 0.0, 1e7,
+    GainSpec('kd', _f6(70.0, 70.0, 70.0, 21.0, 21.0, 17.5), 'float6', 0.0, 1e7,
              'derivative gain on nu_tilde (N s/m, N m s/rad)'),
     GainSpec('integral_limit', _f6(30.0, 30.0, 30.0, 5.0, 5.0, 5.0), 'float6', 0.0, 1e9,
              'bound on the integral wrench |ki_i z_i| (N, N m)'),
