@@ -187,3 +187,20 @@ def test_from_trajectory_spacing_ends_and_offset():
         from_trajectory(plan, 0.0, 0.0, 1.0, 0.0)
     with pytest.raises(TrajectoryError, match='t_end'):
         from_trajectory(plan, 0.0, 2.0, 1.0, 0.1)
+
+
+def test_grid_origin_makes_overlapping_windows_bit_identical():
+    # Rolling horizons of one plan, started at different grid points, must carry the very
+    # same points where they overlap (else a lockstep loop depends on which one is used).
+    traj = make_trajectory('helix', {'radius': 3.0, 'pitch': 1.0}, DesiredState(),
+                           t_start=12.3)
+    dt = 0.1
+    windows = [from_trajectory(traj, 0.0, traj.t_start + k * dt, traj.t_start + k * dt + 20.0,
+                               dt, grid_origin=traj.t_start) for k in (0, 7, 93)]
+    for later in windows[1:]:
+        first = np.searchsorted(windows[0].t, later.t[0])
+        n = len(windows[0].t) - first
+        assert n > 10
+        assert np.array_equal(later.t[:n], windows[0].t[first:])
+        for key in ('p', 'q', 'v', 'w', 'a', 'alpha'):
+            assert np.array_equal(getattr(later, key)[:n], getattr(windows[0], key)[first:]), key

@@ -252,7 +252,7 @@ def _hermite(p0, v0, a0, p1, v1, a1, h):
             6.0 * d - 3.0 * dv + 0.5 * da)
 
 
-def from_trajectory(traj, t0, t_start, t_end, dt):
+def from_trajectory(traj, t0, t_start, t_end, dt, grid_origin=None):
     """
     Sample a trajectory densely into a :class:`SampledTrajectory`.
 
@@ -269,6 +269,10 @@ def from_trajectory(traj, t0, t_start, t_end, dt):
         points.
     dt : float
         Spacing of the points (s), > 0; the last interval may be shorter.
+    grid_origin : float, optional
+        Put the points on the global grid ``grid_origin + k dt`` (``t_start`` must lie on
+        it), computed from the integer ``k``: overlapping windows of one plan then carry
+        bit-identical points, whatever their start (rolling horizons).
 
     Returns
     -------
@@ -290,7 +294,11 @@ def from_trajectory(traj, t0, t_start, t_end, dt):
     if t_end < t_start:
         raise TrajectoryError(f't_end ({t_end}) must be >= t_start ({t_start})')
     n = int(math.floor((t_end - t_start) / dt + 1e-9)) + 1
-    ts = t_start + dt * np.arange(n)
+    if grid_origin is None:
+        ts = t_start + dt * np.arange(n)
+    else:
+        k0 = int(round((t_start - float(grid_origin)) / dt))
+        ts = float(grid_origin) + dt * np.arange(k0, k0 + n)
     if t_end - ts[-1] > 1e-6 * dt:
         ts = np.append(ts, t_end)
     out = traj.sample_many(ts)

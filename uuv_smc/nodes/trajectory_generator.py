@@ -44,9 +44,11 @@ latched QoS :data:`uuv_smc.nodes.common.LATCHED_QOS`):
   for ``horizon - publish_period`` seconds more.
 
 Time: the node clock (``use_sim_time`` works; the simulator's ``/clock`` in lockstep
-mode). With simulated time the plan's ``t_start`` is the first non-zero clock value: a
-wall-clock timer polls until ``/clock`` has arrived. Messages received before that are
-kept and applied then.
+mode). The plan starts at ``start_time`` (node-clock seconds) when that is set: it is
+planned and published (latched) at once, which makes a lockstep closed loop independent
+of when ``/clock`` arrives. Otherwise it starts at the first non-zero clock value: a
+wall-clock timer polls until ``/clock`` has arrived. Paths and goals received before the
+clock runs are kept and applied then.
 
 Input checks: an empty path, a wrong ``header.frame_id`` (path or pose), non-finite
 values or zero quaternions are refused with a throttled warning naming the reason and
@@ -217,6 +219,12 @@ class TrajectoryGenerator(Node):
             'start_from_odom', False, common.descriptor(
                 'wait for the first odom message and start the pattern from its pose '
                 'instead of start.position / start.yaw', **ro)).value
+        start_time = common.declare_numeric(self, 'start_time', -1.0, common.descriptor(
+            'node-clock time (s) at which the plan starts, published at once (latched); '
+            'negative: when the node clock first reads a non-zero time. A fixed start '
+            'makes a lockstep closed loop independent of when /clock arrives',
+            float_range=(-1.0, 1e9), **ro))
+        self._start_ns = int(round(start_time * _NS)) if start_time >= 0.0 else None
         self._dt = common.declare_numeric(self, 'sample_period', 0.1, common.descriptor(
             'spacing of the published points (s)', float_range=(1e-3, 10.0), **ro))
         self._period = common.declare_numeric(self, 'publish_period', 10.0, common.descriptor(
@@ -336,22 +344,23 @@ class TrajectoryGenerator(Node):
 
     def _on_timer(self):
         now = self._now_ns()
-        if now is None:
-            return
         if self._traj is None:
-            if self._start_from_odom and self._odom_start is None:
+            t_start = self._start_ns if self._start_ns is not None else now
+            if t_start is None or (self._start_from_odom and self._odom_start is None):
                 return
             start = self._odom_start if self._start_from_odom else self._start
             try:
                 self._traj = make_trajectory(self._pattern, self._params, start,
-                                             self._limits, t_start=now * 1e-9)
+                                             self._limits, t_start=t_start * 1e-9)
             except TrajectoryError as exc:   # pragma: no cover - checked in __init__
                 self.get_logger().error(f'cannot plan the pattern: {exc}')
                 return
             self.get_logger().info(
-                f'planned {self._pattern} at t = {now * 1e-9:.3f} s (duration '
+                f'planned {self._pattern} at t = {t_start * 1e-9:.3f} s (duration '
                 f'{self._traj.duration:.1f} s)')
-            self._publish(now, force=True)
+            self._publish(max(now or 0, t_start), force=True)
+        if now is None:
+            return
         if self._pending is not None:
             request, self._pending = self._pending, None
             self._apply(request, now)
@@ -439,7 +448,8 @@ class TrajectoryGenerator(Node):
             # Every message of one plan carries the plan's start as t0 (header.stamp), so
             # a receiver can tell a continuation from a new plan.
             t0_ns = int(round(traj.t_start * _NS))
-        sampled = from_trajectory(traj, 0.0, t_start, t_end, dt)
+        sampled = from_trajectory(traj, 0.0, t_start, t_end, dt,
+                                  grid_origin=traj.t_start if traj.endless else None)
         msg = conversions.make_trajectory_msg(
             t0_ns, sampled.t - t0_ns * 1e-9, sampled.p, sampled.q, sampled.v, sampled.w,
             sampled.a, sampled.alpha, self._frames)

@@ -143,8 +143,11 @@ class _Progress:
         sys.stderr.flush()
 
 
+EXECUTORS = ('single_threaded', 'events')
+
+
 def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=True,
-                 wall_timeout=None):
+                 wall_timeout=None, executor='single_threaded'):
     """
     Run ``scenario`` in lockstep and record it to ``bag_dir``.
 
@@ -163,6 +166,10 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
     wall_timeout : float, optional
         Give up (:class:`ScenarioError`) after this many wall seconds; default
         ``60 + 10 * duration``.
+    executor : str
+        ``'single_threaded'`` (rclpy's :class:`SingleThreadedExecutor`) or ``'events'``
+        (rclpy's experimental C++ ``EventsExecutor``: about twice the speed here, same
+        results -- the closed loop is deterministic either way).
 
     Returns
     -------
@@ -184,13 +191,18 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
     from uuv_smc.nodes.smc_controller import SmcController
     from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator
 
+    if executor not in EXECUTORS:
+        raise ScenarioError(f'executor must be one of {EXECUTORS}, got {executor!r}')
     if domain_id is None:
         domain_id = int(os.environ.get('ROS_DOMAIN_ID', '0'))
     if wall_timeout is None:
         wall_timeout = 60.0 + 10.0 * scenario.duration
     os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 
-    controller_overrides = dict(scenario.controller_overrides)
+    # Lockstep needs every odometry message answered: a reliable odometry link (the
+    # controller's default, best effort, suits a real vehicle's sensor-data publisher).
+    controller_overrides = dict({'odom_reliability': 'reliable'},
+                                **scenario.controller_overrides)
     if scenario.controller_type:
         controller_overrides['controller_type'] = scenario.controller_type
     sim = {'use_sim_time': True}
@@ -207,7 +219,11 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
         stop['signal'] = signum
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
-    executor = SingleThreadedExecutor(context=context)
+    if executor == 'events':
+        from rclpy.experimental import EventsExecutor
+        executor = EventsExecutor(context=context)
+    else:
+        executor = SingleThreadedExecutor(context=context)
     nodes = []
     clock = {'t': 0.0}
     try:
@@ -215,8 +231,10 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
         # The recorder and the controller come up before the simulator starts stepping.
         recorder = BagRecorder(cli_args=node_arguments(None, recorder_overrides), **common)
         nodes.append(recorder)
+        # A plan starting at t = 0, latched: the run does not depend on when /clock arrives.
+        trajectory_overrides = dict(sim, start_time=0.0, **scenario.trajectory_overrides)
         nodes.append(TrajectoryGenerator(cli_args=node_arguments(
-            scenario.trajectory_config, dict(sim, **scenario.trajectory_overrides)), **common))
+            scenario.trajectory_config, trajectory_overrides), **common))
         controller = SmcController(cli_args=node_arguments(
             scenario.controller_config, dict(sim, **controller_overrides)), **common)
         nodes.append(controller)
@@ -227,10 +245,18 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
             Clock, '/clock', lambda msg: clock.__setitem__(
                 't', msg.clock.sec + 1e-9 * msg.clock.nanosec),
             QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        nodes.append(PlantSimulator(cli_args=node_arguments(
-            scenario.plant_config, plant_overrides), **common))
         for node in nodes:
             executor.add_node(node)
+        # The simulator starts stepping once the controller holds the plan (determinism).
+        start = time.monotonic()
+        while controller.trajectories_accepted == 0 and stop['signal'] is None:
+            if time.monotonic() - start > 30.0:
+                raise ScenarioError('the controller received no trajectory within 30 s')
+            executor.spin_once(timeout_sec=0.05)
+        plant = PlantSimulator(cli_args=node_arguments(scenario.plant_config, plant_overrides),
+                               **common)
+        nodes.append(plant)
+        executor.add_node(plant)
         bar = _Progress(label, scenario.duration, progress)
         start = time.monotonic()
         while clock['t'] < scenario.duration and stop['signal'] is None:

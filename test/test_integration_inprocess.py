@@ -1,0 +1,93 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+In-process closed loop: the three nodes and the recorder on one executor, shipped configs.
+
+The robustness scenario of the demo: the BlueROV2 Heavy simulator ([VB] model, thrusters
+with saturation and lag, 0.3 m/s ocean current, odometry noise) flown by the controller
+with the *other* published model ([WU]) as its nominal model, along the shipped helix, in
+lockstep for 60 simulated seconds. Each run gets its own Context and domain id; the
+parameter files are passed as ``--params-file`` exactly as on the command line. The bag
+is then evaluated with ``evaluate_bag`` and the results asserted.
+"""
+
+import json
+
+import numpy as np
+import pytest
+
+from uuv_smc.tools import bagio
+from uuv_smc.tools import evaluate_bag
+from uuv_smc.tools.scenario import run_scenario
+from uuv_smc.tools.scenario import Scenario
+
+SCENARIO = {'plant_config': 'plant_bluerov2_heavy_current',
+            'controller_config': 'smc_bluerov2_heavy', 'trajectory_config': 'trajectory_helix'}
+
+
+def _evaluate(bag, tmp_path):
+    out = tmp_path / f'{bag.name}.json'
+    assert evaluate_bag.main([str(bag), '--json', str(out), '--no-progress']) == 0
+    return json.loads(out.read_text())[0]
+
+
+@pytest.mark.slow
+def test_smc_tracks_the_helix_through_the_ros_stack_and_beats_pid(domain_id, tmp_path):
+    results = {}
+    for controller_type in ('smc', 'pid'):
+        bag = tmp_path / f'bag_{controller_type}'
+        run = run_scenario(Scenario(duration=60.0, controller_type=controller_type, **SCENARIO),
+                           bag, domain_id=domain_id, label=controller_type, progress=False)
+        assert run['sim_time'] >= 60.0 and not run['interrupted']
+        data = bagio.read_bag(bag)
+        # Every odometry message was answered by exactly one wrench with its stamp.
+        answered = np.isin(data.odom.t, data.wrench.t)
+        assert answered.mean() > 0.999, f'{controller_type}: {answered.mean():.4f} answered'
+        assert np.all(np.isfinite(data.wrench.tau))
+        assert data.sliding_surface is not None and data.sliding_surface.values.shape[0] > 2900
+        assert data.sliding_surface.values.shape[1] == 6
+        results[controller_type] = _evaluate(bag, tmp_path)
+
+    smc, pid = results['smc'], results['pid']
+    # Bounds: the core harness tunes smc to ~0.05 m RMSE on this scenario (docs/theory.md);
+    # through the ROS stack (generator's sampled plan, lockstep, rosbag) we measured
+    # 0.064 m. 0.10 m leaves room for machine differences but fails a broken law or a
+    # frame error (those give decimetres to metres).
+    assert smc['position_rmse_m'] < 0.10, smc
+    assert smc['position_max_m'] < 0.30, smc
+    assert smc['attitude_rmse_deg'] < 2.0, smc
+    # The headline claim, end to end: the default SMC beats the shipped PID clearly
+    # (measured 0.064 vs 0.174 m), at a comparable chattering level.
+    assert smc['position_rmse_m'] < 0.7 * pid['position_rmse_m'], (smc, pid)
+    assert smc['chattering'] < 1.3 * pid['chattering'], (smc, pid)
+
+
+@pytest.mark.slow
+def test_lockstep_closed_loop_is_bit_for_bit_deterministic(domain_id, tmp_path):
+    # Same seed, same files: the whole loop (generator, controller, simulator) repeats
+    # exactly -- the contract's promise for lockstep mode.
+    series = []
+    for i in range(2):
+        bag = tmp_path / f'bag_{i}'
+        run_scenario(Scenario(duration=15.0, **SCENARIO), bag, domain_id=domain_id,
+                     progress=False)
+        series.append(bagio.read_bag(bag))
+    a, b = series
+    n = min(len(a.odom.t), len(b.odom.t))
+    assert n >= 0.95 * 15.0 * 50
+    for key in ('t', 'p', 'q', 'nu'):
+        assert np.array_equal(getattr(a.odom, key)[:n], getattr(b.odom, key)[:n]), key
+    m = min(len(a.wrench.t), len(b.wrench.t))
+    assert np.array_equal(a.wrench.tau[:m], b.wrench.tau[:m])
