@@ -76,6 +76,13 @@ class DesiredState:
         return cls(p=np.array(p, dtype=float), q=np.array(q, dtype=float))
 
 
+#: A new reference within these of the one in force continues it (rolling-horizon
+#: republication, a replan from the current desired state): the controller keeps its
+#: integral states. A larger jump starts a new reference and resets them.
+CONTINUITY_POSITION_M = 0.01
+CONTINUITY_ANGLE_RAD = math.radians(1.0)
+
+
 def desired_distance(a, b):
     """
     Return how far apart two desired states are in pose.
@@ -95,3 +102,23 @@ def desired_distance(a, b):
 
     """
     return float(math.dist(a.p, b.p)), float(quat_angle(a.q, b.q))
+
+
+def continues(old, new):
+    """
+    Tell whether reference ``new`` continues ``old`` (both sampled at the same time).
+
+    Parameters
+    ----------
+    old, new : DesiredState
+        The reference in force and the new one, at the last control instant.
+
+    Returns
+    -------
+    bool
+        True if they are within :data:`CONTINUITY_POSITION_M` and
+        :data:`CONTINUITY_ANGLE_RAD` of each other.
+
+    """
+    position, angle = desired_distance(old, new)
+    return position <= CONTINUITY_POSITION_M and angle <= CONTINUITY_ANGLE_RAD

@@ -60,7 +60,7 @@ from uuv_smc.core.control import GAIN_SCHEMAS
 from uuv_smc.core.control import make_controller
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.sampled import SampledTrajectory
-from uuv_smc.core.state import desired_distance
+from uuv_smc.core.state import continues
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.thrusters import ThrusterAllocator
 from uuv_smc.core.vehicle import load_vehicle
@@ -68,9 +68,6 @@ from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
 _THROTTLE_S = 2.0
-#: A new trajectory within these of the reference in force continues it (no reset).
-CONTINUITY_POSITION_M = 0.01
-CONTINUITY_ANGLE_RAD = 0.017453292519943295  # 1 deg
 _NS = 1_000_000_000
 ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
@@ -484,8 +481,8 @@ class SmcController(Node):
 
         A rolling-horizon republication or a replan that starts from the current desired
         state continues it; the integral states (the estimate of current and buoyancy
-        offsets) stay valid then and are kept. A plan that jumps by more than
-        :data:`CONTINUITY_POSITION_M` or :data:`CONTINUITY_ANGLE_RAD` resets them.
+        offsets) stay valid then and are kept. A plan that jumps away from it
+        (:func:`uuv_smc.core.state.continues`) resets them.
         """
         if self._last_stamp_ns is None:
             return False
@@ -493,8 +490,7 @@ class SmcController(Node):
         old = self._trajectory.sample(t) if self._trajectory is not None else self._hold
         if old is None:
             return False
-        position, angle = desired_distance(old, trajectory.sample(t))
-        return position <= CONTINUITY_POSITION_M and angle <= CONTINUITY_ANGLE_RAD
+        return continues(old, trajectory.sample(t))
 
     def _on_enable(self, request, response):
         enable = bool(request.data)

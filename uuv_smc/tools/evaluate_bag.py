@@ -348,7 +348,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
                 des_run[key][hold] = 0.0
             des_run['p'][hold] = p_run[0]
             des_run['q'][hold] = q_run[0]
-        tau_r = np.asarray(replay(t[run], p_run, q_run, nu_run, des_run, index[run]),
+        tau_r = np.asarray(replay(t[run], p_run, q_run, nu_run, des_run, index[run],
+                                  [traj for _, traj in trajectories]),
                            dtype=float)[window[run]]
         ev.tau_replay = tau_r
         notes.append(f'replay: {getattr(replay, "controller_type", "?")} controller from '
@@ -566,7 +567,8 @@ class Replay:
     ``controller_type``, the gains ``smc.*`` or ``pid.*``, the nominal model of
     ``vehicle_config`` with the ``vehicle.*`` inertial and damping overrides, and the
     wrench limits of that vehicle's thrusters. Call it with NED/FRD arrays; the integral
-    states are reset at every new trajectory message, as the node does.
+    states are reset when a new trajectory message jumps away from the reference in force
+    (:func:`uuv_smc.core.state.continues`), as the node does.
 
     Parameters
     ----------
@@ -610,7 +612,7 @@ class Replay:
         self.controller = make_controller(self.controller_type, vehicle, gains, limits)
         self.source = str(params_path)
 
-    def __call__(self, t, p, q, nu, desired, index):
+    def __call__(self, t, p, q, nu, desired, index, trajectories=()):
         """
         Return the wrench the controller commands at each sample, (N, 6) FRD.
 
@@ -623,9 +625,14 @@ class Replay:
         desired : dict
             NED arrays ``p``, ``q``, ``v``, ``w``, ``a``, ``alpha`` at the samples.
         index : ndarray, shape (N,)
-            Trajectory message in force (a change resets the integral states).
+            Trajectory message in force (``-1``: station keeping).
+        trajectories : sequence of SampledTrajectory
+            The messages ``index`` refers to; at a change, the new one is compared with
+            the reference in force at the previous stamp (without them every change
+            resets the integral states).
 
         """
+        from uuv_smc.core.state import continues
         from uuv_smc.core.state import DesiredState
         ctrl = self.controller
         ctrl.reset()
@@ -633,12 +640,16 @@ class Replay:
         tau = np.empty((n, 6))
         last_t = None
         last_index = None
+        last_des = None
         keys = ('p', 'q', 'v', 'w', 'a', 'alpha')
         for k in range(n):
-            if last_index is not None and index[k] != last_index:
-                ctrl.reset_integral()
-            last_index = index[k]
             des = DesiredState(*(desired[key][k] for key in keys))
+            if last_index is not None and index[k] != last_index:
+                if not (index[k] < len(trajectories) and continues(
+                        last_des, trajectories[index[k]].sample(last_t))):
+                    ctrl.reset_integral()
+            last_index = index[k]
+            last_des = des
             dt = 0.0 if last_t is None else t[k] - last_t
             last_t = t[k]
             tau[k] = ctrl.update(t[k], p[k], q[k], nu[k], des, dt).tau
