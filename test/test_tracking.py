@@ -26,7 +26,6 @@ from uuv_smc.core.rotations import quat_multiply
 from uuv_smc.core.rotations import quat_to_rotmat
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.tracking import attitude_error
-from uuv_smc.core.tracking import rotation_matrix
 from uuv_smc.core.tracking import tracking_errors
 
 
@@ -131,14 +130,8 @@ def test_error_kinematics_match_finite_differences(t):
     assert_allclose(te.nu_d_dot, nu_d_dot_fd, atol=2e-4)
     p, q, nu = _state(t)
     assert_allclose(te.nu_tilde, te.nu_d - nu, atol=1e-12)
-    R = rotation_matrix(q)
+    R = quat_to_rotmat(q)
     assert_allclose(te.nu_d[:3], R.T @ _desired(t).v, atol=1e-12)
-
-
-def test_rotation_matrix_matches_rotations_module():
-    q = quat_from_euler(0.4, -0.3, 2.0)
-    assert_allclose(rotation_matrix(q), quat_to_rotmat(q), atol=1e-12)
-    assert_allclose(rotation_matrix(2.0 * q), quat_to_rotmat(q), atol=1e-12)
 
 
 def test_yaw_error_is_continuous_through_180_deg():

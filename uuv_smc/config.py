@@ -24,6 +24,7 @@ import os
 from pathlib import Path
 
 from uuv_smc.core.errors import UuvSmcError
+import yaml
 
 
 class ConfigNotFoundError(UuvSmcError, FileNotFoundError):
@@ -101,3 +102,61 @@ def resolve_config(name_or_path):
     raise ConfigNotFoundError(
         f'configuration {text!r} is neither a file nor a name in {folder} '
         f'(available: {available})')
+
+
+def _flatten(d, prefix=''):
+    out = {}
+    for key, value in d.items():
+        name = f'{prefix}{key}'
+        if isinstance(value, dict):
+            out.update(_flatten(value, name + '.'))
+        else:
+            out[name] = value
+    return out
+
+
+def read_ros_params(params_path, node_name='smc_controller'):
+    """
+    Read the parameters of one node from a ROS 2 ``--params-file``.
+
+    Parameters
+    ----------
+    params_path : str or os.PathLike
+        The YAML file (``<node>: {ros__parameters: {...}}``, nested or dotted names).
+    node_name : str
+        Node whose section to use: ``/**`` and wildcard sections apply first, then a
+        section whose last name component is ``node_name``; a file with a single node
+        section is used whatever its name.
+
+    Returns
+    -------
+    dict
+        Dotted parameter names to values (``'smc.lambda': [...]``).
+
+    Raises
+    ------
+    UuvSmcError
+        If the file cannot be read or holds no ``ros__parameters`` section.
+
+    """
+    try:
+        doc = yaml.safe_load(Path(params_path).read_text(encoding='utf-8'))
+    except (OSError, yaml.YAMLError) as exc:
+        raise UuvSmcError(f'cannot read parameters file {params_path}: {exc}') from None
+    if not isinstance(doc, dict):
+        raise UuvSmcError(f'{params_path}: not a ROS parameters file')
+    sections = {k: v['ros__parameters'] for k, v in doc.items()
+                if isinstance(v, dict) and isinstance(v.get('ros__parameters'), dict)}
+    if not sections:
+        raise UuvSmcError(f'{params_path}: no <node>: ros__parameters: section')
+    params = {}
+    wild = [k for k in sections if '*' in k]
+    named = [k for k in sections if '*' not in k and k.rstrip('/').split('/')[-1] == node_name]
+    if not named and len(sections) - len(wild) == 1:
+        named = [k for k in sections if '*' not in k]
+    for key in wild + named:
+        params.update(_flatten(sections[key]))
+    if not wild + named:
+        raise UuvSmcError(f'{params_path}: no section for node {node_name!r} '
+                          f'(sections: {", ".join(sections)})')
+    return params

@@ -28,8 +28,9 @@ import numpy as np
 from uuv_smc.core import metrics as _metrics
 from uuv_smc.core.control import make_controller
 from uuv_smc.core.errors import ControllerConfigError
+from uuv_smc.core.rotations import quat_to_rotmat
+from uuv_smc.core.sensors import OdometryNoise
 from uuv_smc.core.state import DesiredState
-from uuv_smc.core.tracking import rotation_matrix
 
 __all__ = [
     'simulate', 'metrics', 'chattering_index', 'AnalyticHelix', 'StationKeeping',
@@ -112,24 +113,6 @@ def _auto_wrench_limits(params):
     return ThrusterAllocator(thrusters).wrench_limits
 
 
-def _small_rotation(rng, sigma):
-    dth = rng.standard_normal(3) * sigma
-    ang = float(np.linalg.norm(dth))
-    if ang < 1e-12:
-        return np.array((1.0, 0.0, 0.0, 0.0))
-    axis = dth / ang
-    return np.concatenate(((math.cos(0.5 * ang),), math.sin(0.5 * ang) * axis))
-
-
-def _qmul(a, b):
-    a0, a1, a2, a3 = a
-    b0, b1, b2, b3 = b
-    return np.array((a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
-                     a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
-                     a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
-                     a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0))
-
-
 def simulate(plant_params, nominal_params, controller_type, gains, reference, duration,
              control_rate=50.0, current=None, noise=None, seed=0, x0=None,
              ideal_actuators=False, wrench_limits='auto', controller=None):
@@ -187,16 +170,14 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
         controller = make_controller(controller_type, nominal_params, gains, limits)
     if x0 is None:
         d0 = reference.sample(0.0)
-        Rt = rotation_matrix(d0.q).T
+        Rt = quat_to_rotmat(d0.q).T
         x0 = np.concatenate((d0.p, d0.q, Rt @ d0.v, Rt @ d0.w))
     plant = _build_plant(plant_params, _build_current(current, seed + 1), ideal_actuators,
                          np.asarray(x0, dtype=float))
-    rng = np.random.default_rng(seed)
     noise = dict(noise or {})
-    sp = float(noise.get('position', 0.0))
-    sa = float(noise.get('attitude', 0.0))
-    sv = float(noise.get('linear_velocity', 0.0))
-    sw = float(noise.get('angular_velocity', 0.0))
+    sensor = OdometryNoise(noise.get('position', 0.0), noise.get('attitude', 0.0),
+                           noise.get('linear_velocity', 0.0),
+                           noise.get('angular_velocity', 0.0), seed=seed)
     sizes = (('p', 3), ('q', 4), ('nu', 6), ('tau', 6), ('s', 6), ('e', 6),
              ('tau_robust', 6), ('p_d', 3), ('q_d', 4))
     out = {k: np.zeros((n, m)) for k, m in sizes}
@@ -205,12 +186,7 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
     for k in range(n):
         t = k * dt
         p, q, nu = plant.p.copy(), plant.q.copy(), plant.nu.copy()
-        pm, qm, num = p, q, nu
-        if sp or sa or sv or sw:
-            pm = p + sp * rng.standard_normal(3)
-            qm = _qmul(q, _small_rotation(rng, sa)) if sa else q
-            num = nu + np.concatenate((sv * rng.standard_normal(3),
-                                       sw * rng.standard_normal(3)))
+        pm, qm, num = sensor.apply(p, q, nu)
         desired = reference.sample(t)
         res = controller.update(t, pm, qm, num, desired, dt)
         plant.step(dt, tau=res.tau)

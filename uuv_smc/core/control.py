@@ -43,6 +43,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import ControllerConfigError
+from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.tracking import _cross
 from uuv_smc.core.tracking import tracking_errors
 
@@ -702,17 +703,20 @@ def load_controller_config(name_or_path):
         If the file has no ``ros__parameters`` or holds an invalid gain.
 
     """
-    import yaml
-
+    from uuv_smc.config import read_ros_params
     from uuv_smc.config import resolve_config
     path = resolve_config(name_or_path)
-    with open(path, 'r', encoding='utf-8') as stream:
-        doc = yaml.safe_load(stream) or {}
-    sections = [v['ros__parameters'] for v in doc.values()
-                if isinstance(v, dict) and isinstance(v.get('ros__parameters'), dict)]
-    if not sections:
-        raise ControllerConfigError(f'{path}: no ros__parameters section')
-    params = sections[0]
+    try:
+        flat = read_ros_params(path)
+    except UuvSmcError as exc:
+        raise ControllerConfigError(str(exc)) from None
+    params = {}
+    for name, value in flat.items():
+        group, _, gain = name.partition('.')
+        if gain and group in GAIN_SCHEMAS:
+            params.setdefault(group, {})[gain] = value
+        else:
+            params[name] = value
     ctype = params.get('controller_type', 'smc')
     _schema(ctype)
     try:

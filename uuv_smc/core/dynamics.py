@@ -45,6 +45,8 @@ import numpy as np
 
 from uuv_smc.core.current import OceanCurrent
 from uuv_smc.core.errors import UuvSmcError, VehicleConfigError
+from uuv_smc.core.rotations import quat_to_rotmat
+from uuv_smc.core.rotations import skew
 from uuv_smc.core.thrusters import ThrusterAllocator
 
 __all__ = ['VehicleModel', 'Plant', 'PlantError', 'DEFAULT_SUBSTEP', 'coriolis_matrix']
@@ -58,10 +60,6 @@ DEFAULT_SUBSTEP = 0.0025
 
 class PlantError(UuvSmcError):
     """Invalid plant argument (substep, state, input shape)."""
-
-
-def _skew(v):
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
 def coriolis_matrix(M, nu):
@@ -84,20 +82,11 @@ def coriolis_matrix(M, nu):
     """
     a = np.asarray(M, dtype=float) @ np.asarray(nu, dtype=float)
     C = np.zeros((6, 6))
-    S1 = _skew(a[:3])
+    S1 = skew(a[:3])
     C[:3, 3:] = -S1
     C[3:, :3] = -S1
-    C[3:, 3:] = -_skew(a[3:])
+    C[3:, 3:] = -skew(a[3:])
     return C
-
-
-def _rotmat(q):
-    w, x, y, z = q
-    return np.array([
-        [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-        [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-        [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-    ])
 
 
 class VehicleModel:
@@ -155,7 +144,7 @@ class VehicleModel:
             ``-[f_g + f_b; r_g x f_g + r_b x f_b]`` in the body frame.
 
         """
-        R = _rotmat(np.asarray(q, dtype=float))
+        R = quat_to_rotmat(np.asarray(q, dtype=float))
         f_g = R.T @ np.array([0.0, 0.0, self.W])
         f_b = -R.T @ np.array([0.0, 0.0, self.B])
         return -np.concatenate([f_g + f_b, np.cross(self.r_g, f_g) + np.cross(self.r_b, f_b)])
@@ -165,7 +154,7 @@ class VehicleModel:
         nu = np.asarray(nu, dtype=float)
         if current is None:
             return nu.copy()
-        v_c = _rotmat(np.asarray(q, dtype=float)).T @ np.asarray(current, dtype=float)
+        v_c = quat_to_rotmat(np.asarray(q, dtype=float)).T @ np.asarray(current, dtype=float)
         return nu - np.concatenate([v_c, np.zeros(3)])
 
     def forces(self, q, nu, nu_r=None):
@@ -235,7 +224,7 @@ class VehicleModel:
         """
         x = np.asarray(x, dtype=float)
         q, nu = x[3:7], x[7:13]
-        R = _rotmat(q)
+        R = quat_to_rotmat(q)
         w, e1, e2, e3 = q
         T = 0.5 * np.array([[-e1, -e2, -e3], [w, -e3, e2], [e3, w, -e1], [-e2, e1, w]])
         return np.concatenate([R @ nu[:3], T @ nu[3:], self.acceleration(q, nu, tau, current)])

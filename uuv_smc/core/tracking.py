@@ -59,23 +59,6 @@ nu_d_dot : ndarray
 """
 
 
-def rotation_matrix(q):
-    """
-    Return ``R(q)`` (body to world) of a unit quaternion ``[w, x, y, z]``.
-
-    Fossen (2021), eq. 2.72. The quaternion is normalised first, so a slightly
-    denormalised measurement still gives an orthonormal matrix.
-    """
-    w, x, y, z = q
-    n = (w * w + x * x + y * y + z * z) ** 0.5
-    w, x, y, z = w / n, x / n, y / n, z / n
-    return np.array((
-        (1.0 - 2.0 * (y * y + z * z), 2.0 * (x * y - w * z), 2.0 * (x * z + w * y)),
-        (2.0 * (x * y + w * z), 1.0 - 2.0 * (x * x + z * z), 2.0 * (y * z - w * x)),
-        (2.0 * (x * z - w * y), 2.0 * (y * z + w * x), 1.0 - 2.0 * (x * x + y * y)),
-    ))
-
-
 def attitude_error(q, q_d):
     """
     Return ``(w_e, eps_e, e_theta)`` for the error quaternion ``conj(q) * q_d``.
