@@ -77,12 +77,13 @@ def test_smc_tracks_the_helix_through_the_ros_stack_and_beats_pid(domain_id, tmp
 @pytest.mark.slow
 def test_lockstep_closed_loop_is_bit_for_bit_deterministic(domain_id, tmp_path):
     # Same seed, same files: the whole loop (generator, controller, simulator) repeats
-    # exactly -- the contract's promise for lockstep mode.
+    # exactly -- the contract's promise for lockstep mode -- and does not depend on the
+    # executor either (the demo runs on rclpy's EventsExecutor, twice as fast).
     series = []
-    for i in range(2):
-        bag = tmp_path / f'bag_{i}'
+    for executor in ('single_threaded', 'events'):
+        bag = tmp_path / f'bag_{executor}'
         run_scenario(Scenario(duration=15.0, **SCENARIO), bag, domain_id=domain_id,
-                     progress=False)
+                     progress=False, executor=executor)
         series.append(bagio.read_bag(bag))
     a, b = series
     n = min(len(a.odom.t), len(b.odom.t))

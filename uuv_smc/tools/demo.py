@@ -32,6 +32,7 @@ from pathlib import Path
 import sys
 
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.tools.scenario import EXECUTORS
 from uuv_smc.tools.scenario import run_scenario
 from uuv_smc.tools.scenario import Scenario
 
@@ -83,6 +84,9 @@ def build_parser():
     parser.add_argument('--storage', choices=('mcap', 'sqlite3'), default='mcap')
     parser.add_argument('--domain-id', type=int, default=None,
                         help='ROS domain id (default: $ROS_DOMAIN_ID or 0)')
+    parser.add_argument('--executor', choices=EXECUTORS, default='events',
+                        help='rclpy executor of the in-process run (same results; events '
+                        'is the experimental C++ executor of rclpy, about twice as fast)')
     parser.add_argument('--no-progress', action='store_true', help='no progress lines')
     return parser
 
@@ -113,7 +117,8 @@ def main(argv=None):
                 controller_type=controller_type, plant_overrides=plant_overrides,
                 storage=args.storage)
             result = run_scenario(scenario, out / f'bag_{name}', domain_id=args.domain_id,
-                                  label=name, progress=not args.no_progress)
+                                  label=name, progress=not args.no_progress,
+                                  executor=args.executor)
             print(f'[{name}] {result["sim_time"]:.1f} s simulated in '
                   f'{result["wall_time"]:.1f} s wall ({result["real_time_factor"]:.1f}x '
                   f'real time) -> {result["bag"]}', file=sys.stderr)

@@ -227,7 +227,8 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
     nodes = []
     clock = {'t': 0.0}
     try:
-        common = {'context': context, 'namespace': scenario.namespace}
+        common = {'context': context, 'namespace': scenario.namespace,
+                  'start_parameter_services': False}
         # The recorder and the controller come up before the simulator starts stepping.
         recorder = BagRecorder(cli_args=node_arguments(None, recorder_overrides), **common)
         nodes.append(recorder)
