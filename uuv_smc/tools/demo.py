@@ -39,7 +39,7 @@ from uuv_smc.tools.scenario import Scenario
 CONTROLLER_TYPES = ('smc', 'inverse_dynamics', 'pid')
 VEHICLES = {
     'bluerov2_heavy': ('plant_bluerov2_heavy_current', 'smc_bluerov2_heavy'),
-    'rexrov': ('plant_rexrov', 'smc_rexrov'),
+    'rexrov': ('plant_rexrov_current', 'smc_rexrov'),
 }
 
 
@@ -76,7 +76,7 @@ def build_parser():
                         help='vehicle (plant and controller parameter files)')
     parser.add_argument('--plant', default=None,
                         help='plant_simulator parameter file (name in config/ or path); '
-                        'default: per vehicle; the BlueROV2 one has current and odometry noise')
+                        'default: the vehicle in a 0.3 m/s current with odometry noise')
     parser.add_argument('--trajectory', default='trajectory_helix',
                         help='trajectory generator parameter file (name in config/ or path)')
     parser.add_argument('--seed', type=int, default=None,

@@ -34,6 +34,7 @@ import signal
 import sys
 import time
 
+from uuv_smc.config import read_ros_params
 from uuv_smc.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
 
@@ -114,6 +115,37 @@ def node_arguments(config=None, overrides=None):
     for name, value in (overrides or {}).items():
         args += ['-p', f'{name}:={_param_text(value)}']
     return args
+
+
+def plant_start(plant_config, plant_overrides=None):
+    """
+    Return trajectory_generator overrides that start its plan at the simulator's pose.
+
+    Parameters
+    ----------
+    plant_config : str
+        The simulator's parameter file (name in ``config/`` or path).
+    plant_overrides : dict, optional
+        Simulator parameters given after the file.
+
+    Returns
+    -------
+    dict
+        ``start.position`` and ``start.yaw`` from the simulator's ``initial.position``
+        and ``initial.orientation`` (roll, pitch, yaw or quaternion x, y, z, w), in the
+        same frame convention.
+
+    """
+    params = read_ros_params(resolve_config(plant_config), 'plant_simulator')
+    params.update(plant_overrides or {})
+    position = [float(v) for v in params.get('initial.position', (0.0, 0.0, 0.0))]
+    ori = [float(v) for v in params.get('initial.orientation', (0.0, 0.0, 0.0))]
+    if len(ori) == 4:
+        x, y, z, w = ori
+        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+    else:
+        yaw = ori[2]
+    return {'start.position': position, 'start.yaw': yaw}
 
 
 class _Progress:
@@ -232,8 +264,11 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
         # The recorder and the controller come up before the simulator starts stepping.
         recorder = BagRecorder(cli_args=node_arguments(None, recorder_overrides), **common)
         nodes.append(recorder)
-        # A plan starting at t = 0, latched: the run does not depend on when /clock arrives.
-        trajectory_overrides = dict(sim, start_time=0.0, **scenario.trajectory_overrides)
+        # A plan starting at t = 0 (latched: the run does not depend on when /clock
+        # arrives) from the pose the simulator starts in.
+        trajectory_overrides = dict(sim, start_time=0.0)
+        trajectory_overrides.update(plant_start(scenario.plant_config, plant_overrides))
+        trajectory_overrides.update(scenario.trajectory_overrides)
         nodes.append(TrajectoryGenerator(cli_args=node_arguments(
             scenario.trajectory_config, trajectory_overrides), **common))
         controller = SmcController(cli_args=node_arguments(
