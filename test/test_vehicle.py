@@ -224,3 +224,20 @@ def test_load_vehicle_bad_yaml(tmp_path):
     p.write_text('- 1\n- 2\n')
     with pytest.raises(VehicleConfigError, match='mapping'):
         load_vehicle(p)
+
+
+def test_vehicle_changes_from_flat_parameters():
+    from uuv_smc.core.vehicle import vehicle_changes
+    base = load_vehicle('bluerov2_heavy')
+    changes = vehicle_changes({'mass': 12, 'inertia': [0.3, 0.3, 0.4],
+                               'added_mass': list(range(1, 37)), 'quadratic_damping': [1] * 6,
+                               'r_g': [0.0, 0.0, 0.1]})
+    assert set(changes) == {'mass', 'inertia', 'added_mass', 'quadratic_damping'}
+    np.testing.assert_array_equal(changes['inertia'], np.diag([0.3, 0.3, 0.4]))
+    assert changes['added_mass'].shape == (6, 6) and changes['added_mass'][0, 1] == 2.0
+    assert base.replace(mass=changes['mass']).mass == 12.0
+    for bad, field in (({'linear_damping': [1.0] * 7}, 'vehicle.linear_damping'),
+                       ({'quadratic_damping': [1.0] * 3}, 'vehicle.quadratic_damping'),
+                       ({'mass': 'heavy'}, 'vehicle.mass')):
+        with pytest.raises(VehicleConfigError, match=field):
+            vehicle_changes(bad)

@@ -41,7 +41,7 @@ from uuv_smc.core.errors import VehicleConfigError
 import yaml
 
 __all__ = ['Thruster', 'VehicleParams', 'vehicle_from_dict', 'load_vehicle',
-           'rigid_body_mass_matrix', 'BODY_FRAMES']
+           'rigid_body_mass_matrix', 'vehicle_changes', 'BODY_FRAMES']
 
 BODY_FRAMES = ('frd', 'flu')
 SYMMETRY_RTOL = 1e-3
@@ -541,3 +541,60 @@ def load_vehicle(name_or_path):
     if isinstance(data, dict) and 'name' not in data:
         data = dict(data, name=path.stem)
     return vehicle_from_dict(data, source=str(path))
+
+
+_SCALAR_FIELDS = ('mass', 'volume', 'rho', 'gravity')
+_MATRIX_FIELDS = {'inertia': 3, 'added_mass': 6, 'linear_damping': 6}
+
+
+def vehicle_changes(values, prefix='vehicle.'):
+    """
+    Convert flat parameter values into :meth:`VehicleParams.replace` arguments.
+
+    The form of the ``vehicle.*`` parameters of ``smc_controller`` (and of its parameter
+    files): scalars ``mass``, ``volume``, ``rho``, ``gravity``; ``inertia`` as 3
+    (diagonal) or 9 (row-major) values, ``added_mass`` and ``linear_damping`` as 6 or 36,
+    ``quadratic_damping`` as 6. Other names are ignored.
+
+    Parameters
+    ----------
+    values : dict
+        Field name (without ``prefix``) to value.
+    prefix : str
+        Prefix of the names in error messages.
+
+    Returns
+    -------
+    dict
+        Keyword arguments for :meth:`VehicleParams.replace` (which validates them).
+
+    Raises
+    ------
+    VehicleConfigError
+        A value of the wrong size or type; the message names the parameter.
+
+    """
+    changes = {}
+    for name, value in values.items():
+        try:
+            if name in _SCALAR_FIELDS:
+                changes[name] = float(value)
+                continue
+            arr = np.asarray(list(np.ravel(value)), dtype=float)
+        except (TypeError, ValueError):
+            raise VehicleConfigError(f'{prefix}{name}: expected numbers, got {value!r}')
+        if name in _MATRIX_FIELDS:
+            n = _MATRIX_FIELDS[name]
+            if arr.size == n:
+                changes[name] = np.diag(arr)
+            elif arr.size == n * n:
+                changes[name] = arr.reshape(n, n)
+            else:
+                raise VehicleConfigError(
+                    f'{prefix}{name}: expected {n} (diagonal) or {n * n} (row-major) '
+                    f'values, got {arr.size}')
+        elif name == 'quadratic_damping':
+            if arr.size != 6:
+                raise VehicleConfigError(f'{prefix}{name}: expected 6 values, got {arr.size}')
+            changes[name] = arr
+    return changes

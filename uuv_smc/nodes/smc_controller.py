@@ -64,6 +64,7 @@ from uuv_smc.core.state import continues
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.thrusters import ThrusterAllocator
 from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.vehicle import vehicle_changes
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
@@ -107,17 +108,6 @@ def _matrix_param(matrix):
     return [float(v) for v in m.ravel()]
 
 
-def _param_matrix(name, values, n):
-    arr = np.asarray(list(values), dtype=float)
-    if arr.size == n:
-        return np.diag(arr)
-    if arr.size == n * n:
-        return arr.reshape(n, n)
-    raise SmcControllerError(
-        f'vehicle.{name}: expected {n} (diagonal) or {n * n} (row-major) values, '
-        f'got {arr.size}')
-
-
 def _vehicle_to_params(vehicle):
     """Return the ``vehicle.*`` parameter values of a VehicleParams."""
     return {
@@ -132,25 +122,6 @@ def _vehicle_to_params(vehicle):
         'r_g': [float(v) for v in np.asarray(vehicle.r_g)],
         'r_b': [float(v) for v in np.asarray(vehicle.r_b)],
     }
-
-
-def _vehicle_changes(values):
-    """Convert ``vehicle.*`` parameter values into ``VehicleParams.replace`` arguments."""
-    changes = {}
-    for name, value in values.items():
-        if name in ('mass', 'volume', 'rho', 'gravity'):
-            changes[name] = float(value)
-        elif name == 'inertia':
-            changes[name] = _param_matrix(name, value, 3)
-        elif name in ('added_mass', 'linear_damping'):
-            changes[name] = _param_matrix(name, value, 6)
-        elif name == 'quadratic_damping':
-            arr = np.asarray(list(value), dtype=float)
-            if arr.size != 6:
-                raise SmcControllerError(
-                    f'vehicle.{name}: expected 6 values, got {arr.size}')
-            changes[name] = arr
-    return changes
 
 
 class SmcController(Node):
@@ -220,7 +191,7 @@ class SmcController(Node):
             desc, read_only = _VEHICLE_FIELDS[name]
             common.declare_numeric(self, 'vehicle.' + name, value,
                                    common.descriptor(desc, read_only=read_only))
-        self._vehicle = self._vehicle.replace(**_vehicle_changes(
+        self._vehicle = self._vehicle.replace(**vehicle_changes(
             {n: self.get_parameter('vehicle.' + n).value for n in _VEHICLE_FIELDS
              if not _VEHICLE_FIELDS[n][1]}))
         self._check_geometry_overrides()
@@ -360,7 +331,7 @@ class SmcController(Node):
                      for prefix in GAIN_SCHEMAS}
         vehicle = self._vehicle
         if vehicle_values:
-            vehicle = vehicle.replace(**_vehicle_changes(vehicle_values))
+            vehicle = vehicle.replace(**vehicle_changes(vehicle_values))
         odom_timeout = self._odom_timeout
         if 'odom_timeout' in other:
             odom_timeout = other['odom_timeout'].value

@@ -497,9 +497,6 @@ class ProgressBar:
 
 # --------------------------------------------------------------------------- replay
 
-_VEHICLE_SCALARS = ('mass', 'volume', 'rho', 'gravity')
-_VEHICLE_MATRICES = {'inertia': 3, 'added_mass': 6, 'linear_damping': 6}
-
 
 class Replay:
     """
@@ -525,23 +522,12 @@ class Replay:
         from uuv_smc.core.control import make_controller
         from uuv_smc.core.thrusters import ThrusterAllocator
         from uuv_smc.core.vehicle import load_vehicle
+        from uuv_smc.core.vehicle import vehicle_changes
         params = read_ros_params(params_path)
         self.controller_type = str(controller_type or params.get('controller_type', 'smc'))
         vehicle = load_vehicle(params.get('vehicle_config', 'bluerov2_heavy'))
-        changes = {}
-        for name in _VEHICLE_SCALARS:
-            if f'vehicle.{name}' in params:
-                changes[name] = float(params[f'vehicle.{name}'])
-        for name, n in _VEHICLE_MATRICES.items():
-            if f'vehicle.{name}' in params:
-                arr = np.asarray(params[f'vehicle.{name}'], dtype=float).reshape(-1)
-                if arr.size not in (n, n * n):
-                    raise UuvSmcError(f'{params_path}: vehicle.{name} must have {n} or '
-                                      f'{n * n} values, got {arr.size}')
-                changes[name] = np.diag(arr) if arr.size == n else arr.reshape(n, n)
-        if 'vehicle.quadratic_damping' in params:
-            changes['quadratic_damping'] = np.asarray(
-                params['vehicle.quadratic_damping'], dtype=float)
+        changes = vehicle_changes({k[len('vehicle.'):]: v for k, v in params.items()
+                                   if k.startswith('vehicle.')})
         if changes:
             vehicle = vehicle.replace(**changes)
         prefix = 'pid' if self.controller_type == 'pid' else 'smc'
