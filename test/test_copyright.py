@@ -41,7 +41,9 @@ def _python_files():
 def _missing_notice():
     bad = []
     for path in _python_files():
-        head = path.read_text(encoding='utf-8').splitlines()[:8]
+        head = path.read_text(encoding='utf-8').splitlines()[:9]
+        if head and head[0].startswith('#!'):
+            head = head[1:]  # a shebang may precede the notice, as for ament_copyright
         if not head or not head[0].startswith('# Copyright ') or \
                 not all(line in head for line in NOTICE):
             bad.append(str(path.relative_to(ROOT)))
