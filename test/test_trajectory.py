@@ -23,6 +23,7 @@ below. Limits are checked on every sample with a relative slack of 1e-9.
 
 import math
 
+from hypothesis import example
 from hypothesis import given
 from hypothesis import HealthCheck
 from hypothesis import settings
@@ -344,6 +345,11 @@ def test_invalid_start_raises():
 @given(case=st.sampled_from(sorted(CASES)), seed=st.integers(0, 2 ** 31 - 1),
        vfrac=st.floats(0.0, 0.9), afrac=st.floats(0.0, 0.9), wfrac=st.floats(-0.9, 0.9),
        alfrac=st.floats(-0.5, 0.5), tilt=st.floats(0.0, 0.4))
+# Found by hypothesis on a fresh clone: 87.5 % of the speed limit and accelerating
+# outwards; a single braking quintic overshot the limit (1.2009 m/s) before the
+# acceleration release segment existed.
+@example(case='circle_ccw_center', seed=12220, vfrac=0.875, afrac=0.890625, wfrac=0.0,
+         alfrac=0.0, tilt=0.0)
 def test_random_start_states_within_limits_stay_within_limits(case, seed, vfrac, afrac,
                                                               wfrac, alfrac, tilt):
     """

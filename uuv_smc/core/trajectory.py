@@ -89,6 +89,7 @@ _S_COARSE = np.linspace(0.0, 1.0, 17)
 _S_FINE = np.linspace(0.0, 1.0, 97)
 _GRID = np.geomspace(0.02, 20.0, 20)
 _BISECT_STEPS = 7
+_RELEASE_S = 0.25                  # s, acceleration release before braking (see _release)
 _SIGMA_DOT_MAX = 1.875             # max of d sigma / ds for the quintic smoothstep
 _SIGMA_DDOT_MAX = 10.0 / math.sqrt(3.0)   # max |d^2 sigma / ds^2| = 5.7735
 _E3 = np.array([0.0, 0.0, 1.0])
@@ -890,12 +891,61 @@ def _poly_state(c, tau):
     return x, v, a
 
 
+def _concat(first, later):
+    """Return ``first`` followed by ``later`` (which starts where ``first`` ends)."""
+    if later._pos.shape[0] == 0:
+        return first
+    return Trajectory(first.pattern, first.limits, first.t_start,
+                      np.concatenate([first._knots, later._knots[1:]]),
+                      np.concatenate([first._pos, later._pos]),
+                      np.concatenate([first._yaw, later._yaw]),
+                      np.concatenate([first._tilt, later._tilt]),
+                      np.concatenate([first._rvec, later._rvec]),
+                      np.concatenate([first._uvec, later._uvec]),
+                      later._final_p, later._final_q, later._tail)
+
+
+def _release(pattern, start, lim, t_start, psi_hint=None):
+    """
+    Ramp the start's accelerations linearly to zero over :data:`_RELEASE_S`.
+
+    The segment is the cubic ``a(t) = a0 (1 - t/tau)`` (translation and yaw): velocity
+    changes by ``a0 tau / 2`` only, so a start accelerating outwards near a limit stays
+    within it, and braking from the end state (zero acceleration) is monotone. Used when
+    no single braking quintic from ``start`` respects the limits.
+
+    Returns
+    -------
+    tuple
+        ``(trajectory, end_state, psi_end)``.
+
+    """
+    psi0, tilt0 = _split_attitude(start.q, psi_hint)
+    first = _first_state(start)
+    tau = _RELEASE_S
+    b = _boundaries(1)
+    b['p0'][0], b['v0'][0], b['a0'][0] = start.p, first['v0'], first['a0']
+    b['p1'][0] = start.p + first['v0'] * tau + first['a0'] * (tau * tau / 3.0)
+    b['v1'][0] = first['v0'] + first['a0'] * (0.5 * tau)
+    b['y0'][0], b['yd0'][0], b['ydd0'][0] = psi0, first['yd0'], first['ydd0']
+    b['y1'][0] = psi0 + first['yd0'] * tau + first['ydd0'] * (tau * tau / 3.0)
+    b['yd1'][0] = first['yd0'] + first['ydd0'] * (0.5 * tau)
+    traj = _assemble(pattern, lim, t_start, b, np.array([tau]), tilt0[None, :],
+                     np.zeros((1, 3)), tilt0)
+    psi1 = float(b['y1'][0])
+    end = DesiredState(p=b['p1'][0], q=_qmul(_qz(psi1), tilt0), v=b['v1'][0],
+                       w=(0.0, 0.0, float(b['yd1'][0])))
+    return traj, end, psi1
+
+
 def _braking(pattern, start, lim, t_start, psi_hint=None):
     """
     Plan the braking of ``start`` to rest (free end point), translation and yaw apart.
 
     Each channel gets its own shortest braking quintic (cubic velocity profile); the
-    plan has two segments, split where the quicker channel is at rest.
+    plan has two segments, split where the quicker channel is at rest. A start whose
+    braking quintic cannot respect the limits (accelerating outwards near one) is
+    first released (:func:`_release`).
 
     Returns
     -------
@@ -914,6 +964,12 @@ def _braking(pattern, start, lim, t_start, psi_hint=None):
     by['y0'][0], by['yd0'][0], by['ydd0'][0] = psi0, first['yd0'], first['ydd0']
     pos_moving = np.any(first['v0'] != 0.0) or np.any(first['a0'] != 0.0)
     yaw_moving = first['yd0'] != 0.0 or first['ydd0'] != 0.0
+    accelerating = np.any(first['a0'] != 0.0) or first['ydd0'] != 0.0
+    if accelerating and ((pos_moving and np.isnan(_min_durations(bp, lim)[0])) or
+                         (yaw_moving and np.isnan(_min_durations(by, lim)[0]))):
+        release, end, psi1 = _release(pattern, start, lim, t_start, psi_hint)
+        brake, p_stop, y_stop, tilt = _braking(pattern, end, lim, release.t_end, psi1)
+        return _concat(release, brake), p_stop, y_stop, tilt
     Tp = _least_violating(bp, lim) if pos_moving else 0.0
     Ty = _least_violating(by, lim) if yaw_moving else 0.0
     p_stop = _free_end(start.p, first['v0'], first['a0'], Tp)
@@ -956,17 +1012,7 @@ def _brake_then(pattern, start, lim, t_start, plan_rest, psi_hint=None):
     if plan_rest is None:
         return brake
     rest = DesiredState(p=p_stop, q=_qmul(_qz(y_stop), tilt0))
-    later = plan_rest(rest, brake.t_end, y_stop)
-    if later._pos.shape[0] == 0:
-        return brake
-    knots = np.concatenate([brake._knots, later._knots[1:]])
-    return Trajectory(pattern, lim, t_start, knots,
-                      np.concatenate([brake._pos, later._pos]),
-                      np.concatenate([brake._yaw, later._yaw]),
-                      np.concatenate([brake._tilt, later._tilt]),
-                      np.concatenate([brake._rvec, later._rvec]),
-                      np.concatenate([brake._uvec, later._uvec]),
-                      later._final_p, later._final_q, later._tail)
+    return _concat(brake, plan_rest(rest, brake.t_end, y_stop))
 
 
 def _pattern_rate(geometry, lim, speed, yaw_mode):
