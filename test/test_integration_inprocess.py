@@ -24,6 +24,7 @@ is then evaluated with ``evaluate_bag`` and the results asserted.
 """
 
 import json
+import math
 
 import numpy as np
 import pytest
@@ -92,3 +93,37 @@ def test_lockstep_closed_loop_is_bit_for_bit_deterministic(domain_id, tmp_path):
         assert np.array_equal(getattr(a.odom, key)[:n], getattr(b.odom, key)[:n]), key
     m = min(len(a.wrench.t), len(b.wrench.t))
     assert np.array_equal(a.wrench.tau[:m], b.wrench.tau[:m])
+
+
+@pytest.mark.slow
+def test_enu_and_ned_conventions_give_the_same_motion(domain_id, tmp_path):
+    # The same physical scenario, once with every node in ENU/FLU (the shipped files) and
+    # once in NED/FRD: positions, yaws and the current are restated by hand in NED, the
+    # frame ids follow the convention. The recorded motions, both expressed in NED, agree.
+    from uuv_smc.core import frames
+    ned_frames = {'frame_convention': 'ned_frd', 'world_frame': 'odom_ned',
+                  'body_frame': 'base_link_frd'}
+    ned = Scenario(
+        duration=15.0, **SCENARIO,
+        plant_overrides=dict(ned_frames, **{'initial.position': [0.0, 0.0, 2.0],
+                                            'initial.orientation': [0.0, 0.0, math.pi / 2],
+                                            'current.mean': [0.2121, 0.2121, 0.0]}),
+        controller_overrides=dict(ned_frames),
+        trajectory_overrides=dict(ned_frames, **{'start.position': [0.0, 0.0, 2.0],
+                                                 'start.yaw': math.pi / 2}))
+    runs = {}
+    for name, scenario in (('enu', Scenario(duration=15.0, **SCENARIO)), ('ned', ned)):
+        bag = tmp_path / f'bag_{name}'
+        run_scenario(scenario, bag, domain_id=domain_id, progress=False)
+        runs[name] = bagio.read_bag(bag)
+    enu, ned_run = runs['enu'].odom, runs['ned'].odom
+    assert (enu.frame_id, ned_run.frame_id) == ('odom', 'odom_ned')
+    n = min(len(enu.t), len(ned_run.t))
+    assert n >= 0.95 * 15.0 * 50
+    p_enu_in_ned = frames.world_position_to_ned(enu.p[:n], 'enu_flu')
+    travelled = np.linalg.norm(p_enu_in_ned[-1] - p_enu_in_ned[0])
+    assert travelled > 1.0  # the vehicle really moved along the helix
+    # Equal up to rounding of the frame conversions (1e-15 m) grown over 750 steps.
+    np.testing.assert_allclose(ned_run.p[:n], p_enu_in_ned, rtol=0.0, atol=1e-6)
+    nu_enu_in_frd = frames.twist_to_frd(enu.nu[:n], 'enu_flu')
+    np.testing.assert_allclose(ned_run.nu[:n], nu_enu_in_frd, rtol=0.0, atol=1e-5)
