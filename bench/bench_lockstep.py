@@ -16,7 +16,7 @@
 Real-time factor of the lockstep closed loop through DDS.
 
 ``plant_simulator`` (console script, ``mode:=lockstep``) runs in one process and the
-controller in another: first a trivial echo controller (this file with ``--echo``: it
+controller in another: first a trivial echo controller (``bench/echo_node.py``: it
 answers every odometry with a zero wrench carrying its stamp), then ``smc_controller``.
 This process only listens to ``/clock`` and reports simulated seconds per wall second
 over a measurement window, at 50 Hz and 100 Hz control. The echo run is the baseline:
@@ -33,45 +33,9 @@ import tempfile
 import time
 
 HERE = os.path.abspath(__file__)
+ECHO = os.path.join(os.path.dirname(HERE), 'echo_node.py')
 TEST_DIR = os.path.join(os.path.dirname(os.path.dirname(HERE)), 'test')
 BIN = os.path.dirname(sys.executable)
-
-
-def run_echo():
-    """Answer each odometry with a zero wrench stamped like it, until SIGINT/SIGTERM."""
-    import signal
-
-    from geometry_msgs.msg import WrenchStamped
-    from nav_msgs.msg import Odometry
-    import rclpy
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.node import Node
-    from rclpy.qos import QoSProfile
-    from rclpy.qos import ReliabilityPolicy
-    from rclpy.signals import SignalHandlerOptions
-
-    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    signal.signal(signal.SIGINT, lambda *a: stop.append(1))
-    signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
-    node = Node('echo_controller')
-    pub = node.create_publisher(WrenchStamped, 'cmd_wrench',
-                                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-    out = WrenchStamped()
-    out.header.frame_id = 'base_link'
-
-    def on_odom(msg):
-        out.header.stamp = msg.header.stamp
-        pub.publish(out)
-
-    node.create_subscription(Odometry, 'odom', on_odom, QoSProfile(
-        depth=1, reliability=ReliabilityPolicy.BEST_EFFORT))
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    while not stop:
-        executor.spin_once(timeout_sec=0.05)
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 def measure(env, controller_cmd, rate, seconds, warmup=1.0):
@@ -130,14 +94,10 @@ def measure(env, controller_cmd, rate, seconds, warmup=1.0):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
     parser.add_argument('--seconds', type=float, default=5.0)
     parser.add_argument('--domain', type=int, default=None,
                         help='ROS domain id (default: a free one, reserved like the tests)')
     args, _ = parser.parse_known_args()
-    if args.echo:
-        run_echo()
-        return 0
     if args.domain is not None:
         return run(args)
     sys.path.insert(0, TEST_DIR)
@@ -156,7 +116,7 @@ def run(args):
     env.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_bench_log_'))
     os.environ.update(env)
     controllers = {
-        'echo': [sys.executable, HERE, '--echo'],
+        'echo': [sys.executable, ECHO, '--depth', '1'],
         'smc_controller': [os.path.join(BIN, 'smc_controller'), '--ros-args',
                            '-p', 'odom_timeout:=60.0', '--log-level', 'warn'],
     }

@@ -16,8 +16,8 @@
 Odometry-in to wrench-out latency of smc_controller through DDS, beside a bare echo node.
 
 Two node processes run at the same time on one ROS domain (loopback only), each in its
-own namespace: the ``smc_controller`` console script and a bare rclpy echo node (this
-file with ``--echo``) that answers every odometry with a wrench carrying its stamp and
+own namespace: the ``smc_controller`` console script and a bare rclpy echo node
+(``bench/echo_node.py``) that answers every odometry with a wrench carrying its stamp and
 does nothing else. This process drives both with the same odometry QoS as
 ``plant_simulator`` (reliable, depth 1):
 
@@ -40,6 +40,7 @@ import time
 import numpy as np
 
 HERE = os.path.abspath(__file__)
+ECHO = os.path.join(os.path.dirname(HERE), 'echo_node.py')
 TEST_DIR = os.path.join(os.path.dirname(os.path.dirname(HERE)), 'test')
 BIN = os.path.dirname(sys.executable)
 
@@ -50,43 +51,6 @@ def _env(domain):
     env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
     env.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_bench_log_'))
     return env
-
-
-def run_echo():
-    """Run the bare echo node until SIGINT/SIGTERM (the baseline of the benchmark)."""
-    import signal
-
-    from geometry_msgs.msg import WrenchStamped
-    from nav_msgs.msg import Odometry
-    import rclpy
-    from rclpy.node import Node
-    from rclpy.qos import QoSProfile
-    from rclpy.qos import ReliabilityPolicy
-    from rclpy.signals import SignalHandlerOptions
-
-    rclpy.init(args=sys.argv, signal_handler_options=SignalHandlerOptions.NO)
-    stop = []
-    signal.signal(signal.SIGINT, lambda *a: stop.append(1))
-    signal.signal(signal.SIGTERM, lambda *a: stop.append(1))
-    node = Node('echo')
-    pub = node.create_publisher(WrenchStamped, 'cmd_wrench',
-                                QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-    out = WrenchStamped()
-    out.header.frame_id = 'base_link'
-
-    def on_odom(msg):
-        out.header.stamp = msg.header.stamp
-        pub.publish(out)
-
-    node.create_subscription(Odometry, 'odom', on_odom, QoSProfile(
-        depth=10, reliability=ReliabilityPolicy.BEST_EFFORT))  # as smc_controller
-    from rclpy.executors import SingleThreadedExecutor
-    executor = SingleThreadedExecutor()
-    executor.add_node(node)
-    while not stop:
-        executor.spin_once(timeout_sec=0.05)
-    node.destroy_node()
-    rclpy.try_shutdown()
 
 
 class Driver:
@@ -173,16 +137,12 @@ def stream(executor, driver, rate, seconds, t0_ns):
 
 def main():
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
-    parser.add_argument('--echo', action='store_true', help=argparse.SUPPRESS)
     parser.add_argument('--samples', type=int, default=2000)
     parser.add_argument('--rate', type=float, default=500.0)
     parser.add_argument('--seconds', type=float, default=4.0)
     parser.add_argument('--domain', type=int, default=None,
                         help='ROS domain id (default: a free one, reserved like the tests)')
     args, _ = parser.parse_known_args()
-    if args.echo:
-        run_echo()
-        return 0
     if args.domain is not None:
         return run(args)
     sys.path.insert(0, TEST_DIR)
@@ -198,7 +158,8 @@ def run(args):
     env = _env(args.domain)
     os.environ.update(env)
     procs = [
-        subprocess.Popen([sys.executable, HERE, '--echo', '--ros-args', '-r', '__ns:=/echo'],
+        subprocess.Popen([sys.executable, ECHO, '--depth', '10',
+                          '--ros-args', '-r', '__ns:=/echo'],
                          env=env),
         subprocess.Popen([os.path.join(BIN, 'smc_controller'), '--ros-args', '-r',
                           '__ns:=/ctrl', '-p', 'odom_timeout:=60.0',
