@@ -579,3 +579,32 @@ def test_chunked_decoding_matches(tmp_path, monkeypatch):
     assert_allclose(chunked.sliding_surface.values, whole.sliding_surface.values, atol=0.0)
     assert chunked.odom.frame_ids == whole.odom.frame_ids == [('odom', 'base_link')]
     assert [m.log_t for m in chunked.trajectories] == [0.0, 0.5]
+
+
+def test_odom_topic_selects_the_ground_truth(tmp_path, capsys):
+    # Odometry 0.3 m off the reference, the simulator's ground truth 0.1 m off: the
+    # option picks which one is evaluated (the demo reports both).
+    path = tmp_path / 'bag'
+    with bagio.BagWriter(path) as bag:
+        bag.add_topic('/odom', bagio.ODOMETRY)
+        bag.add_topic('/plant_simulator/ground_truth', bagio.ODOMETRY)
+        bag.add_topic('/trajectory', bagio.TRAJECTORY, latched=True)
+        times = np.array([0.0, 10.0])
+        q_id = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
+        bag.write('/trajectory', 0, bagio.make_trajectory(0.0, times, np.zeros((2, 3)), q_id))
+        for k in range(1, 101):
+            t = 0.05 * k
+            for topic, x in (('/odom', 0.3), ('/plant_simulator/ground_truth', 0.1)):
+                bag.write(topic, int(t * 1e9) + 1000, bagio.make_odometry(
+                    t, [x, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], np.zeros(6)))
+    results = {}
+    for name in ('odom', 'ground_truth'):
+        out = tmp_path / f'{name}.json'
+        code, _, err = _run(capsys, [str(path), '--odom-topic', name, '--json', str(out),
+                                     '--no-progress'])
+        assert code == 0, err
+        results[name] = json.loads(out.read_text())[0]
+    assert_allclose(results['odom']['position_rmse_m'], 0.3, rtol=1e-9)
+    assert_allclose(results['ground_truth']['position_rmse_m'], 0.1, rtol=1e-9)
+    code, _, err = _run(capsys, [str(path), '--odom-topic', 'truth', '--no-progress'])
+    assert code == 1 and "no 'truth' topic" in err

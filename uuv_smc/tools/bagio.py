@@ -434,20 +434,21 @@ class BagData:
     tracking_error: ArraySeries = None
 
 
-def _pick_topic(connections, role, namespace, required, path):
+def _pick_topic(connections, role, namespace, required, path, basename=None):
     expected = TOPIC_TYPES[role]
     prefix = '/' + namespace.strip('/') + '/' if namespace.strip('/') else ''
-    found = [c for c in connections if topic_basename(c.topic) == role
+    basename = basename or role
+    found = [c for c in connections if topic_basename(c.topic) == basename
              and c.topic.startswith(prefix)]
     names = sorted({c.topic for c in found})
     if not names:
         if required:
             have = ', '.join(sorted({c.topic for c in connections})) or 'none'
-            raise BagError(f'{path}: no {role!r} topic ({expected}) in the bag '
+            raise BagError(f'{path}: no {basename!r} topic ({expected}) in the bag '
                            f'(topics: {have})')
         return None, []
     if len(names) > 1:
-        raise BagError(f'{path}: several {role!r} topics {names}; select one with '
+        raise BagError(f'{path}: several {basename!r} topics {names}; select one with '
                        '--namespace')
     wrong = [c.msgtype for c in found if c.msgtype != expected]
     if wrong:
@@ -681,7 +682,7 @@ def _read_arrays(raws):
     return values
 
 
-def read_bag(path, namespace='', progress=None):
+def read_bag(path, namespace='', progress=None, odom_topic='odom'):
     """
     Read the topics needed for an evaluation from a rosbag2 directory.
 
@@ -695,6 +696,9 @@ def read_bag(path, namespace='', progress=None):
         empty for any.
     progress : callable, optional
         ``progress(done, total)`` called about every 1 % of the selected messages.
+    odom_topic : str
+        Basename of the ``nav_msgs/Odometry`` topic to evaluate: ``'odom'`` (what the
+        controller saw) or e.g. ``'ground_truth'`` (the simulator's noise-free state).
 
     Returns
     -------
@@ -723,7 +727,7 @@ def read_bag(path, namespace='', progress=None):
     except Exception as exc:  # rosbags raises several types for damaged bags
         raise BagError(f'{path}: cannot open bag: {_reason(exc)}') from None
     try:
-        return _read_open(reader, path, namespace, progress)
+        return _read_open(reader, path, namespace, progress, odom_topic)
     except BagError:
         raise
     except Exception as exc:
@@ -795,13 +799,14 @@ def _merge_arrays(parts):
                       for p in parts])
 
 
-def _read_open(reader, path, namespace, progress):
+def _read_open(reader, path, namespace, progress, odom_topic='odom'):
     connections = list(reader.connections)
     topics = {}
     selected = {}
     for role, required in (('odom', True), ('trajectory', True), ('cmd_wrench', False),
                            ('sliding_surface', False), ('tracking_error', False)):
-        name, conns = _pick_topic(connections, role, namespace, required, path)
+        name, conns = _pick_topic(connections, role, namespace, required, path,
+                                  odom_topic if role == 'odom' else None)
         if name is not None:
             topics[role] = name
             for c in conns:

@@ -635,6 +635,10 @@ def _parser():
     parser.add_argument('--namespace', default='',
                         help="only use topics under this prefix (e.g. '/bluerov2') when "
                              'a bag holds several vehicles')
+    parser.add_argument('--odom-topic', default='odom', metavar='NAME',
+                        help="basename of the odometry topic to evaluate: 'odom' (what the "
+                             "controller saw) or 'ground_truth' (the simulator's "
+                             'noise-free state, publish_ground_truth:=true)')
     parser.add_argument('--replay', metavar='PARAMS.yaml',
                         help='replay the controller of this ROS parameters file over the '
                              'recorded odometry and compare its wrench with the recorded one')
@@ -691,7 +695,8 @@ def main(argv=None):
     for bag, label in zip(args.bags, labels):
         progress = None if args.no_progress else ProgressBar(label)
         try:
-            data = bagio.read_bag(bag, namespace=args.namespace, progress=progress)
+            data = bagio.read_bag(bag, namespace=args.namespace, progress=progress,
+                                  odom_topic=args.odom_topic)
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
                 wrench_limits=limits, replay=replay, label=label))
