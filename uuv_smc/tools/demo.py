@@ -32,6 +32,7 @@ from pathlib import Path
 import sys
 
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.tools.bagio import DEFAULT_TOPICS
 from uuv_smc.tools.scenario import EXECUTORS
 from uuv_smc.tools.scenario import run_scenario
 from uuv_smc.tools.scenario import Scenario
@@ -106,7 +107,12 @@ def main(argv=None):
     plant_config, controller_config = VEHICLES[args.vehicle]
     plant_config = args.plant or plant_config
     types = CONTROLLER_TYPES if args.compare else (args.controller,)
-    plant_overrides = {} if args.seed is None else {'seed': args.seed}
+    # The simulator also publishes its noise-free state, recorded beside the odometry, so
+    # the report gives the true tracking error as well as the one the controller saw.
+    plant_overrides = {'publish_ground_truth': True}
+    if args.seed is not None:
+        plant_overrides['seed'] = args.seed
+    recorder_overrides = {'topics': [*DEFAULT_TOPICS, 'plant_simulator/ground_truth']}
     bags = []
     try:
         for controller_type in types:
@@ -115,7 +121,7 @@ def main(argv=None):
                 duration=args.duration, plant_config=plant_config,
                 controller_config=controller_config, trajectory_config=args.trajectory,
                 controller_type=controller_type, plant_overrides=plant_overrides,
-                storage=args.storage)
+                recorder_overrides=recorder_overrides, storage=args.storage)
             result = run_scenario(scenario, out / f'bag_{name}', domain_id=args.domain_id,
                                   label=name, progress=not args.no_progress,
                                   executor=args.executor)
@@ -132,14 +138,20 @@ def main(argv=None):
         return 1
 
     from uuv_smc.tools import evaluate_bag
+    quiet = ['--no-progress'] if args.no_progress else []
     report = io.StringIO()
     with contextlib.redirect_stdout(_Tee(sys.stdout, report)):
+        print('\n== tracking error of the true motion (simulator ground truth) ==')
         code = evaluate_bag.main(
-            [*bags, '--json', os.fspath(out / 'metrics.json'),
-             '--plot', os.fspath(out / 'plots')]
-            + (['--no-progress'] if args.no_progress else []))
+            [*bags, '--odom-topic', 'ground_truth', '--json', os.fspath(out / 'metrics.json'),
+             '--plot', os.fspath(out / 'plots')] + quiet)
+        print('\n== against the recorded odometry (what the controller saw: includes the '
+              'odometry noise) ==')
+        code = max(code, evaluate_bag.main(
+            [*bags, '--json', os.fspath(out / 'metrics_odometry.json')] + quiet))
     (out / 'report.txt').write_text(report.getvalue(), encoding='utf-8')
-    print(f'\nuuv_smc_demo: bags, report.txt, metrics.json and plots/ are in {out.resolve()}')
+    print(f'\nuuv_smc_demo: bags, report.txt, metrics.json (ground truth), '
+          f'metrics_odometry.json and plots/ are in {out.resolve()}')
     return code
 
 
