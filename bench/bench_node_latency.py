@@ -34,23 +34,15 @@ import argparse
 import os
 import subprocess
 import sys
-import tempfile
 import time
 
+from benchlib import bench_env
+from benchlib import run_on_domain
 import numpy as np
 
 HERE = os.path.abspath(__file__)
 ECHO = os.path.join(os.path.dirname(HERE), 'echo_node.py')
-TEST_DIR = os.path.join(os.path.dirname(os.path.dirname(HERE)), 'test')
 BIN = os.path.dirname(sys.executable)
-
-
-def _env(domain):
-    env = dict(os.environ)
-    env['ROS_DOMAIN_ID'] = str(domain)
-    env['ROS_AUTOMATIC_DISCOVERY_RANGE'] = 'LOCALHOST'
-    env.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_bench_log_'))
-    return env
 
 
 class Driver:
@@ -143,19 +135,12 @@ def main():
     parser.add_argument('--domain', type=int, default=None,
                         help='ROS domain id (default: a free one, reserved like the tests)')
     args, _ = parser.parse_known_args()
-    if args.domain is not None:
-        return run(args)
-    sys.path.insert(0, TEST_DIR)
-    from conftest import reserve_domain_id  # the tests' lock files: no shared domain
-
-    with reserve_domain_id() as domain:
-        args.domain = domain
-        return run(args)
+    return run_on_domain(run, args)
 
 
 def run(args):
     """Run the benchmark on ``args.domain``."""
-    env = _env(args.domain)
+    env = bench_env(args.domain)
     os.environ.update(env)
     procs = [
         subprocess.Popen([sys.executable, ECHO, '--depth', '10',

@@ -27,16 +27,13 @@ Usage: ``.venv/bin/python bench/bench_scenario.py [--seconds S]``.
 
 import argparse
 import os
-import sys
 import tempfile
 import time
 
-HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(os.path.dirname(HERE), 'test'))
 os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
 os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_bench_log_'))
 
-from conftest import reserve_domain_id  # noqa: E402
+from benchlib import reserve_domain_id  # noqa: E402
 
 from uuv_smc.core import closed_loop  # noqa: E402
 from uuv_smc.core.control import load_controller_config  # noqa: E402

@@ -444,8 +444,8 @@ class Plant:
         self.allocator = ThrusterAllocator(params.thrusters) if self.n_thrusters else None
         if self.n_thrusters:
             self._T = np.array(params.allocation_matrix)
-            self._f_min = [t.min_thrust for t in params.thrusters]
-            self._f_max = [t.max_thrust for t in params.thrusters]
+            self._f_min = self.allocator.f_min.tolist()
+            self._f_max = self.allocator.f_max.tolist()
         self._lag = [j for j, t in enumerate(params.thrusters) if t.time_constant > 0.0]
         if current is None or isinstance(current, OceanCurrent):
             self.current = current
@@ -457,7 +457,6 @@ class Plant:
             self.current = None
             self._vc_const = tuple(vc.tolist())
         has_current = self.current is not None or self._vc_const is not None
-        self._has_current = has_current
         self._rhs = build_derivative(params, not self.ideal_actuators, has_current)
         self.reset(x0)
 

@@ -45,6 +45,7 @@ import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
 from uuv_smc.core.state import DesiredState
+from uuv_smc.core.trajectory import quintic_normalised
 
 __all__ = ['SampledTrajectory', 'from_trajectory']
 
@@ -123,8 +124,8 @@ class SampledTrajectory:
         if n > 1:
             h = np.diff(t)[:, None]
             self._h = np.diff(t)
-            c3, c4, c5 = _hermite(self.p[:-1], self.v[:-1], self.a[:-1],
-                                  self.p[1:], self.v[1:], self.a[1:], h)
+            c3, c4, c5 = quintic_normalised(self.p[:-1], self.v[:-1], self.a[:-1],
+                                            self.p[1:], self.v[1:], self.a[1:], h)
             # Coefficients in normalised time s = (t - t_i) / h, lowest order first.
             self._coef = np.stack([self.p[:-1], self.v[:-1] * h, 0.5 * self.a[:-1] * h * h,
                                    c3, c4, c5], axis=1)
@@ -241,15 +242,6 @@ class SampledTrajectory:
             arr = getattr(self, name)
             out[name][mid] = arr[i] + s * (arr[i + 1] - arr[i])
         return out
-
-
-def _hermite(p0, v0, a0, p1, v1, a1, h):
-    """Normalised quintic Hermite coefficients ``C3, C4, C5`` over an interval ``h``."""
-    d = p1 - p0 - v0 * h - 0.5 * a0 * h * h
-    dv = (v1 - v0 - a0 * h) * h
-    da = (a1 - a0) * h * h
-    return (10.0 * d - 4.0 * dv + 0.5 * da, -15.0 * d + 7.0 * dv - da,
-            6.0 * d - 3.0 * dv + 0.5 * da)
 
 
 def from_trajectory(traj, t0, t_start, t_end, dt, grid_origin=None):

@@ -40,6 +40,25 @@ def _as_thrusters(thrusters):
     return thrusters
 
 
+def thrust_limits(thrusters):
+    """
+    Return the per-thruster force limits.
+
+    Parameters
+    ----------
+    thrusters : sequence of Thruster
+        The thrusters, in the vehicle's order.
+
+    Returns
+    -------
+    tuple of ndarray
+        ``(min_thrust (n,), max_thrust (n,))`` (N).
+
+    """
+    return (np.array([t.min_thrust for t in thrusters], dtype=float),
+            np.array([t.max_thrust for t in thrusters], dtype=float))
+
+
 def allocation_matrix(thrusters):
     """
     Return the thruster allocation matrix.
@@ -94,8 +113,7 @@ class ThrusterAllocator:
             raise VehicleConfigError(
                 f'thrusters: allocation matrix has rank {rank} < 6')
         self.T_pinv = np.linalg.pinv(self.T)
-        self.f_min = np.array([t.min_thrust for t in thrusters], dtype=float)
-        self.f_max = np.array([t.max_thrust for t in thrusters], dtype=float)
+        self.f_min, self.f_max = thrust_limits(thrusters)
         self._f_min = self.f_min.tolist()
         self._f_max = self.f_max.tolist()
         self._limits = None
@@ -203,8 +221,7 @@ class ThrusterBank:
     def __init__(self, thrusters):
         thrusters = _as_thrusters(thrusters)
         self.thrusters = thrusters
-        self.f_min = np.array([t.min_thrust for t in thrusters], dtype=float)
-        self.f_max = np.array([t.max_thrust for t in thrusters], dtype=float)
+        self.f_min, self.f_max = thrust_limits(thrusters)
         self.time_constants = np.array([t.time_constant for t in thrusters], dtype=float)
         self.state = np.zeros(len(thrusters))
 

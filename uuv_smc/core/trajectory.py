@@ -228,7 +228,7 @@ def _split_attitude(q, psi_hint=None):
 
 # ------------------------------------------------------------------------ quintic tools
 
-def _quintic_normalised(x0, v0, a0, x1, v1, a1, T):
+def quintic_normalised(x0, v0, a0, x1, v1, a1, T):
     """Return ``C3, C4, C5`` with ``x(s T) = x0 + v0 T s + a0 T^2 s^2 / 2 + C3 s^3 ...``."""
     h = x1 - x0 - v0 * T - 0.5 * a0 * T * T
     dv = (v1 - v0 - a0 * T) * T
@@ -240,7 +240,7 @@ def _quintic_normalised(x0, v0, a0, x1, v1, a1, T):
 def _quintic_coeffs(x0, v0, a0, x1, v1, a1, T):
     """Return polynomial coefficients ``(..., 6, d)`` in local time, lowest order first."""
     Tb = T[..., None]
-    c3, c4, c5 = _quintic_normalised(x0, v0, a0, x1, v1, a1, Tb)
+    c3, c4, c5 = quintic_normalised(x0, v0, a0, x1, v1, a1, Tb)
     return np.stack([x0, v0, 0.5 * a0, c3 / Tb ** 3, c4 / Tb ** 4, c5 / Tb ** 5], axis=-2)
 
 
@@ -262,7 +262,7 @@ def _feasible(b, T, lim, s_grid):
     pb = {k: b[k][:, None, None, :] for k in ('p0', 'v0', 'a0', 'p1', 'v1', 'a1')}
     p1 = np.where(b['free'][:, None, None, None], _free_end(pb['p0'], pb['v0'], pb['a0'], Tp),
                   pb['p1'])
-    c3, c4, c5 = _quintic_normalised(pb['p0'], pb['v0'], pb['a0'], p1, pb['v1'], pb['a1'], Tp)
+    c3, c4, c5 = quintic_normalised(pb['p0'], pb['v0'], pb['a0'], p1, pb['v1'], pb['a1'], Tp)
     s2 = s * s
     vel = pb['v0'] + pb['a0'] * Tp * s + (3.0 * c3 * s2 + 4.0 * c4 * s2 * s
                                           + 5.0 * c5 * s2 * s2) / Tp
@@ -280,8 +280,8 @@ def _feasible(b, T, lim, s_grid):
     yb = {k: b[k][:, None, None] for k in ('y0', 'yd0', 'ydd0', 'y1', 'yd1', 'ydd1')}
     y1 = np.where(b['free'][:, None, None], _free_end(yb['y0'], yb['yd0'], yb['ydd0'], Ty),
                   yb['y1'])
-    d3, d4, d5 = _quintic_normalised(yb['y0'], yb['yd0'], yb['ydd0'], y1, yb['yd1'],
-                                     yb['ydd1'], Ty)
+    d3, d4, d5 = quintic_normalised(yb['y0'], yb['yd0'], yb['ydd0'], y1, yb['yd1'],
+                                    yb['ydd1'], Ty)
     ys2 = ys * ys
     yd = np.abs(yb['yd0'] + yb['ydd0'] * Ty * ys
                 + (3.0 * d3 * ys2 + 4.0 * d4 * ys2 * ys + 5.0 * d5 * ys2 * ys2) / Ty)

@@ -360,8 +360,8 @@ class VehicleParams:
     @property
     def thrust_limits(self):
         """Return ``(min_thrust (n,), max_thrust (n,))`` arrays (N)."""
-        return (np.array([t.min_thrust for t in self.thrusters]),
-                np.array([t.max_thrust for t in self.thrusters]))
+        from uuv_smc.core.thrusters import thrust_limits
+        return thrust_limits(self.thrusters)
 
     def replace(self, **changes):
         """

@@ -193,15 +193,6 @@ def fill_wrench(msg, t_ns, tau, frame_config):
     return msg
 
 
-def _vectors(items, attr):
-    """Stack ``[item.attr.x, .y, .z]`` of every item, zeros for an empty list."""
-    out = np.zeros((len(items), 3))
-    for i, item in enumerate(items):
-        vec = getattr(item, attr) if attr else item
-        out[i] = (vec.x, vec.y, vec.z)
-    return out
-
-
 def trajectory_to_arrays(msg, frame_config):
     """
     Read a ``trajectory_msgs/MultiDOFJointTrajectory`` per the contract's semantics.

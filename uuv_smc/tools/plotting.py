@@ -94,11 +94,16 @@ def plot_errors(evaluations, path):
         for i in range(3):
             axes[i + 1].plot(t, e_p[:, i], color=c)
         axes[4].plot(t, np.rad2deg(ev.e_att[k]), color=c)
-    for ax, name in zip(axes, names):
+    _finish_time_plot(plt, fig, axes, names, 'tracking errors', path)
+
+
+def _finish_time_plot(plt, fig, axes, ylabels, title, path):
+    """Label, grid and title a stack of time plots, then save and close the figure."""
+    for ax, name in zip(axes, ylabels):
         ax.set_ylabel(name)
         ax.grid(True, alpha=0.3)
     axes[0].legend(fontsize='small')
-    axes[0].set_title('tracking errors')
+    axes[0].set_title(title)
     axes[-1].set_xlabel('time [s]')
     fig.tight_layout()
     fig.savefig(path, dpi=100)
@@ -119,17 +124,10 @@ def plot_wrench(evaluations, path):
             if ev.tau_replay is not None:
                 axes[i].plot(ev.t[kr], ev.tau_replay[kr, i], color=c, ls='--', lw=0.8,
                              label=f'{ev.label} replay' if i == 0 else None)
-    for ax, name in zip(axes, _AXES):
-        ax.set_ylabel(name)
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize='small')
     replayed = any(ev.tau_replay is not None for ev in evaluations)
-    axes[0].set_title('body wrench (FRD): recorded (solid), replayed (dashed)' if replayed
-                      else 'commanded body wrench (FRD)')
-    axes[-1].set_xlabel('time [s]')
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _finish_time_plot(plt, fig, axes, _AXES,
+                      'body wrench (FRD): recorded (solid), replayed (dashed)' if replayed
+                      else 'commanded body wrench (FRD)', path)
 
 
 def plot_sliding(evaluations, path):
@@ -143,15 +141,8 @@ def plot_sliding(evaluations, path):
         for i in range(min(6, ev.s.shape[1])):
             axes[i].plot(ev.s_t[k], ev.s[k, i], color=c, lw=0.8,
                          label=ev.label if i == 0 else None)
-    for i, ax in enumerate(axes):
-        ax.set_ylabel(f's[{i}]')
-        ax.grid(True, alpha=0.3)
-    axes[0].legend(fontsize='small')
-    axes[0].set_title('sliding variable s')
-    axes[-1].set_xlabel('time [s]')
-    fig.tight_layout()
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
+    _finish_time_plot(plt, fig, axes, [f's[{i}]' for i in range(6)], 'sliding variable s',
+                      path)
 
 
 def write_plots(evaluations, out_dir):
