@@ -68,15 +68,11 @@ def main():
     context = Context()
     rclpy.init(context=context, domain_id=230)
     try:
-        tmp = tempfile.mkdtemp()
-        for cls, kwargs in ((PlantSimulator, {}), (SmcController, {}),
-                            (TrajectoryGenerator, {}),
-                            (BagRecorder, {'parameter_overrides': []})):
-            if cls is BagRecorder:
-                from rclpy.parameter import Parameter
-                kwargs = {'parameter_overrides': [
-                    Parameter('output', value=os.path.join(tmp, 'bag'))]}
-            node = cls(context=context, **kwargs)
+        # Every node with its true defaults; the recorder's default bag folder lands in a
+        # temporary working directory.
+        os.chdir(tempfile.mkdtemp())
+        for cls in (PlantSimulator, SmcController, TrajectoryGenerator, BagRecorder):
+            node = cls(context=context)
             print(f'### `{node.get_name()}`\n')
             print(table(node))
             print()
