@@ -36,8 +36,19 @@ import time
 
 import numpy as np
 
+from uuv_smc.bag.messages import float_array_bag_msg
+from uuv_smc.bag.messages import odometry_bag_msg
+from uuv_smc.bag.messages import trajectory_bag_msg
+from uuv_smc.bag.messages import wrench_bag_msg
+from uuv_smc.bag.reader import read_bag
+from uuv_smc.bag.topics import FLOAT_ARRAY
+from uuv_smc.bag.topics import ODOMETRY
+from uuv_smc.bag.topics import TRAJECTORY
+from uuv_smc.bag.topics import typestore
+from uuv_smc.bag.topics import WRENCH
+from uuv_smc.bag.writer import BagWriter
+from uuv_smc.bag.writer import STORAGES
 from uuv_smc.core.rotations import quat_from_axis_angle
-from uuv_smc.tools import bagio
 from uuv_smc.tools import evaluate_bag
 
 
@@ -60,14 +71,14 @@ def write_bag(path, minutes, rate, storage):
         return p, q, v, a
 
     count = 0
-    with bagio.BagWriter(path, storage=storage) as bag:
-        for topic, kind in (('/odom', bagio.ODOMETRY), ('/trajectory', bagio.TRAJECTORY),
-                            ('/cmd_wrench', bagio.WRENCH),
-                            ('/smc_controller/sliding_surface', bagio.FLOAT_ARRAY),
-                            ('/smc_controller/tracking_error', bagio.FLOAT_ARRAY)):
+    with BagWriter(path, storage=storage) as bag:
+        for topic, kind in (('/odom', ODOMETRY), ('/trajectory', TRAJECTORY),
+                            ('/cmd_wrench', WRENCH),
+                            ('/smc_controller/sliding_surface', FLOAT_ARRAY),
+                            ('/smc_controller/tracking_error', FLOAT_ARRAY)):
             bag.add_topic(topic, kind, latched=topic == '/trajectory')
         pp, qq, vv, aa = helix(tp)
-        bag.write('/trajectory', 0, bagio.make_trajectory(
+        bag.write('/trajectory', 0, trajectory_bag_msg(
             0.0, tp, pp, qq, v=vv, a=aa, w=np.tile([0, 0, omega], (tp.size, 1))))
         count += 1
         p, q, v, _ = helix(t)
@@ -76,10 +87,10 @@ def write_bag(path, minutes, rate, storage):
         s = rng.normal(size=(n, 6))
         for k in range(n):
             t_ns = int(round(t[k] * 1e9))
-            bag.write('/odom', t_ns, bagio.make_odometry(t[k], p[k], q[k], np.r_[v[k], 0, 0, 0]))
-            bag.write('/cmd_wrench', t_ns, bagio.make_wrench(t[k], tau[k]))
-            bag.write('/smc_controller/sliding_surface', t_ns, bagio.make_float_array(s[k]))
-            bag.write('/smc_controller/tracking_error', t_ns, bagio.make_float_array(s[k]))
+            bag.write('/odom', t_ns, odometry_bag_msg(t[k], p[k], q[k], np.r_[v[k], 0, 0, 0]))
+            bag.write('/cmd_wrench', t_ns, wrench_bag_msg(t[k], tau[k]))
+            bag.write('/smc_controller/sliding_surface', t_ns, float_array_bag_msg(s[k]))
+            bag.write('/smc_controller/tracking_error', t_ns, float_array_bag_msg(s[k]))
             count += 4
     return count
 
@@ -97,7 +108,7 @@ def raw_read(path):
 def baseline(path):
     """Read and deserialize every message with rosbags, nothing else; return seconds."""
     from rosbags.rosbag2 import Reader
-    ts = bagio.typestore()
+    ts = typestore()
     start = time.perf_counter()
     with Reader(path) as reader:
         for conn, _, raw in reader.messages():
@@ -109,7 +120,7 @@ def main(argv=None):
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[1])
     parser.add_argument('--minutes', type=float, default=10.0)
     parser.add_argument('--rate', type=float, default=100.0)
-    parser.add_argument('--storage', choices=bagio.STORAGES, default='mcap')
+    parser.add_argument('--storage', choices=STORAGES, default='mcap')
     args = parser.parse_args(argv)
     tmp = Path(tempfile.mkdtemp(prefix='bench_evaluate_'))
     try:
@@ -122,7 +133,7 @@ def main(argv=None):
         t_raw = raw_read(bag)
         t_base = baseline(bag)
         start = time.perf_counter()
-        data = bagio.read_bag(bag)
+        data = read_bag(bag)
         t_read = time.perf_counter() - start
         start = time.perf_counter()
         ev = evaluate_bag.evaluate(data)

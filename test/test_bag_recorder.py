@@ -35,9 +35,10 @@ from rosbags.rosbag2 import Reader
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
+from uuv_smc.bag.reader import read_bag
+from uuv_smc.bag.topics import typestore
 from uuv_smc.core.errors import BagError
 from uuv_smc.nodes.bag_recorder import BagRecorder
-from uuv_smc.tools import bagio
 import yaml
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -77,7 +78,7 @@ def _make_trajectory():
 
 
 def _read(path):
-    ts = bagio.typestore()
+    ts = typestore()
     out = {}
     with Reader(path) as reader:
         for conn, _, raw in reader.messages():
@@ -264,7 +265,7 @@ def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):
     with Reader(out) as reader:
         stamps = [t for c, t, _ in reader.messages() if c.topic == '/odom']
     assert stamps == [(101 + i) * 1_000_000_000 for i in range(n)]
-    ev = evaluate_bag.evaluate(bagio.read_bag(out))
+    ev = evaluate_bag.evaluate(read_bag(out))
     # Samples at t = 0..4 s; reference x = 0, 2, 4, 4, 4 (held after the last point).
     err = np.abs(np.array([0.0, 2.0, 4.0, 4.0, 4.0]) - 0.25)
     assert_allclose(ev.metrics['position_max_m'], err.max(), rtol=1e-9)
@@ -297,7 +298,7 @@ def test_replay_reproduces_a_recorded_closed_loop(domain_id, tmp_path, controlle
     result = run_scenario(scenario, tmp_path / 'bag', domain_id=domain_id, progress=False)
     assert result['sim_time'] >= 6.0
     replay = evaluate_bag.load_replay(resolve_config('smc_bluerov2_heavy'), controller_type)
-    ev = evaluate_bag.evaluate(bagio.read_bag(tmp_path / 'bag'), replay=replay)
+    ev = evaluate_bag.evaluate(read_bag(tmp_path / 'bag'), replay=replay)
     m = ev.metrics
     assert m['trajectory_messages'] >= 4
     # The answer to the very last odometry may still be in flight when the run stops.

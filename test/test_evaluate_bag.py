@@ -31,10 +31,26 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from rosbags.rosbag2 import Reader
+from uuv_smc.bag.messages import float_array_bag_msg
+from uuv_smc.bag.messages import odometry_bag_msg
+from uuv_smc.bag.messages import trajectory_bag_msg
+from uuv_smc.bag.messages import wrench_bag_msg
+from uuv_smc.bag.reader import _read_arrays
+from uuv_smc.bag.reader import _read_arrays_fast
+from uuv_smc.bag.reader import _read_odometry_fast
+from uuv_smc.bag.reader import _read_odometry_slow
+from uuv_smc.bag.reader import _read_wrench
+from uuv_smc.bag.reader import read_bag
+from uuv_smc.bag.topics import FLOAT_ARRAY
+from uuv_smc.bag.topics import ODOMETRY
+from uuv_smc.bag.topics import topic_basename
+from uuv_smc.bag.topics import TRAJECTORY
+from uuv_smc.bag.topics import typestore
+from uuv_smc.bag.topics import WRENCH
+from uuv_smc.bag.writer import BagWriter
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.rotations import quat_from_axis_angle
 from uuv_smc.core.rotations import quat_multiply
-from uuv_smc.tools import bagio
 from uuv_smc.tools import evaluate_bag
 import yaml
 
@@ -57,12 +73,12 @@ def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
     world, body = FRAMES[convention]
     n = int(round(duration * rate)) + 1
     t = np.arange(n) / rate
-    with bagio.BagWriter(path, storage=storage) as bag:
-        bag.add_topic(f'{ns}/odom', bagio.ODOMETRY)
+    with BagWriter(path, storage=storage) as bag:
+        bag.add_topic(f'{ns}/odom', ODOMETRY)
         if trajectory:
-            bag.add_topic(f'{ns}/trajectory', bagio.TRAJECTORY, latched=True)
-        bag.add_topic(f'{ns}/cmd_wrench', bagio.WRENCH)
-        bag.add_topic(f'{ns}/smc_controller/sliding_surface', bagio.FLOAT_ARRAY)
+            bag.add_topic(f'{ns}/trajectory', TRAJECTORY, latched=True)
+        bag.add_topic(f'{ns}/cmd_wrench', WRENCH)
+        bag.add_topic(f'{ns}/smc_controller/sliding_surface', FLOAT_ARRAY)
         plans = [(t_first_traj, (0.0, 0.0, 0.0))]
         if second_plan_at is not None:
             plans.append((second_plan_at, (5.0, 5.0, -1.0)))
@@ -73,7 +89,7 @@ def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
                 vel = np.tile(V_REF, (tp.size, 1))
                 w = np.tile([0.0, 0.0, YAW_RATE], (tp.size, 1))
                 frame = (first_frame if i == 0 else second_frame) or world
-                bag.write(f'{ns}/trajectory', int(round(t_pub * 1e9)), bagio.make_trajectory(
+                bag.write(f'{ns}/trajectory', int(round(t_pub * 1e9)), trajectory_bag_msg(
                     0.0, tp, pp, qq, v=vel, w=w, frame_id=frame, body_frame=body))
         tilt_q = quat_from_axis_angle([1.0, 2.0, 0.5], tilt)
         for k in range(n):
@@ -84,13 +100,13 @@ def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
             if extra_error is not None:
                 pos = pos + extra_error(t[k])
             t_ns = int(round(t[k] * 1e9)) + 1_000_000   # received 1 ms after its stamp
-            bag.write(f'{ns}/odom', t_ns, bagio.make_odometry(
+            bag.write(f'{ns}/odom', t_ns, odometry_bag_msg(
                 t[k], pos, quat_multiply(qk[0], tilt_q), np.zeros(6), world, body))
             tau = np.zeros(6) if wrench is None else wrench(k)
-            bag.write(f'{ns}/cmd_wrench', t_ns, bagio.make_wrench(t[k], tau, body))
+            bag.write(f'{ns}/cmd_wrench', t_ns, wrench_bag_msg(t[k], tau, body))
             if sliding:
                 bag.write(f'{ns}/smc_controller/sliding_surface', t_ns,
-                          bagio.make_float_array(np.full(6, 0.5)))
+                          float_array_bag_msg(np.full(6, 0.5)))
     return path
 
 
@@ -104,7 +120,7 @@ def _run(capsys, argv):
 @pytest.mark.parametrize('offset', [(0.1, 0.2, -0.3), (1.0, 0.0, 0.0)])
 def test_constant_offset_metrics(tmp_path, convention, offset):
     bag = write_run(tmp_path / 'bag', convention, offset=offset, tilt=0.05)
-    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    ev = evaluate_bag.evaluate(read_bag(bag))
     m = ev.metrics
     # The convention is inferred from the frame ids.
     assert ev.convention == convention
@@ -126,7 +142,7 @@ def test_constant_offset_metrics(tmp_path, convention, offset):
 
 def test_frame_convention_option_overrides_inference(tmp_path):
     bag = write_run(tmp_path / 'bag', 'enu_flu', offset=(0.1, 0.2, -0.3))
-    ev = evaluate_bag.evaluate(bagio.read_bag(bag), convention='ned_frd')
+    ev = evaluate_bag.evaluate(read_bag(bag), convention='ned_frd')
     assert ev.convention == 'ned_frd' and 'given' in ev.convention_source
     assert_allclose([ev.metrics['position_rmse_x_m'], ev.metrics['position_rmse_y_m']],
                     [0.1, 0.2], rtol=1e-9)
@@ -135,7 +151,7 @@ def test_frame_convention_option_overrides_inference(tmp_path):
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_namespaced_topics_and_storage(tmp_path, storage):
     bag = write_run(tmp_path / 'bag', ns='/bluerov2', storage=storage, duration=2.0)
-    data = bagio.read_bag(bag)
+    data = read_bag(bag)
     assert data.topics['odom'] == '/bluerov2/odom'
     assert data.topics['sliding_surface'] == '/bluerov2/smc_controller/sliding_surface'
     ev = evaluate_bag.evaluate(data)
@@ -145,20 +161,20 @@ def test_namespaced_topics_and_storage(tmp_path, storage):
 
 def test_namespace_selects_one_vehicle(tmp_path, capsys):
     bag = tmp_path / 'two'
-    with bagio.BagWriter(bag) as out:
+    with BagWriter(bag) as out:
         for ns, offset in (('/a', 0.1), ('/a_b', 0.7)):
             src = write_run(tmp_path / ns.strip('/'), ns=ns, offset=(offset, 0.0, 0.0),
                             duration=1.0)
-            for topic, kind in (('odom', bagio.ODOMETRY), ('trajectory', bagio.TRAJECTORY)):
+            for topic, kind in (('odom', ODOMETRY), ('trajectory', TRAJECTORY)):
                 out.add_topic(f'{ns}/{topic}', kind)
             with Reader(src) as reader:
                 for conn, t_ns, raw in reader.messages():
-                    if bagio.topic_basename(conn.topic) in ('odom', 'trajectory'):
+                    if topic_basename(conn.topic) in ('odom', 'trajectory'):
                         out.write_raw(conn.topic, t_ns, raw)
     code, _, err = _run(capsys, [str(bag), '--no-progress'])
     assert code == 1 and 'several' in _one_error_line(err)
     for ns, offset in (('/a', 0.1), ('a_b', 0.7)):
-        ev = evaluate_bag.evaluate(bagio.read_bag(bag, namespace=ns))
+        ev = evaluate_bag.evaluate(read_bag(bag, namespace=ns))
         assert_allclose(ev.metrics['position_rmse_m'], offset, rtol=1e-9)
 
 
@@ -167,7 +183,7 @@ def test_latest_trajectory_in_force(tmp_path):
     # it: the error stays the constant offset only if each odometry message is compared
     # with the plan in force at its log time.
     bag = write_run(tmp_path / 'bag', offset=(0.0, 0.3, 0.0), second_plan_at=4.0)
-    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    ev = evaluate_bag.evaluate(read_bag(bag))
     assert ev.metrics['trajectory_messages'] == 2
     assert_allclose(ev.metrics['position_rmse_m'], 0.3, rtol=1e-9)
     assert_allclose(ev.metrics['position_max_m'], 0.3, rtol=1e-9)
@@ -177,7 +193,7 @@ def test_trajectory_logged_with_an_odometry_message_applies_after_it(tmp_path):
     # Plan 2 is logged at exactly the log time of the odometry stamped 4.0 s (received
     # 1 ms late): that message was answered with plan 1, the next ones with plan 2.
     bag = write_run(tmp_path / 'bag', offset=(0.0, 0.3, 0.0), second_plan_at=4.001)
-    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    ev = evaluate_bag.evaluate(read_bag(bag))
     assert_allclose(ev.metrics['position_max_m'], 0.3, rtol=1e-9)
 
 
@@ -186,7 +202,7 @@ def test_rejected_trajectory_keeps_the_previous_plan(tmp_path):
     # rejects it and keeps following the first plan, and so does the evaluation.
     bag = write_run(tmp_path / 'bag', offset=(0.0, 0.3, 0.0), second_plan_at=4.0,
                     second_frame='map')
-    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    ev = evaluate_bag.evaluate(read_bag(bag))
     assert ev.metrics['trajectories_rejected'] == 1
     assert_allclose(ev.metrics['position_rmse_m'], 0.3, rtol=1e-9)
     assert any("'map'" in note for note in ev.notes)
@@ -201,7 +217,7 @@ def test_no_valid_trajectory(tmp_path, capsys):
 
 def test_odometry_before_the_first_trajectory_is_not_evaluated(tmp_path):
     bag = write_run(tmp_path / 'bag', t_first_traj=2.0)
-    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+    ev = evaluate_bag.evaluate(read_bag(bag))
     assert ev.metrics['before_trajectory'] == 100       # 2 s at 50 Hz
     assert ev.metrics['samples'] == 401
     assert_allclose(ev.metrics['start_time_s'], 2.0)
@@ -214,16 +230,16 @@ def test_invalid_and_out_of_order_odometry_dropped_like_the_controller(tmp_path)
     rows = [(0.0, p_ok, q_ok), (0.1, p_ok, q_ok), (0.2, [np.nan, 0, 0], q_ok),
             (0.3, p_ok, [0.0, 0.0, 0.0, 0.0]), (0.25, p_ok, q_ok), (0.1, p_ok, q_ok),
             (0.4, p_ok, 2.0 * q_ok), (0.5, p_ok + [0.0, 0.0, 0.5], q_ok)]
-    with bagio.BagWriter(bag) as out:
-        out.add_topic('/odom', bagio.ODOMETRY)
-        out.add_topic('/trajectory', bagio.TRAJECTORY)
-        out.add_topic('/cmd_wrench', bagio.WRENCH)
-        out.write('/trajectory', 0, bagio.make_trajectory(0.0, [0.0], [p_ok], [q_ok]))
+    with BagWriter(bag) as out:
+        out.add_topic('/odom', ODOMETRY)
+        out.add_topic('/trajectory', TRAJECTORY)
+        out.add_topic('/cmd_wrench', WRENCH)
+        out.write('/trajectory', 0, trajectory_bag_msg(0.0, [0.0], [p_ok], [q_ok]))
         for k, (t, p, q) in enumerate(rows):
-            out.write('/odom', k + 1, bagio.make_odometry(t, p, q, np.zeros(6)))
+            out.write('/odom', k + 1, odometry_bag_msg(t, p, q, np.zeros(6)))
             tau = np.full(6, np.nan) if k == 2 else np.ones(6)
-            out.write('/cmd_wrench', k + 1, bagio.make_wrench(t, tau))
-    ev = evaluate_bag.evaluate(bagio.read_bag(bag))
+            out.write('/cmd_wrench', k + 1, wrench_bag_msg(t, tau))
+    ev = evaluate_bag.evaluate(read_bag(bag))
     m = ev.metrics
     # Kept: t = 0, 0.1, 0.25, 0.4 (q normalised), 0.5; NaN and zero quaternion invalid;
     # t = 0.1 after 0.25 is out of order.
@@ -239,20 +255,20 @@ def test_settle_time_leaves_the_transient_out(tmp_path):
     def bump(t):
         return np.array([1.0, 0.0, 0.0]) if t < 3.0 else np.zeros(3)
     bag = write_run(tmp_path / 'bag', offset=(0.0, 0.0, 0.2), extra_error=bump)
-    full = evaluate_bag.evaluate(bagio.read_bag(bag))
-    settled = evaluate_bag.evaluate(bagio.read_bag(bag), settle_time=3.0)
+    full = evaluate_bag.evaluate(read_bag(bag))
+    settled = evaluate_bag.evaluate(read_bag(bag), settle_time=3.0)
     assert full.metrics['position_max_m'] > 1.0
     assert_allclose(settled.metrics['position_rmse_m'], 0.2, rtol=1e-9)
     assert settled.metrics['samples'] == 351
     with pytest.raises(UuvSmcError, match='settle time'):
-        evaluate_bag.evaluate(bagio.read_bag(bag), settle_time=60.0)
+        evaluate_bag.evaluate(read_bag(bag), settle_time=60.0)
 
 
 def test_wrench_metrics_from_the_bag(tmp_path):
     # Bang-bang surge force of +-4 N in FLU: chattering sum = 8 N per step.
     bag = write_run(tmp_path / 'bag', duration=2.0,
                     wrench=lambda k: np.array([4.0 * (-1) ** k, 0, 0, 0, 0, 1.5]))
-    m = evaluate_bag.evaluate(bagio.read_bag(bag)).metrics
+    m = evaluate_bag.evaluate(read_bag(bag)).metrics
     assert m['commands'] == 101
     assert_allclose(m['chattering'], 8.0 * 100, rtol=1e-12)
     assert_allclose(m['force_rms_N'], 4.0, rtol=1e-12)
@@ -360,27 +376,27 @@ def test_not_a_bag(tmp_path, capsys):
     ('odom', 'base_link'), ('o', 'b'), ('world_frame_x', 'bluerov2/base_link_frd'),
     ('', ''), ('abc', 'abcd')])
 def test_fast_odometry_decoder_matches_rosbags(frame_id, child):
-    ts = bagio.typestore()
+    ts = typestore()
     rng = np.random.default_rng(5)
     raws, expected = [], []
     for i in range(20):
         p, q, nu = rng.normal(size=3), rng.normal(size=4), rng.normal(size=6)
         stamp = 1000.0 + 0.37 * i
-        msg = bagio.make_odometry(stamp, p, q, nu, frame_id, child)
+        msg = odometry_bag_msg(stamp, p, q, nu, frame_id, child)
         msg.pose.covariance[:] = rng.normal(size=36)
         msg.twist.covariance[:] = rng.normal(size=36)
-        raws.append(ts.serialize_cdr(msg, bagio.ODOMETRY))
-        back = ts.deserialize_cdr(raws[-1], bagio.ODOMETRY)
+        raws.append(ts.serialize_cdr(msg, ODOMETRY))
+        back = ts.deserialize_cdr(raws[-1], ODOMETRY)
         po, o = back.pose.pose.position, back.pose.pose.orientation
         lv, av = back.twist.twist.linear, back.twist.twist.angular
         expected.append([back.header.stamp.sec + 1e-9 * back.header.stamp.nanosec,
                          po.x, po.y, po.z, o.w, o.x, o.y, o.z,
                          lv.x, lv.y, lv.z, av.x, av.y, av.z])
-    stamps, p, q, nu, frames = bagio._read_odometry_fast(raws)
+    stamps, p, q, nu, frames = _read_odometry_fast(raws)
     got = np.column_stack([stamps, p, q, nu])
     assert_allclose(got, np.array(expected), rtol=0.0, atol=0.0)
     assert list(frames) == [(frame_id, child)]
-    slow = bagio._read_odometry_slow(raws)
+    slow = _read_odometry_slow(raws)
     assert_allclose(np.column_stack(slow[:4]), got, rtol=0.0, atol=0.0)
 
 
@@ -422,12 +438,12 @@ def _write_controlled_run(path, duration=6.0, rate=50.0):
     t = np.arange(n) / rate
     tp = np.arange(0.0, duration + 1.0, 0.5)
     w_ref = np.array([0.0, 0.0, YAW_RATE])
-    with bagio.BagWriter(path) as bag:
-        bag.add_topic('/odom', bagio.ODOMETRY)
-        bag.add_topic('/trajectory', bagio.TRAJECTORY, latched=True)
-        bag.add_topic('/cmd_wrench', bagio.WRENCH)
+    with BagWriter(path) as bag:
+        bag.add_topic('/odom', ODOMETRY)
+        bag.add_topic('/trajectory', TRAJECTORY, latched=True)
+        bag.add_topic('/cmd_wrench', WRENCH)
         pp, qq = _reference(tp)
-        bag.write('/trajectory', 0, bagio.make_trajectory(
+        bag.write('/trajectory', 0, trajectory_bag_msg(
             0.0, tp, pp, qq, v=np.tile(V_REF, (tp.size, 1)), w=np.tile(w_ref, (tp.size, 1))))
         for k in range(n):
             pk, qk = _reference(t[k:k + 1])
@@ -445,8 +461,8 @@ def _write_controlled_run(path, duration=6.0, rate=50.0):
                               frames.twist_to_frd(nu_flu, 'enu_flu'), desired,
                               0.0 if k == 0 else 1.0 / rate)
             t_ns = int(round(t[k] * 1e9)) + 1_000_000
-            bag.write('/odom', t_ns, bagio.make_odometry(t[k], p_enu, q_enu, nu_flu))
-            bag.write('/cmd_wrench', t_ns, bagio.make_wrench(
+            bag.write('/odom', t_ns, odometry_bag_msg(t[k], p_enu, q_enu, nu_flu))
+            bag.write('/cmd_wrench', t_ns, wrench_bag_msg(
                 t[k], frames.wrench_from_frd(out.tau, 'enu_flu')))
     return path
 
@@ -455,7 +471,7 @@ def _write_controlled_run(path, duration=6.0, rate=50.0):
 def test_replay_reproduces_the_recorded_controller(tmp_path, nested):
     bag = _write_controlled_run(tmp_path / 'bag')
     replay = evaluate_bag.load_replay(_params_file(tmp_path / 'p.yaml', nested))
-    ev = evaluate_bag.evaluate(bagio.read_bag(bag), replay=replay)
+    ev = evaluate_bag.evaluate(read_bag(bag), replay=replay)
     m = ev.metrics
     assert m['replay_matched'] == m['samples'] == 301
     assert m['force_rms_N'] > 1.0          # the recorded command is not trivially zero
@@ -516,37 +532,37 @@ def test_replay_bad_params(tmp_path, capsys, content, match):
 def test_fast_wrench_and_array_decoders_match_rosbags(mixed):
     # mixed: frame ids and array sizes vary, so the messages differ in length (indexed
     # path, and the generic fallback for arrays); otherwise the strided path is used.
-    ts = bagio.typestore()
+    ts = typestore()
     rng = np.random.default_rng(9)
     wraws, wexp, araws, aexp = [], [], [], []
     for i in range(30):
         frame = ('base_link' + 'x' * (i % 5)) if mixed else 'base_link'
         tau = rng.normal(size=6)
         stamp = 12.0 + 0.01 * i
-        wraws.append(ts.serialize_cdr(bagio.make_wrench(stamp, tau, frame), bagio.WRENCH))
-        back = ts.deserialize_cdr(wraws[-1], bagio.WRENCH)
+        wraws.append(ts.serialize_cdr(wrench_bag_msg(stamp, tau, frame), WRENCH))
+        back = ts.deserialize_cdr(wraws[-1], WRENCH)
         f, k = back.wrench.force, back.wrench.torque
         wexp.append([back.header.stamp.sec + 1e-9 * back.header.stamp.nanosec,
                      f.x, f.y, f.z, k.x, k.y, k.z])
         values = rng.normal(size=6 if not mixed or i % 2 else 4)
-        araws.append(ts.serialize_cdr(bagio.make_float_array(values), bagio.FLOAT_ARRAY))
+        araws.append(ts.serialize_cdr(float_array_bag_msg(values), FLOAT_ARRAY))
         aexp.append(np.r_[values, np.full(6 - values.size, np.nan)])
-    t, tau, frames = bagio._read_wrench(wraws)
+    t, tau, frames = _read_wrench(wraws)
     assert_allclose(np.column_stack([t, tau]), np.array(wexp), rtol=0.0, atol=0.0)
     assert list(frames)[0] == 'base_link' and len(frames) == (5 if mixed else 1)
-    assert_allclose(bagio._read_arrays(araws), np.array(aexp), rtol=0.0, atol=0.0)
+    assert_allclose(_read_arrays(araws), np.array(aexp), rtol=0.0, atol=0.0)
 
 
 def test_array_decoder_falls_back_for_a_layout():
-    ts = bagio.typestore()
+    ts = typestore()
     types = ts.types
     dim = types['std_msgs/msg/MultiArrayDimension'](label='dof', size=6, stride=6)
-    msg = types[bagio.FLOAT_ARRAY](
+    msg = types[FLOAT_ARRAY](
         layout=types['std_msgs/msg/MultiArrayLayout'](dim=[dim], data_offset=0),
         data=np.arange(6.0))
-    raw = ts.serialize_cdr(msg, bagio.FLOAT_ARRAY)
-    assert bagio._read_arrays_fast([raw]) is None
-    assert_allclose(bagio._read_arrays([raw, raw]), [np.arange(6.0)] * 2, atol=0.0)
+    raw = ts.serialize_cdr(msg, FLOAT_ARRAY)
+    assert _read_arrays_fast([raw]) is None
+    assert_allclose(_read_arrays([raw, raw]), [np.arange(6.0)] * 2, atol=0.0)
 
 
 def test_runs_without_ros(tmp_path):
@@ -570,9 +586,9 @@ def test_runs_without_ros(tmp_path):
 def test_chunked_decoding_matches(tmp_path, monkeypatch):
     bag = write_run(tmp_path / 'bag', duration=1.0, second_plan_at=0.5,
                     wrench=lambda k: np.arange(6.0) * k)
-    whole = bagio.read_bag(bag)
-    monkeypatch.setattr(bagio, 'CHUNK', 7)
-    chunked = bagio.read_bag(bag)
+    whole = read_bag(bag)
+    monkeypatch.setattr('uuv_smc.bag.reader.CHUNK', 7)
+    chunked = read_bag(bag)
     for name in ('t', 'log_t', 'p', 'q', 'nu'):
         assert_allclose(getattr(chunked.odom, name), getattr(whole.odom, name), atol=0.0)
     assert_allclose(chunked.wrench.tau, whole.wrench.tau, atol=0.0)
@@ -585,17 +601,17 @@ def test_odom_topic_selects_the_ground_truth(tmp_path, capsys):
     # Odometry 0.3 m off the reference, the simulator's ground truth 0.1 m off: the
     # option picks which one is evaluated (the demo reports both).
     path = tmp_path / 'bag'
-    with bagio.BagWriter(path) as bag:
-        bag.add_topic('/odom', bagio.ODOMETRY)
-        bag.add_topic('/plant_simulator/ground_truth', bagio.ODOMETRY)
-        bag.add_topic('/trajectory', bagio.TRAJECTORY, latched=True)
+    with BagWriter(path) as bag:
+        bag.add_topic('/odom', ODOMETRY)
+        bag.add_topic('/plant_simulator/ground_truth', ODOMETRY)
+        bag.add_topic('/trajectory', TRAJECTORY, latched=True)
         times = np.array([0.0, 10.0])
         q_id = np.tile([1.0, 0.0, 0.0, 0.0], (2, 1))
-        bag.write('/trajectory', 0, bagio.make_trajectory(0.0, times, np.zeros((2, 3)), q_id))
+        bag.write('/trajectory', 0, trajectory_bag_msg(0.0, times, np.zeros((2, 3)), q_id))
         for k in range(1, 101):
             t = 0.05 * k
             for topic, x in (('/odom', 0.3), ('/plant_simulator/ground_truth', 0.1)):
-                bag.write(topic, int(t * 1e9) + 1000, bagio.make_odometry(
+                bag.write(topic, int(t * 1e9) + 1000, odometry_bag_msg(
                     t, [x, 0.0, 0.0], [1.0, 0.0, 0.0, 0.0], np.zeros(6)))
     results = {}
     for name in ('odom', 'ground_truth'):

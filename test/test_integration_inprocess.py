@@ -29,7 +29,7 @@ import math
 import numpy as np
 import pytest
 
-from uuv_smc.tools import bagio
+from uuv_smc.bag.reader import read_bag
 from uuv_smc.tools import evaluate_bag
 from uuv_smc.tools.scenario import run_scenario
 from uuv_smc.tools.scenario import Scenario
@@ -52,7 +52,7 @@ def test_smc_tracks_the_helix_through_the_ros_stack_and_beats_pid(domain_id, tmp
         run = run_scenario(Scenario(duration=60.0, controller_type=controller_type, **SCENARIO),
                            bag, domain_id=domain_id, label=controller_type, progress=False)
         assert run['sim_time'] >= 60.0 and not run['interrupted']
-        data = bagio.read_bag(bag)
+        data = read_bag(bag)
         # Every odometry message was answered by exactly one wrench with its stamp.
         answered = np.isin(data.odom.t, data.wrench.t)
         assert answered.mean() > 0.999, f'{controller_type}: {answered.mean():.4f} answered'
@@ -85,7 +85,7 @@ def test_lockstep_closed_loop_is_bit_for_bit_deterministic(domain_id, tmp_path):
         bag = tmp_path / f'bag_{executor}'
         run_scenario(Scenario(duration=15.0, **SCENARIO), bag, domain_id=domain_id,
                      progress=False, executor=executor)
-        series.append(bagio.read_bag(bag))
+        series.append(read_bag(bag))
     a, b = series
     n = min(len(a.odom.t), len(b.odom.t))
     assert n >= 0.95 * 15.0 * 50
@@ -115,7 +115,7 @@ def test_enu_and_ned_conventions_give_the_same_motion(domain_id, tmp_path):
     for name, scenario in (('enu', Scenario(duration=15.0, **SCENARIO)), ('ned', ned)):
         bag = tmp_path / f'bag_{name}'
         run_scenario(scenario, bag, domain_id=domain_id, progress=False)
-        runs[name] = bagio.read_bag(bag)
+        runs[name] = read_bag(bag)
     enu, ned_run = runs['enu'].odom, runs['ned'].odom
     assert (enu.frame_id, ned_run.frame_id) == ('odom', 'odom_ned')
     n = min(len(enu.t), len(ned_run.t))

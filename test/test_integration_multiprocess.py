@@ -36,8 +36,8 @@ from rclpy.qos import ReliabilityPolicy
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
+from uuv_smc.bag.topics import typestore
 from uuv_smc.config import resolve_config
-from uuv_smc.tools import bagio
 from uuv_smc.tools import evaluate_bag
 
 BIN = Path(sys.executable).parent
@@ -122,7 +122,7 @@ def test_namespaced_multiprocess_closed_loop(ros_env, ros_context, executor, tmp
     assert counts.get(f'{NS}/odom', 0) >= 0.9 * 50 * SIM_SECONDS, counts
     # One answer per odometry message, plus the zero wrench published at shutdown.
     assert counts[f'{NS}/cmd_wrench'] >= counts[f'{NS}/odom'], counts
-    final = bagio.typestore().deserialize_cdr(bytes(last), 'geometry_msgs/msg/WrenchStamped')
+    final = typestore().deserialize_cdr(bytes(last), 'geometry_msgs/msg/WrenchStamped')
     forces = [final.wrench.force.x, final.wrench.force.y, final.wrench.force.z,
               final.wrench.torque.x, final.wrench.torque.y, final.wrench.torque.z]
     assert forces == [0.0] * 6, f'last recorded wrench is not the shutdown zero: {forces}'

@@ -41,10 +41,16 @@ from rclpy.qos import HistoryPolicy
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 
+from uuv_smc.bag.topics import DEFAULT_TOPICS
+from uuv_smc.bag.topics import LATCHED_TOPICS
+from uuv_smc.bag.topics import topic_basename
+from uuv_smc.bag.topics import TOPIC_TYPES
+from uuv_smc.bag.topics import typestore
+from uuv_smc.bag.writer import BagWriter
+from uuv_smc.bag.writer import STORAGES
 from uuv_smc.core.errors import BagError
 from uuv_smc.nodes.common import descriptor
 from uuv_smc.nodes.common import run_node
-from uuv_smc.tools import bagio
 
 #: Subscription queue depth: room for bursts at 100 Hz while the bag is written.
 DEPTH = 100
@@ -110,7 +116,7 @@ class BagRecorder(Node):
                 'Bag directory to create (must not exist); empty = rosbag2_<date-time> '
                 'in the working directory', read_only=True)).value
         topics = self.declare_parameter(
-            'topics', list(bagio.DEFAULT_TOPICS), descriptor(
+            'topics', list(DEFAULT_TOPICS), descriptor(
                 'Topics to record (relative names resolve in the node namespace)',
                 read_only=True, type_=ParameterType.PARAMETER_STRING_ARRAY)).value
         storage = self.declare_parameter(
@@ -119,8 +125,8 @@ class BagRecorder(Node):
                 additional_constraints='one of: mcap, sqlite3')).value
         record_clock = self.declare_parameter(
             'record_clock', False, descriptor('Also record /clock', read_only=True)).value
-        if storage not in bagio.STORAGES:
-            raise BagError(f'parameter storage must be one of {bagio.STORAGES}, '
+        if storage not in STORAGES:
+            raise BagError(f'parameter storage must be one of {STORAGES}, '
                            f'got {storage!r}')
         if not topics:
             raise BagError('parameter topics is empty: nothing to record')
@@ -136,13 +142,13 @@ class BagRecorder(Node):
             except Exception as exc:  # noqa: B902 - rclpy raises several types here
                 raise BagError(f'parameter topics: invalid topic name {name!r}: {exc}') \
                     from None
-            msgtype = bagio.TOPIC_TYPES.get(bagio.topic_basename(resolved))
+            msgtype = TOPIC_TYPES.get(topic_basename(resolved))
             self._topics.setdefault(resolved, _Topic(resolved, msgtype))
-        self._writer = bagio.BagWriter(output, storage=storage)
+        self._writer = BagWriter(output, storage=storage)
         self.output = self._writer.path
         for topic in self._topics.values():
             if topic.msgtype is not None:
-                topic.latched = bagio.topic_basename(topic.name) in bagio.LATCHED_TOPICS
+                topic.latched = topic_basename(topic.name) in LATCHED_TOPICS
                 self._subscribe(topic)
         self._timer = self.create_timer(0.2, self._poll_graph)
         self._poll_graph()
@@ -185,7 +191,7 @@ class BagRecorder(Node):
                     self.get_logger().warning(
                         f'{topic.name} has several types {types}; recording {types[0]}')
                 topic.msgtype = types[0]
-                if topic.msgtype not in bagio.typestore().types:
+                if topic.msgtype not in typestore().types:
                     self.get_logger().error(
                         f'{topic.name}: type {topic.msgtype} unknown to the ROS 2 Jazzy '
                         'typestore; not recorded')
@@ -218,7 +224,7 @@ class BagRecorder(Node):
         if topic.hash_checked:
             return
         topic.hash_checked = True
-        expected = bagio.typestore().hash_rihs01(topic.msgtype)
+        expected = typestore().hash_rihs01(topic.msgtype)
         offered = {str(i.topic_type_hash) for i in infos} - {expected}
         offered = {h for h in offered if h.startswith('RIHS01_')}
         if offered:

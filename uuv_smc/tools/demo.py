@@ -31,8 +31,8 @@ import os
 from pathlib import Path
 import sys
 
+from uuv_smc.bag.topics import DEFAULT_TOPICS
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.tools.bagio import DEFAULT_TOPICS
 from uuv_smc.tools.scenario import EXECUTORS
 from uuv_smc.tools.scenario import run_scenario
 from uuv_smc.tools.scenario import Scenario

@@ -44,15 +44,15 @@ import math
 import os
 from pathlib import Path
 import sys
-import time
 
 import numpy as np
 
+from uuv_smc.bag.reader import read_bag
 from uuv_smc.config import read_ros_params
 from uuv_smc.core import frames
 from uuv_smc.core import metrics
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.tools import bagio
+from uuv_smc.progress import ProgressBar
 
 PROGRESS_MIN_MESSAGES = 20000
 
@@ -139,7 +139,7 @@ def sampled_trajectories(data, convention):
 
     Parameters
     ----------
-    data : bagio.BagData
+    data : uuv_smc.bag.reader.BagData
         The bag content.
     convention : str
         Frame convention of the bag.
@@ -207,6 +207,264 @@ def reference_at(trajectories, t, log_t):
     return index, desired
 
 
+@dataclass
+class _Answered:
+    """The odometry as the controller answered it, and the reference in force (masks (N,))."""
+
+    qn: np.ndarray        #: attitude quaternion norms
+    valid: np.ndarray     #: finite values and a usable quaternion
+    answered: np.ndarray  #: valid and newer than the last accepted stamp
+    index: np.ndarray     #: trajectory message in force (-1 before the first)
+    desired: dict         #: NED reference arrays sampled at the stamps (:func:`reference_at`)
+    window: np.ndarray    #: answered, tracked and past the settle time: what is evaluated
+
+
+def frame_convention(odom, convention=None):
+    """
+    Return the frame convention of a bag and where it comes from.
+
+    Parameters
+    ----------
+    odom : uuv_smc.bag.reader.OdometrySeries
+        The bag's odometry (its frame ids).
+    convention : str, optional
+        Given convention (``--frame-convention``); inferred from the frame ids when None.
+
+    Returns
+    -------
+    tuple of str
+        ``(convention, source)``.
+
+    Raises
+    ------
+    FrameError
+        If ``convention`` is not a known convention.
+
+    """
+    if convention is None:
+        convention, source = infer_convention(odom.frame_id, odom.child_frame_id)
+    else:
+        source = 'given (--frame-convention)'
+    return frames.check_convention(convention), source
+
+
+def answered_odometry(path, odom, trajectories, settle_time):
+    """
+    Select the odometry the controller answered and the samples to evaluate.
+
+    The controller drops odometry with non-finite values or a (near) zero quaternion, and
+    odometry whose stamp is not newer than the last accepted one; it station keeps until
+    the first trajectory message. The evaluation window starts ``settle_time`` after the
+    first tracked sample.
+
+    Parameters
+    ----------
+    path : str
+        The bag (for messages).
+    odom : uuv_smc.bag.reader.OdometrySeries
+        The recorded odometry.
+    trajectories : list
+        ``(log_t, SampledTrajectory)`` in log-time order (:func:`sampled_trajectories`).
+    settle_time : float
+        Seconds left out at the start of tracking (s).
+
+    Returns
+    -------
+    _Answered
+        The masks, the trajectory index and the reference of every message.
+
+    Raises
+    ------
+    UuvSmcError
+        If no message follows the first trajectory, the settle time is invalid, or no
+        tracked sample remains after it.
+
+    """
+    t = odom.t
+    qn = np.linalg.norm(odom.q, axis=1)
+    valid = (np.all(np.isfinite(odom.p), axis=1) & np.all(np.isfinite(odom.nu), axis=1)
+             & np.isfinite(qn) & (qn >= 1e-6))
+    newest = np.maximum.accumulate(np.where(valid, t, -np.inf))
+    answered = valid.copy()
+    answered[1:] &= t[1:] > newest[:-1]
+    index, desired = reference_at(trajectories, t, odom.log_t)
+    tracked = answered & (index >= 0)
+    if not np.any(tracked):
+        raise UuvSmcError(f'{path}: no odometry message after the first trajectory '
+                          'message; nothing to evaluate')
+    t_first = float(t[tracked][0])
+    if settle_time < 0.0 or not math.isfinite(settle_time):
+        raise UuvSmcError(f'settle time must be a finite value >= 0, got {settle_time}')
+    window = tracked & (t >= t_first + settle_time)
+    if not np.any(window):
+        tracked_s = float(t[tracked][-1]) - t_first
+        raise UuvSmcError(f'{path}: no tracked sample after the settle time of '
+                          f'{settle_time:g} s (tracked for {tracked_s:.3g} s)')
+    return _Answered(qn=qn, valid=valid, answered=answered, index=index, desired=desired,
+                     window=window)
+
+
+def _ned_pose(odom, qn, sel, convention):
+    """Return the NED position and NED/FRD unit attitude of the selected odometry."""
+    p = frames.world_position_to_ned(odom.p[sel], convention)
+    q = frames.quat_to_ned_frd(odom.q[sel] / qn[sel, None], convention)
+    return p, q
+
+
+def tracking_evaluation(data, run, convention, source, settle_time, rejected, label, notes):
+    """
+    Compute the tracking metrics over the evaluation window.
+
+    Parameters
+    ----------
+    data : uuv_smc.bag.reader.BagData
+        The bag content.
+    run : _Answered
+        From :func:`answered_odometry`.
+    convention, source : str
+        Frame convention of the bag and where it comes from.
+    settle_time : float
+        The settle time (s), reported.
+    rejected : list of str
+        Trajectory messages the controller would reject (counted).
+    label : str
+        Column name in the table.
+    notes : list of str
+        Notes of the evaluation (kept by reference, later helpers append to it).
+
+    Returns
+    -------
+    BagEvaluation
+        Message counts and tracking metrics, the NED/FRD series of the window.
+
+    """
+    odom, window = data.odom, run.window
+    t = odom.t
+    p, q = _ned_pose(odom, run.qn, window, convention)
+    des = {k: v[window] for k, v in run.desired.items()}
+    tw = t[window]
+    res = {
+        'odom_messages': int(t.size),
+        'trajectory_messages': len(data.trajectories),
+        'trajectories_rejected': len(rejected),
+        'dropped_invalid': int(np.count_nonzero(~run.valid)),
+        'dropped_out_of_order': int(np.count_nonzero(run.valid & ~run.answered)),
+        'before_trajectory': int(np.count_nonzero(run.answered & (run.index < 0))),
+        'transient_skipped_s': float(settle_time),
+        'start_time_s': float(tw[0]),
+    }
+    res.update(metrics.tracking_metrics(tw, p, q, des['p'], des['q']))
+    return BagEvaluation(label=label, path=str(data.path), convention=convention,
+                         convention_source=source, metrics=res, t=tw - tw[0], p=p, q=q,
+                         p_d=des['p'], q_d=des['q'], e_p=p - des['p'],
+                         e_att=metrics.attitude_errors(q, des['q']), notes=notes)
+
+
+def add_wrench(ev, wrench, convention, t_window, wrench_limits=None):
+    """
+    Add the recorded wrench and its metrics (effort, chattering, saturation) to ``ev``.
+
+    Parameters
+    ----------
+    ev : BagEvaluation
+        Updated in place (``tau_t``, ``tau``, metrics, notes).
+    wrench : uuv_smc.bag.reader.WrenchSeries or None
+        The recorded ``cmd_wrench``.
+    convention : str
+        Frame convention of the bag.
+    t_window : ndarray
+        Stamps of the evaluated odometry (s); commands stamped inside count.
+    wrench_limits : array_like, shape (6,), optional
+        Per-axis limits for the time at saturation (detected when omitted).
+
+    """
+    if wrench is None:
+        ev.notes.append('no cmd_wrench topic: effort, chattering and saturation not computed')
+        return
+    finite = np.all(np.isfinite(wrench.tau), axis=1)
+    if not np.all(finite):
+        ev.notes.append(f'{int(np.count_nonzero(~finite))} non-finite cmd_wrench '
+                        'message(s) ignored')
+    order = np.argsort(wrench.t[finite], kind='stable')
+    wt = wrench.t[finite][order]
+    tau = frames.wrench_to_frd(wrench.tau[finite][order], convention)
+    sel = (wt >= t_window[0]) & (wt <= t_window[-1])
+    if not np.any(sel):
+        ev.notes.append('no cmd_wrench inside the evaluated time window')
+        return
+    ev.metrics.update(metrics.wrench_metrics(wt[sel], tau[sel], wrench_limits))
+    ev.tau_t = wt[sel] - t_window[0]
+    ev.tau = tau[sel]
+
+
+def add_sliding(ev, surface, log_window):
+    """
+    Add the recorded sliding variable and its RMS to ``ev``.
+
+    Parameters
+    ----------
+    ev : BagEvaluation
+        Updated in place (``s_t``, ``s``, ``sliding_rms``).
+    surface : uuv_smc.bag.reader.ArraySeries or None
+        The controller's ``sliding_surface`` topic.
+    log_window : ndarray
+        Log times of the evaluated odometry (s); values logged inside count.
+
+    """
+    if surface is None:
+        return
+    log0, log1 = float(log_window[0]), float(log_window[-1])
+    sel = (surface.log_t >= log0) & (surface.log_t <= log1)
+    if np.any(sel):
+        ev.s_t = surface.log_t[sel] - log0
+        ev.s = surface.values[sel]
+        sn = np.linalg.norm(np.nan_to_num(ev.s), axis=1)
+        ev.metrics['sliding_rms'] = float(np.sqrt(np.mean(sn * sn)))
+
+
+def add_replay(ev, replay, odom, run, convention, trajectories):
+    """
+    Replay a controller over the answered odometry and compare it with the recording.
+
+    The replay runs over every odometry message the controller answered (the settle time
+    only trims the comparison), station keeping at the first pose until the first
+    trajectory as the controller does, so its states evolve as they did live.
+
+    Parameters
+    ----------
+    ev : BagEvaluation
+        Updated in place (``tau_replay``, ``replay_*`` metrics, a note).
+    replay : callable
+        ``replay(t, p, q, nu, desired, index, trajectories) -> tau (N, 6)``, NED/FRD.
+    odom : uuv_smc.bag.reader.OdometrySeries
+        The recorded odometry.
+    run : _Answered
+        From :func:`answered_odometry`.
+    convention : str
+        Frame convention of the bag.
+    trajectories : list
+        ``(log_t, SampledTrajectory)`` the index of ``run`` refers to.
+
+    """
+    sel = run.answered
+    p_run, q_run = _ned_pose(odom, run.qn, sel, convention)
+    nu_run = frames.twist_to_frd(odom.nu[sel], convention)
+    des_run = {k: v[sel].copy() for k, v in run.desired.items()}
+    hold = run.index[sel] < 0
+    if np.any(hold):
+        for key in ('v', 'w', 'a', 'alpha'):
+            des_run[key][hold] = 0.0
+        des_run['p'][hold] = p_run[0]
+        des_run['q'][hold] = q_run[0]
+    tau_r = np.asarray(replay(odom.t[sel], p_run, q_run, nu_run, des_run, run.index[sel],
+                              [traj for _, traj in trajectories]),
+                       dtype=float)[run.window[sel]]
+    ev.tau_replay = tau_r
+    ev.notes.append(f'replay: {getattr(replay, "controller_type", "?")} controller from '
+                    f'{getattr(replay, "source", "?")}')
+    ev.metrics.update(_replay_metrics(ev, tau_r))
+
+
 def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=None,
              label=None):
     """
@@ -214,8 +472,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
 
     Parameters
     ----------
-    data : bagio.BagData
-        From :func:`uuv_smc.tools.bagio.read_bag`.
+    data : uuv_smc.bag.reader.BagData
+        From :func:`uuv_smc.bag.reader.read_bag`.
     convention : str, optional
         ``'enu_flu'`` or ``'ned_frd'``; inferred from the frame ids when omitted.
     settle_time : float
@@ -242,14 +500,9 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
 
     """
     path = str(data.path)
-    label = label or Path(path).name
     odom = data.odom
+    convention, source = frame_convention(odom, convention)
     notes = []
-    if convention is None:
-        convention, source = infer_convention(odom.frame_id, odom.child_frame_id)
-    else:
-        source = 'given (--frame-convention)'
-    frames.check_convention(convention)
     if len(odom.frame_ids) > 1:
         notes.append(f'odometry uses several frame id pairs: {sorted(odom.frame_ids)}')
     trajectories, rejected = sampled_trajectories(data, convention)
@@ -258,104 +511,13 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
                      f'would: {"; ".join(rejected[:3])}')
     if not trajectories:
         raise UuvSmcError(f'{path}: no valid trajectory message ({rejected[0]})')
-
-    t = odom.t
-    # What the controller drops: non-finite values or a (near) zero quaternion, and a
-    # stamp not newer than the last accepted one.
-    qn = np.linalg.norm(odom.q, axis=1)
-    valid = (np.all(np.isfinite(odom.p), axis=1) & np.all(np.isfinite(odom.nu), axis=1)
-             & np.isfinite(qn) & (qn >= 1e-6))
-    t_valid = np.where(valid, t, -np.inf)
-    newest = np.maximum.accumulate(t_valid)
-    increasing = valid.copy()
-    increasing[1:] &= t[1:] > newest[:-1]
-    index, desired = reference_at(trajectories, t, odom.log_t)
-    tracked = increasing & (index >= 0)
-    if not np.any(tracked):
-        raise UuvSmcError(f'{path}: no odometry message after the first trajectory '
-                          'message; nothing to evaluate')
-    t_first = float(t[tracked][0])
-    if settle_time < 0.0 or not math.isfinite(settle_time):
-        raise UuvSmcError(f'settle time must be a finite value >= 0, got {settle_time}')
-    window = tracked & (t >= t_first + settle_time)
-    if not np.any(window):
-        tracked_s = float(t[tracked][-1]) - t_first
-        raise UuvSmcError(f'{path}: no tracked sample after the settle time of '
-                          f'{settle_time:g} s (tracked for {tracked_s:.3g} s)')
-
-    p = frames.world_position_to_ned(odom.p[window], convention)
-    q = frames.quat_to_ned_frd(odom.q[window] / qn[window, None], convention)
-    des = {k: v[window] for k, v in desired.items()}
-    tw = t[window]
-    res = {
-        'odom_messages': int(t.size),
-        'trajectory_messages': len(data.trajectories),
-        'trajectories_rejected': len(rejected),
-        'dropped_invalid': int(np.count_nonzero(~valid)),
-        'dropped_out_of_order': int(np.count_nonzero(valid & ~increasing)),
-        'before_trajectory': int(np.count_nonzero(increasing & (index < 0))),
-        'transient_skipped_s': float(settle_time),
-        'start_time_s': float(tw[0]),
-    }
-    res.update(metrics.tracking_metrics(tw, p, q, des['p'], des['q']))
-    e_p = p - des['p']
-    e_att = metrics.attitude_errors(q, des['q'])
-
-    ev = BagEvaluation(label=label, path=path, convention=convention,
-                       convention_source=source, metrics=res, t=tw - tw[0], p=p, q=q,
-                       p_d=des['p'], q_d=des['q'], e_p=e_p, e_att=e_att, notes=notes)
-
-    if data.wrench is not None:
-        finite = np.all(np.isfinite(data.wrench.tau), axis=1)
-        if not np.all(finite):
-            notes.append(f'{int(np.count_nonzero(~finite))} non-finite cmd_wrench '
-                         'message(s) ignored')
-        order = np.argsort(data.wrench.t[finite], kind='stable')
-        wt = data.wrench.t[finite][order]
-        tau = frames.wrench_to_frd(data.wrench.tau[finite][order], convention)
-        sel = (wt >= tw[0]) & (wt <= tw[-1])
-        if np.any(sel):
-            res.update(metrics.wrench_metrics(wt[sel], tau[sel], wrench_limits))
-            ev.tau_t = wt[sel] - tw[0]
-            ev.tau = tau[sel]
-        else:
-            notes.append('no cmd_wrench inside the evaluated time window')
-    else:
-        notes.append('no cmd_wrench topic: effort, chattering and saturation not computed')
-
-    if data.sliding_surface is not None:
-        s = data.sliding_surface
-        log0 = float(odom.log_t[window][0])
-        log1 = float(odom.log_t[window][-1])
-        sel = (s.log_t >= log0) & (s.log_t <= log1)
-        if np.any(sel):
-            ev.s_t = s.log_t[sel] - log0
-            ev.s = s.values[sel]
-            sn = np.linalg.norm(np.nan_to_num(ev.s), axis=1)
-            res['sliding_rms'] = float(np.sqrt(np.mean(sn * sn)))
-
+    run = answered_odometry(path, odom, trajectories, settle_time)
+    ev = tracking_evaluation(data, run, convention, source, settle_time, rejected,
+                             label or Path(path).name, notes)
+    add_wrench(ev, data.wrench, convention, odom.t[run.window], wrench_limits)
+    add_sliding(ev, data.sliding_surface, odom.log_t[run.window])
     if replay is not None:
-        # Run over every odometry message the controller answered (the settle time only
-        # trims the comparison), station keeping at the first pose until the first
-        # trajectory as the controller does, so its states evolve as they did live.
-        run = increasing
-        p_run = frames.world_position_to_ned(odom.p[run], convention)
-        q_run = frames.quat_to_ned_frd(odom.q[run] / qn[run, None], convention)
-        nu_run = frames.twist_to_frd(odom.nu[run], convention)
-        des_run = {k: v[run].copy() for k, v in desired.items()}
-        hold = index[run] < 0
-        if np.any(hold):
-            for key in ('v', 'w', 'a', 'alpha'):
-                des_run[key][hold] = 0.0
-            des_run['p'][hold] = p_run[0]
-            des_run['q'][hold] = q_run[0]
-        tau_r = np.asarray(replay(t[run], p_run, q_run, nu_run, des_run, index[run],
-                                  [traj for _, traj in trajectories]),
-                           dtype=float)[window[run]]
-        ev.tau_replay = tau_r
-        notes.append(f'replay: {getattr(replay, "controller_type", "?")} controller from '
-                     f'{getattr(replay, "source", "?")}')
-        res.update(_replay_metrics(ev, tau_r))
+        add_replay(ev, replay, odom, run, convention, trajectories)
     return ev
 
 
@@ -468,31 +630,6 @@ def format_table(evaluations):
         for note in ev.notes:
             lines.append(f'{ev.label}: note: {note}')
     return '\n'.join(lines)
-
-
-class ProgressBar:
-    """A plain-text progress bar on a stream (stderr), redrawn in place."""
-
-    def __init__(self, label, stream=None, width=30):
-        self.label = label
-        self.stream = stream or sys.stderr
-        self.width = width
-        self.shown = False
-        self.start = time.monotonic()
-
-    def __call__(self, done, total):
-        if total < PROGRESS_MIN_MESSAGES and not self.shown:
-            return
-        self.shown = True
-        frac = min(done / total, 1.0) if total else 1.0
-        filled = int(round(frac * self.width))
-        bar = '#' * filled + '.' * (self.width - filled)
-        elapsed = time.monotonic() - self.start
-        self.stream.write(f'\r{self.label}: [{bar}] {100 * frac:5.1f}% '
-                          f'{done}/{total} msgs {elapsed:.1f} s')
-        if done >= total:
-            self.stream.write('\n')
-        self.stream.flush()
 
 
 # --------------------------------------------------------------------------- replay
@@ -689,14 +826,23 @@ def main(argv=None):
     limits = args.wrench_limits
     if limits is None and replay is not None and replay.wrench_limits is not None:
         limits = replay.wrench_limits     # the replayed vehicle's thruster limits
+    evaluations, failed = _evaluate_bags(args, replay, limits)
+    if evaluations and _write_outputs(args, evaluations):
+        return 1
+    return 1 if failed else 0
+
+
+def _evaluate_bags(args, replay, limits):
+    """Read and evaluate every bag; return the evaluations and the number that failed."""
     labels = args.label or _labels(args.bags)
     evaluations = []
     failed = 0
     for bag, label in zip(args.bags, labels):
-        progress = None if args.no_progress else ProgressBar(label)
+        progress = (None if args.no_progress
+                    else ProgressBar(label, min_total=PROGRESS_MIN_MESSAGES))
         try:
-            data = bagio.read_bag(bag, namespace=args.namespace, progress=progress,
-                                  odom_topic=args.odom_topic)
+            data = read_bag(bag, namespace=args.namespace, progress=progress,
+                            odom_topic=args.odom_topic)
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
                 wrench_limits=limits, replay=replay, label=label))
@@ -707,30 +853,34 @@ def main(argv=None):
         except Exception as exc:  # noqa: B902 - one line per bag, never a traceback
             _error(f'{bag}: cannot evaluate: {type(exc).__name__}: {exc}')
             failed += 1
-    if evaluations:
-        table = format_table(evaluations)
-        out = sys.stderr if args.json == '-' else sys.stdout
-        print(table, file=out)
-        if args.json:
-            text = json.dumps([result_dict(ev) for ev in evaluations], indent=2)
-            if args.json == '-':
-                print(text)
-            else:
-                try:
-                    Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-                    Path(args.json).write_text(text + '\n', encoding='utf-8')
-                except OSError as exc:
-                    _error(f'cannot write {args.json}: {exc}')
-                    return 1
-        if args.plot:
-            from uuv_smc.tools import plotting
+    return evaluations, failed
+
+
+def _write_outputs(args, evaluations):
+    """Print the table, write the JSON and the plots; return True if a file failed."""
+    table = format_table(evaluations)
+    out = sys.stderr if args.json == '-' else sys.stdout
+    print(table, file=out)
+    if args.json:
+        text = json.dumps([result_dict(ev) for ev in evaluations], indent=2)
+        if args.json == '-':
+            print(text)
+        else:
             try:
-                written = plotting.write_plots(evaluations, args.plot)
+                Path(args.json).parent.mkdir(parents=True, exist_ok=True)
+                Path(args.json).write_text(text + '\n', encoding='utf-8')
             except OSError as exc:
-                _error(f'cannot write plots to {args.plot}: {exc}')
-                return 1
-            print(f'plots: {", ".join(os.fspath(p) for p in written)}', file=out)
-    return 1 if failed else 0
+                _error(f'cannot write {args.json}: {exc}')
+                return True
+    if args.plot:
+        from uuv_smc.tools import plotting
+        try:
+            written = plotting.write_plots(evaluations, args.plot)
+        except OSError as exc:
+            _error(f'cannot write plots to {args.plot}: {exc}')
+            return True
+        print(f'plots: {", ".join(os.fspath(p) for p in written)}', file=out)
+    return False
 
 
 def _labels(bags):

@@ -31,12 +31,12 @@ from dataclasses import field
 import math
 import os
 import signal
-import sys
 import time
 
 from uuv_smc.config import read_ros_params
 from uuv_smc.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.progress import ProgressBar
 
 
 class ScenarioError(UuvSmcError):
@@ -148,31 +148,10 @@ def plant_start(plant_config, plant_overrides=None):
     return {'start.position': position, 'start.yaw': yaw}
 
 
-class _Progress:
-    """A one-line progress report on stderr, at most every ``period`` wall seconds."""
-
-    def __init__(self, label, total, enabled, period=1.0):
-        self.label = label
-        self.total = total
-        self.enabled = enabled and total > 0
-        self.period = period
-        self.start = time.monotonic()
-        self.last = -math.inf
-
-    def update(self, sim_time, force=False):
-        now = time.monotonic()
-        if not self.enabled or (not force and now - self.last < self.period):
-            return
-        self.last = now
-        frac = min(max(sim_time / self.total, 0.0), 1.0)
-        wall = now - self.start
-        rtf = sim_time / wall if wall > 0 else 0.0
-        bar = '#' * int(30 * frac)
-        sys.stderr.write(f'\r[{self.label}] |{bar:<30}| {sim_time:6.1f}/{self.total:.0f} s '
-                         f'simulated, {rtf:5.1f}x real time')
-        if force:
-            sys.stderr.write('\n')
-        sys.stderr.flush()
+def _simulated(done, total, elapsed):
+    """Progress detail of a scenario: simulated seconds and the real-time factor."""
+    rtf = done / elapsed if elapsed > 0 else 0.0
+    return f'{done:6.1f}/{total:.0f} s simulated, {rtf:5.1f}x real time'
 
 
 EXECUTORS = ('single_threaded', 'events')
@@ -293,7 +272,8 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
                                **common)
         nodes.append(plant)
         executor.add_node(plant)
-        bar = _Progress(label, scenario.duration, progress)
+        bar = ProgressBar(label, scenario.duration, detail=_simulated, period=1.0,
+                          enabled=progress)
         start = time.monotonic()
         while clock['t'] < scenario.duration and stop['signal'] is None:
             if time.monotonic() - start > wall_timeout:

@@ -13,16 +13,13 @@
 # limitations under the License.
 
 """
-Read and write rosbag2 directories with the ``rosbags`` library (no ROS install needed).
+Read rosbag2 directories with ``rosbags`` (no ROS install needed).
 
-Writing: :class:`BagWriter` creates an MCAP (default, as in Jazzy) or sqlite3 bag whose
-connections carry the ROS 2 Jazzy message definitions and type hashes, so ``ros2 bag info``
-and ``ros2 bag play`` open it; the ``make_*`` functions build the contract's messages
-from arrays (tests, benchmarks, the demo).
-
-Reading: :func:`read_bag` finds the contract's topics by basename (``/bluerov2/odom``
-matches ``odom``), deserializes only those, and returns typed numpy arrays in the frame
-convention of the messages (conversion to NED/FRD is the evaluator's job).
+:func:`read_bag` finds the contract's topics by basename (``/bluerov2/odom`` matches
+``odom``), deserializes only those, and returns typed numpy arrays in the frame convention
+of the messages (conversion to NED/FRD is the evaluator's job). Odometry, wrench and
+``Float64MultiArray`` messages are decoded straight from their CDR bytes with numpy (the
+fast path, checked against rosbags' deserializer in the tests).
 """
 
 from dataclasses import dataclass
@@ -32,350 +29,15 @@ import struct
 
 import numpy as np
 
+from uuv_smc.bag.topics import FLOAT_ARRAY
+from uuv_smc.bag.topics import ODOMETRY
+from uuv_smc.bag.topics import topic_basename
+from uuv_smc.bag.topics import TOPIC_TYPES
+from uuv_smc.bag.topics import TRAJECTORY
+from uuv_smc.bag.topics import typestore
+from uuv_smc.bag.topics import WRENCH
 from uuv_smc.core.errors import BagError
 
-ODOMETRY = 'nav_msgs/msg/Odometry'
-TRAJECTORY = 'trajectory_msgs/msg/MultiDOFJointTrajectory'
-WRENCH = 'geometry_msgs/msg/WrenchStamped'
-FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
-PATH = 'nav_msgs/msg/Path'
-POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
-CLOCK = 'rosgraph_msgs/msg/Clock'
-
-#: Message type of each contract topic, by basename.
-TOPIC_TYPES = {
-    'odom': ODOMETRY,
-    'trajectory': TRAJECTORY,
-    'cmd_wrench': WRENCH,
-    'thruster_cmd': FLOAT_ARRAY,
-    'waypoints': PATH,
-    'goal_pose': POSE_STAMPED,
-    'clock': CLOCK,
-    'sliding_surface': FLOAT_ARRAY,
-    'tracking_error': FLOAT_ARRAY,
-    'control_terms': FLOAT_ARRAY,
-}
-
-#: Topics recorded by default (relative names, so a node namespace applies).
-DEFAULT_TOPICS = (
-    'odom', 'trajectory', 'cmd_wrench', 'thruster_cmd', 'waypoints', 'goal_pose',
-    'smc_controller/sliding_surface', 'smc_controller/tracking_error',
-    'smc_controller/control_terms',
-)
-
-#: Topics the recorder subscribes to as transient local (latched) so a late start works.
-LATCHED_TOPICS = frozenset({'trajectory', 'waypoints'})
-
-STORAGES = ('mcap', 'sqlite3')
-
-_TYPESTORE = None
-
-
-def typestore():
-    """
-    Return the ROS 2 Jazzy message type store, created on first use.
-
-    Returns
-    -------
-    rosbags.typesys.store.Typestore
-        Message classes, (de)serializers, definitions and hashes of ROS 2 Jazzy.
-
-    """
-    global _TYPESTORE
-    if _TYPESTORE is None:
-        from rosbags.typesys import get_typestore
-        from rosbags.typesys import Stores
-        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
-    return _TYPESTORE
-
-
-def topic_basename(topic):
-    """Return the last component of a topic name (``'/bluerov2/odom'`` -> ``'odom'``)."""
-    return str(topic).rstrip('/').rsplit('/', 1)[-1]
-
-
-def storage_plugin(storage):
-    """
-    Map a storage name to the rosbags storage plugin.
-
-    Parameters
-    ----------
-    storage : str
-        ``'mcap'`` or ``'sqlite3'``.
-
-    Returns
-    -------
-    rosbags.rosbag2.StoragePlugin
-        The plugin.
-
-    Raises
-    ------
-    BagError
-        If ``storage`` is not one of :data:`STORAGES`.
-
-    """
-    from rosbags.rosbag2 import StoragePlugin
-    if storage == 'mcap':
-        return StoragePlugin.MCAP
-    if storage == 'sqlite3':
-        return StoragePlugin.SQLITE3
-    raise BagError(f'storage must be one of {STORAGES}, got {storage!r}')
-
-
-def latched_qos(depth=1):
-    """
-    Return the rosbags QoS description of a transient-local (latched) publisher.
-
-    Stored as the connection's offered QoS so that ``ros2 bag play`` latches it again.
-
-    Parameters
-    ----------
-    depth : int
-        History depth.
-
-    Returns
-    -------
-    rosbags.interfaces.Qos
-        The profile.
-
-    """
-    from rosbags.interfaces import Qos
-    from rosbags.interfaces import QosDurability
-    from rosbags.interfaces import QosHistory
-    from rosbags.interfaces import QosLiveliness
-    from rosbags.interfaces import QosReliability
-    from rosbags.interfaces import QosTime
-    zero = QosTime(sec=0, nsec=0)
-    return Qos(QosHistory.KEEP_LAST, depth, QosReliability.RELIABLE,
-               QosDurability.TRANSIENT_LOCAL, zero, zero, QosLiveliness.AUTOMATIC,
-               zero, False)
-
-
-class BagWriter:
-    """
-    Create a rosbag2 directory and write messages to it.
-
-    Parameters
-    ----------
-    path : str or os.PathLike
-        Bag directory to create; it must not exist.
-    storage : str
-        ``'mcap'`` (default) or ``'sqlite3'``.
-
-    Raises
-    ------
-    BagError
-        If the directory exists or cannot be created, or ``storage`` is unknown.
-
-    Examples
-    --------
-    >>> with BagWriter('/tmp/run1') as bag:                       # doctest: +SKIP
-    ...     bag.add_topic('/odom', ODOMETRY)
-    ...     bag.write('/odom', 0, make_odometry(0.0, p, q, nu))
-
-    """
-
-    def __init__(self, path, storage='mcap'):
-        from rosbags.rosbag2 import Writer
-        from rosbags.rosbag2 import WriterError
-        self.path = Path(path)
-        self.storage = storage
-        if self.path.exists():
-            raise BagError(f'output {str(self.path)!r} exists already; choose a new '
-                           'bag directory')
-        try:
-            self._writer = Writer(self.path, version=9, storage_plugin=storage_plugin(storage))
-            self._writer.open()
-        except (WriterError, OSError) as exc:
-            raise BagError(f'cannot create bag {str(self.path)!r}: {exc}') from None
-        self._connections = {}
-        self._types = {}
-        self.counts = {}
-        self.closed = False
-
-    def add_topic(self, topic, msgtype, latched=False):
-        """
-        Register a topic; its definition comes from the Jazzy typestore.
-
-        Parameters
-        ----------
-        topic : str
-            Full topic name as it appears in the bag (``'/odom'``).
-        msgtype : str
-            ROS 2 message type (``'nav_msgs/msg/Odometry'``).
-        latched : bool
-            Store a transient-local offered QoS (for ``trajectory``).
-
-        Raises
-        ------
-        BagError
-            If the type is unknown to the typestore.
-
-        """
-        if topic in self._connections:
-            return
-        ts = typestore()
-        if msgtype not in ts.types:
-            raise BagError(f'topic {topic!r}: unknown message type {msgtype!r}')
-        qos = [latched_qos()] if latched else []
-        self._connections[topic] = self._writer.add_connection(
-            topic, msgtype, typestore=ts, offered_qos_profiles=qos)
-        self._types[topic] = msgtype
-        self.counts[topic] = 0
-
-    def write_raw(self, topic, t_ns, data):
-        """Write CDR-serialized bytes ``data`` on ``topic`` with log time ``t_ns`` (ns)."""
-        self._writer.write(self._connections[topic], int(t_ns), data)
-        self.counts[topic] += 1
-
-    def write(self, topic, t_ns, msg):
-        """Serialize message object ``msg`` and write it on ``topic`` at ``t_ns`` (ns)."""
-        data = typestore().serialize_cdr(msg, self._types[topic])
-        self.write_raw(topic, t_ns, data)
-
-    def close(self):
-        """Write the metadata and close the storage (idempotent)."""
-        if not self.closed:
-            self.closed = True
-            self._writer.close()
-
-    def __enter__(self):
-        return self
-
-    def __exit__(self, exc_type, exc, tb):
-        self.close()
-
-
-# --------------------------------------------------------------------------- builders
-
-def _time(t):
-    ts = typestore()
-    ns = int(round(float(t) * 1e9))
-    return ts.types['builtin_interfaces/msg/Time'](sec=ns // 1_000_000_000,
-                                                   nanosec=ns % 1_000_000_000)
-
-
-def _duration(t):
-    ts = typestore()
-    ns = int(round(float(t) * 1e9))
-    return ts.types['builtin_interfaces/msg/Duration'](sec=ns // 1_000_000_000,
-                                                       nanosec=ns % 1_000_000_000)
-
-
-def _header(t, frame_id):
-    return typestore().types['std_msgs/msg/Header'](stamp=_time(t), frame_id=frame_id)
-
-
-def _vector3(v, cls='geometry_msgs/msg/Vector3'):
-    return typestore().types[cls](x=float(v[0]), y=float(v[1]), z=float(v[2]))
-
-
-def _quaternion(q_wxyz):
-    return typestore().types['geometry_msgs/msg/Quaternion'](
-        x=float(q_wxyz[1]), y=float(q_wxyz[2]), z=float(q_wxyz[3]), w=float(q_wxyz[0]))
-
-
-def _twist(lin, ang):
-    return typestore().types['geometry_msgs/msg/Twist'](
-        linear=_vector3(lin), angular=_vector3(ang))
-
-
-def make_odometry(t, p, q_wxyz, nu, frame_id='odom', child_frame_id='base_link'):
-    """
-    Build a ``nav_msgs/msg/Odometry`` message.
-
-    Parameters
-    ----------
-    t : float
-        ``header.stamp`` (s).
-    p : array_like, shape (3,)
-        Position of the body in the world frame (m).
-    q_wxyz : array_like, shape (4,)
-        Attitude quaternion ``[w, x, y, z]`` (body to world).
-    nu : array_like, shape (6,)
-        Body twist ``[v; omega]`` (m/s, rad/s).
-    frame_id, child_frame_id : str
-        World and body frame ids.
-
-    Returns
-    -------
-    object
-        The typestore message.
-
-    """
-    types = typestore().types
-    pose = types['geometry_msgs/msg/PoseWithCovariance'](
-        pose=types['geometry_msgs/msg/Pose'](
-            position=_vector3(p, 'geometry_msgs/msg/Point'), orientation=_quaternion(q_wxyz)),
-        covariance=np.zeros(36))
-    twist = types['geometry_msgs/msg/TwistWithCovariance'](
-        twist=_twist(nu[:3], nu[3:6]), covariance=np.zeros(36))
-    return types[ODOMETRY](header=_header(t, frame_id), child_frame_id=child_frame_id,
-                           pose=pose, twist=twist)
-
-
-def make_trajectory(t0, times, p, q_wxyz, v=None, w=None, a=None, alpha=None,
-                    frame_id='odom', body_frame='base_link'):
-    """
-    Build a ``trajectory_msgs/msg/MultiDOFJointTrajectory`` as the contract defines it.
-
-    Parameters
-    ----------
-    t0 : float
-        ``header.stamp`` (s).
-    times : array_like, shape (M,)
-        ``time_from_start`` of each point (s).
-    p, q_wxyz : array_like, shape (M, 3), (M, 4)
-        Desired pose of the body in the world frame.
-    v, w, a, alpha : array_like, shape (M, 3), optional
-        Desired linear/angular velocity and acceleration in the world frame (zero if
-        omitted).
-    frame_id, body_frame : str
-        World frame (header) and the single joint name.
-
-    Returns
-    -------
-    object
-        The typestore message.
-
-    """
-    types = typestore().types
-    times = np.asarray(times, dtype=float).reshape(-1)
-    m = times.size
-    zeros = np.zeros((m, 3))
-    p = np.asarray(p, dtype=float).reshape(m, 3)
-    q_wxyz = np.asarray(q_wxyz, dtype=float).reshape(m, 4)
-    v, w, a, alpha = (zeros if x is None else np.asarray(x, dtype=float).reshape(m, 3)
-                      for x in (v, w, a, alpha))
-    transform = types['geometry_msgs/msg/Transform']
-    point = types['trajectory_msgs/msg/MultiDOFJointTrajectoryPoint']
-    points = [
-        point(transforms=[transform(translation=_vector3(p[i]),
-                                    rotation=_quaternion(q_wxyz[i]))],
-              velocities=[_twist(v[i], w[i])], accelerations=[_twist(a[i], alpha[i])],
-              time_from_start=_duration(times[i]))
-        for i in range(m)]
-    return types[TRAJECTORY](header=_header(t0, frame_id), joint_names=[body_frame],
-                             points=points)
-
-
-def make_wrench(t, tau, frame_id='base_link'):
-    """Build a ``geometry_msgs/msg/WrenchStamped`` from ``tau = [force; torque]`` (N, N m)."""
-    types = typestore().types
-    wrench = types['geometry_msgs/msg/Wrench'](force=_vector3(tau[:3]),
-                                               torque=_vector3(tau[3:6]))
-    return types[WRENCH](header=_header(t, frame_id), wrench=wrench)
-
-
-def make_float_array(values):
-    """Build a ``std_msgs/msg/Float64MultiArray`` holding ``values`` (empty layout)."""
-    types = typestore().types
-    layout = types['std_msgs/msg/MultiArrayLayout'](dim=[], data_offset=0)
-    return types[FLOAT_ARRAY](layout=layout,
-                              data=np.asarray(values, dtype=np.float64).reshape(-1))
-
-
-# --------------------------------------------------------------------------- reading
 
 @dataclass
 class OdometrySeries:
@@ -454,25 +116,6 @@ def _pick_topic(connections, role, namespace, required, path, basename=None):
     if wrong:
         raise BagError(f'{path}: topic {names[0]!r} has type {wrong[0]}, expected {expected}')
     return names[0], found
-
-
-class _Progress:
-    """Calls ``callback(done, total)`` about every 1 % of the messages."""
-
-    def __init__(self, callback, total):
-        self.callback = callback
-        self.total = max(int(total), 1)
-        self.step = max(self.total // 100, 1)
-        self.next = self.step
-
-    def __call__(self, done):
-        if self.callback is not None and done >= self.next:
-            self.next = done + self.step
-            self.callback(done, self.total)
-
-    def finish(self, done):
-        if self.callback is not None:
-            self.callback(done, self.total)
 
 
 def _stamp(stamp):
@@ -819,7 +462,9 @@ def _read_open(reader, path, namespace, progress, odom_topic='odom'):
               if role in decoders}
     trajectories = []
     logs = {role: [] for role in topics}
-    tick = _Progress(progress, total)
+    total = max(int(total), 1)
+    step = max(total // 100, 1)       # call ``progress`` about every 1 % of the messages
+    next_tick = step
     done = 0
     for conn, t_ns, raw in reader.messages(connections=conns):
         role = selected[conn.id]
@@ -833,8 +478,11 @@ def _read_open(reader, path, namespace, progress, odom_topic='odom'):
         else:
             chunks[role].add(raw)
         done += 1
-        tick(done)
-    tick.finish(done)
+        if progress is not None and done >= next_tick:
+            next_tick = done + step
+            progress(done, total)
+    if progress is not None:
+        progress(done, total)
     if not chunks['odom'].count:
         raise BagError(f'{path}: topic {topics["odom"]!r} holds no messages')
     if not trajectories:

@@ -1,0 +1,77 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+The contract's topics and message types, and the ROS 2 Jazzy type store of ``rosbags``.
+
+Shared by :mod:`uuv_smc.bag.writer` and :mod:`uuv_smc.bag.reader`; needs neither rclpy nor
+a ROS install.
+"""
+
+ODOMETRY = 'nav_msgs/msg/Odometry'
+TRAJECTORY = 'trajectory_msgs/msg/MultiDOFJointTrajectory'
+WRENCH = 'geometry_msgs/msg/WrenchStamped'
+FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
+PATH = 'nav_msgs/msg/Path'
+POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
+CLOCK = 'rosgraph_msgs/msg/Clock'
+
+#: Message type of each contract topic, by basename.
+TOPIC_TYPES = {
+    'odom': ODOMETRY,
+    'trajectory': TRAJECTORY,
+    'cmd_wrench': WRENCH,
+    'thruster_cmd': FLOAT_ARRAY,
+    'waypoints': PATH,
+    'goal_pose': POSE_STAMPED,
+    'clock': CLOCK,
+    'sliding_surface': FLOAT_ARRAY,
+    'tracking_error': FLOAT_ARRAY,
+    'control_terms': FLOAT_ARRAY,
+}
+
+#: Topics recorded by default (relative names, so a node namespace applies).
+DEFAULT_TOPICS = (
+    'odom', 'trajectory', 'cmd_wrench', 'thruster_cmd', 'waypoints', 'goal_pose',
+    'smc_controller/sliding_surface', 'smc_controller/tracking_error',
+    'smc_controller/control_terms',
+)
+
+#: Topics the recorder subscribes to as transient local (latched) so a late start works.
+LATCHED_TOPICS = frozenset({'trajectory', 'waypoints'})
+
+_TYPESTORE = None
+
+
+def typestore():
+    """
+    Return the ROS 2 Jazzy message type store, created on first use.
+
+    Returns
+    -------
+    rosbags.typesys.store.Typestore
+        Message classes, (de)serializers, definitions and hashes of ROS 2 Jazzy.
+
+    """
+    global _TYPESTORE
+    if _TYPESTORE is None:
+        from rosbags.typesys import get_typestore
+        from rosbags.typesys import Stores
+        _TYPESTORE = get_typestore(Stores.ROS2_JAZZY)
+    return _TYPESTORE
+
+
+def topic_basename(topic):
+    """Return the last component of a topic name (``'/bluerov2/odom'`` -> ``'odom'``)."""
+    return str(topic).rstrip('/').rsplit('/', 1)[-1]
