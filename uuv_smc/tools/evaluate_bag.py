@@ -208,7 +208,7 @@ def reference_at(trajectories, t, log_t):
 
 
 @dataclass
-class _Answered:
+class AnsweredOdometry:
     """The odometry as the controller answered it, and the reference in force (masks (N,))."""
 
     qn: np.ndarray        #: attitude quaternion norms
@@ -270,7 +270,7 @@ def answered_odometry(path, odom, trajectories, settle_time):
 
     Returns
     -------
-    _Answered
+    AnsweredOdometry
         The masks, the trajectory index and the reference of every message.
 
     Raises
@@ -300,8 +300,8 @@ def answered_odometry(path, odom, trajectories, settle_time):
         tracked_s = float(t[tracked][-1]) - t_first
         raise UuvSmcError(f'{path}: no tracked sample after the settle time of '
                           f'{settle_time:g} s (tracked for {tracked_s:.3g} s)')
-    return _Answered(qn=qn, valid=valid, answered=answered, index=index, desired=desired,
-                     window=window)
+    return AnsweredOdometry(qn=qn, valid=valid, answered=answered, index=index,
+                            desired=desired, window=window)
 
 
 def _ned_pose(odom, qn, sel, convention):
@@ -319,7 +319,7 @@ def tracking_evaluation(data, run, convention, source, settle_time, rejected, la
     ----------
     data : uuv_smc.bag.reader.BagData
         The bag content.
-    run : _Answered
+    run : AnsweredOdometry
         From :func:`answered_odometry`.
     convention, source : str
         Frame convention of the bag and where it comes from.
@@ -438,7 +438,7 @@ def add_replay(ev, replay, odom, run, convention, trajectories):
         ``replay(t, p, q, nu, desired, index, trajectories) -> tau (N, 6)``, NED/FRD.
     odom : uuv_smc.bag.reader.OdometrySeries
         The recorded odometry.
-    run : _Answered
+    run : AnsweredOdometry
         From :func:`answered_odometry`.
     convention : str
         Frame convention of the bag.
