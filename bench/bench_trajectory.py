@@ -35,7 +35,7 @@ import numpy as np
 from uuv_smc.core.sampled import from_trajectory
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.trajectory import Limits
-from uuv_smc.core.trajectory import make_trajectory
+from uuv_smc.core.trajectory import plan_trajectory
 
 
 def _best(fn, repeat):
@@ -68,9 +68,9 @@ def main():
 
     print('== planning 100 waypoints (tangent yaw) ==')
     params = {'positions': wps, 'yaw_mode': 'tangent'}
-    t_plan = _best(lambda: make_trajectory('waypoints', params, start, lim), args.repeat)
+    t_plan = _best(lambda: plan_trajectory('waypoints', params, start, lim), args.repeat)
     t_base = _best(lambda: _baseline_plan(start.p, wps, lim), args.repeat)
-    plan = make_trajectory('waypoints', params, start, lim)
+    plan = plan_trajectory('waypoints', params, start, lim)
     base_duration = _baseline_plan(start.p, wps, lim)
     print(f'planner            {t_plan * 1e3:8.2f} ms   (goal < 50 ms: '
           f'{"met" if t_plan < 0.05 else "MISSED"})')
@@ -81,7 +81,7 @@ def main():
     for name, prm in (('lawnmower', {'rows': 6, 'row_length': 30.0, 'row_spacing': 5.0}),
                       ('circle', {'radius': 5.0}), ('figure_eight', {'length': 20.0,
                                                                      'width': 8.0})):
-        t = _best(lambda: make_trajectory(name, prm, start, lim), args.repeat)
+        t = _best(lambda: plan_trajectory(name, prm, start, lim), args.repeat)
         print(f'plan {name:13s} {t * 1e3:8.2f} ms')
 
     print('== sampling cost per point ==')

@@ -157,8 +157,8 @@ def _reference(name):
     if name == 'helix':
         return cl.AnalyticHelix()
     if name == 'planned_helix':     # the project's planner, starting from rest
-        from uuv_smc.core.trajectory import make_trajectory
-        return make_trajectory('helix', {'radius': 2.0, 'speed': 0.3, 'pitch': 1.0},
+        from uuv_smc.core.trajectory import plan_trajectory
+        return plan_trajectory('helix', {'radius': 2.0, 'speed': 0.3, 'pitch': 1.0},
                                DesiredState.hold([0.0, 0.0, 2.0], [1.0, 0.0, 0.0, 0.0]))
     return cl.StationKeeping()
 

@@ -42,7 +42,7 @@ from uuv_smc.core.rotations import quat_from_euler
 from uuv_smc.core.rotations import quat_to_rotmat
 from uuv_smc.core.rotations import rotmat_to_quat
 from uuv_smc.core.state import DesiredState
-from uuv_smc.core.trajectory import make_trajectory
+from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.nodes.smc_controller import SmcController
 
@@ -148,7 +148,7 @@ def test_controller_flies_an_enu_vehicle_stack(ros_context, executor):
     goal_ned = start_ned + np.array([1.2, -0.8, 0.5])
     goal_yaw = -1.0
     start = DesiredState(p=start_ned, q=quat_from_euler(0.0, 0.0, 0.3))
-    traj = make_trajectory(
+    traj = plan_trajectory(
         'waypoints', {'positions': [goal_ned.tolist()], 'yaws': [goal_yaw],
                       'yaw_mode': 'waypoint'}, start,
         {'max_speed': 0.4, 'max_accel': 0.2, 'max_yaw_rate': 0.4, 'max_yaw_accel': 0.4})

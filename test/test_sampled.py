@@ -26,7 +26,7 @@ from uuv_smc.core.sampled import from_trajectory
 from uuv_smc.core.sampled import SampledTrajectory
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.trajectory import Limits
-from uuv_smc.core.trajectory import make_trajectory
+from uuv_smc.core.trajectory import plan_trajectory
 
 AXIS = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 RATE = 0.4   # rad/s about AXIS (world frame)
@@ -172,7 +172,7 @@ def test_invalid_input_raises_naming_the_field(change, field):
 
 def test_from_trajectory_spacing_ends_and_offset():
     lim = Limits(max_speed=1.0, max_accel=0.3)
-    plan = make_trajectory('waypoints', {'positions': [[4.0, 2.0, 1.0]]}, DesiredState(), lim)
+    plan = plan_trajectory('waypoints', {'positions': [[4.0, 2.0, 1.0]]}, DesiredState(), lim)
     sampled = from_trajectory(plan, 100.0, 0.0, plan.t_end, 0.1)
     assert_allclose(sampled.t[0], 100.0)
     assert_allclose(sampled.t[-1], 100.0 + plan.t_end)
@@ -192,7 +192,7 @@ def test_from_trajectory_spacing_ends_and_offset():
 def test_grid_origin_makes_overlapping_windows_bit_identical():
     # Rolling horizons of one plan, started at different grid points, must carry the very
     # same points where they overlap (else a lockstep loop depends on which one is used).
-    traj = make_trajectory('helix', {'radius': 3.0, 'pitch': 1.0}, DesiredState(),
+    traj = plan_trajectory('helix', {'radius': 3.0, 'pitch': 1.0}, DesiredState(),
                            t_start=12.3)
     dt = 0.1
     windows = [from_trajectory(traj, 0.0, traj.t_start + k * dt, traj.t_start + k * dt + 20.0,

@@ -36,7 +36,7 @@ from uuv_smc.core.errors import TrajectoryError
 from uuv_smc.core.rotations import quat_from_euler
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.trajectory import Limits
-from uuv_smc.core.trajectory import make_trajectory
+from uuv_smc.core.trajectory import plan_trajectory
 
 DT = 0.004
 TOL_V = 1e-4        # m/s, FD of position vs velocity
@@ -116,7 +116,7 @@ def start(request):
 @pytest.mark.parametrize('case', sorted(CASES))
 def test_finite_differences_match_derivatives(case, start):
     pattern, params = CASES[case]
-    traj = make_trajectory(pattern, params, start, LIM, t_start=3.0)
+    traj = plan_trajectory(pattern, params, start, LIM, t_start=3.0)
     out = _dense(traj)
     p, v, a, q, w, al = (out[k] for k in ('p', 'v', 'a', 'q', 'w', 'alpha'))
     assert_allclose((p[2:] - p[:-2]) / (2 * DT), v[1:-1], atol=TOL_V, rtol=0)
@@ -132,14 +132,14 @@ def test_finite_differences_match_derivatives(case, start):
 @pytest.mark.parametrize('case', sorted(CASES))
 def test_limits_hold_on_every_sample(case, start):
     pattern, params = CASES[case]
-    traj = make_trajectory(pattern, params, start, LIM)
+    traj = plan_trajectory(pattern, params, start, LIM)
     _check_limits(_dense(traj, dt=0.01), LIM)
 
 
 @pytest.mark.parametrize('case', sorted(CASES))
 def test_starts_exactly_at_the_start_state(case):
     pattern, params = CASES[case]
-    traj = make_trajectory(pattern, params, MOVING_START, LIM, t_start=7.0)
+    traj = plan_trajectory(pattern, params, MOVING_START, LIM, t_start=7.0)
     got = traj.sample(7.0)
     for name in ('p', 'v', 'a'):
         assert_allclose(getattr(got, name), getattr(MOVING_START, name), atol=1e-9)
@@ -153,7 +153,7 @@ def test_starts_exactly_at_the_start_state(case):
 @pytest.mark.parametrize('case', ['waypoints_fixed', 'waypoints_3d', 'lawnmower', 'hold_pose'])
 def test_finite_plan_ends_at_rest(case):
     pattern, params = CASES[case]
-    traj = make_trajectory(pattern, params, MOVING_START, LIM)
+    traj = plan_trajectory(pattern, params, MOVING_START, LIM)
     assert math.isfinite(traj.duration)
     end = traj.sample(traj.t_end + 5.0)
     for name in ('v', 'a', 'w', 'alpha'):
@@ -184,7 +184,7 @@ def test_random_waypoints_pass_within_tolerance(points, vmax, amax, mode):
     start = DesiredState(p=MOVING_START.p, q=MOVING_START.q, w=MOVING_START.w,
                          v=0.6 * vmax * MOVING_START.v / np.linalg.norm(MOVING_START.v),
                          a=0.6 * amax * MOVING_START.a / np.linalg.norm(MOVING_START.a))
-    traj = make_trajectory('waypoints', {'positions': wps, 'yaw_mode': mode}, start, lim)
+    traj = plan_trajectory('waypoints', {'positions': wps, 'yaw_mode': mode}, start, lim)
     dt = 0.02
     assert _passes(traj, wps, dt, vmax) <= WAYPOINT_TOL
     out = traj.sample_many(np.arange(traj.t_start, traj.t_end + 1.0, dt))
@@ -197,7 +197,7 @@ def test_random_waypoints_pass_within_tolerance(points, vmax, amax, mode):
 def test_hundred_waypoints_are_all_passed():
     rng = np.random.default_rng(4)
     wps = np.cumsum(rng.uniform(-6.0, 6.0, (100, 3)), axis=0)
-    traj = make_trajectory('waypoints', {'positions': wps, 'yaw_mode': 'tangent'},
+    traj = plan_trajectory('waypoints', {'positions': wps, 'yaw_mode': 'tangent'},
                            DesiredState(), LIM)
     knots = traj.sample_many(traj.knot_times)['p']
     d = np.linalg.norm(knots[None, :, :] - wps[:, None, :], axis=2).min(axis=1)
@@ -213,7 +213,7 @@ REPLANS = [('waypoints_tangent', 'waypoints_fixed'), ('circle_cw', 'waypoints_ya
 @pytest.mark.parametrize('old_case,new_case', REPLANS)
 @pytest.mark.parametrize('fraction', [0.23, 0.61])
 def test_replanning_mid_segment_is_continuous(old_case, new_case, fraction):
-    old = make_trajectory(*CASES[old_case], STARTS['rest'], LIM, t_start=1.0)
+    old = plan_trajectory(*CASES[old_case], STARTS['rest'], LIM, t_start=1.0)
     span = 40.0 if old.endless else old.duration
     t_now = old.t_start + fraction * span
     knots = old.knot_times
@@ -238,7 +238,7 @@ def test_replanning_mid_segment_is_continuous(old_case, new_case, fraction):
 def test_replan_when_rushing_away_from_the_goal_brakes_first():
     fast = DesiredState(p=[0.0, 0.0, 0.0], v=[LIM.max_speed * 0.97, 0.0, 0.0],
                         a=[0.3, 0.0, 0.0])
-    traj = make_trajectory('waypoints', {'positions': [[-0.5, 0.0, 0.0]]}, fast, LIM)
+    traj = plan_trajectory('waypoints', {'positions': [[-0.5, 0.0, 0.0]]}, fast, LIM)
     out = _dense(traj, dt=0.01)
     slack = 1.0 + 1e-9
     assert np.linalg.norm(out['a'], axis=1).max() <= LIM.max_accel * slack
@@ -251,7 +251,7 @@ def test_replan_when_rushing_away_from_the_goal_brakes_first():
 def test_yaw_wraps_through_180_without_a_two_pi_turn(yaws):
     start = DesiredState(q=quat_from_euler(0.0, 0.0, math.radians(160)))
     wps = [[3.0 * (i + 1), 0.0, 0.0] for i in range(len(yaws))]
-    traj = make_trajectory('waypoints', {'positions': wps, 'yaws': yaws,
+    traj = plan_trajectory('waypoints', {'positions': wps, 'yaws': yaws,
                                          'yaw_mode': 'waypoint'}, start, LIM)
     out = _dense(traj)
     # Total rotation travelled = integral of |w| dt: the short ways, not 2 pi.
@@ -267,7 +267,7 @@ def test_yaw_wraps_through_180_without_a_two_pi_turn(yaws):
 
 
 def test_circle_tangent_yaw_crosses_180_smoothly():
-    traj = make_trajectory('circle', {'radius': 3.0, 'speed': 0.6}, STARTS['rest'], LIM)
+    traj = plan_trajectory('circle', {'radius': 3.0, 'speed': 0.6}, STARTS['rest'], LIM)
     out = traj.sample_many(np.arange(traj.t_end, traj.t_end + 80.0, 0.01))
     yaw = np.arctan2(2 * (out['q'][:, 0] * out['q'][:, 3]), 1 - 2 * out['q'][:, 3] ** 2)
     assert np.any(np.abs(yaw) > 3.1), 'the test must cross +-180 deg'
@@ -283,7 +283,7 @@ def test_circle_tangent_yaw_crosses_180_smoothly():
 ])
 def test_endless_pattern_ramps_in_then_follows_the_curve(pattern, params):
     start = DesiredState(p=[8.0, 1.0, 0.0])
-    traj = make_trajectory(pattern, params, start, LIM)
+    traj = plan_trajectory(pattern, params, start, LIM)
     assert traj.endless and traj.duration == math.inf
     assert_allclose(traj.sample(traj.t_start).v, 0.0, atol=1e-12)
     out = traj.sample_many(np.linspace(traj.t_end, traj.t_end + 100.0, 500))
@@ -295,8 +295,8 @@ def test_endless_pattern_ramps_in_then_follows_the_curve(pattern, params):
 
 
 def test_sampling_is_deterministic():
-    a = make_trajectory(*CASES['waypoints_tangent'], MOVING_START, LIM, t_start=2.0)
-    b = make_trajectory(*CASES['waypoints_tangent'], MOVING_START, LIM, t_start=2.0)
+    a = plan_trajectory(*CASES['waypoints_tangent'], MOVING_START, LIM, t_start=2.0)
+    b = plan_trajectory(*CASES['waypoints_tangent'], MOVING_START, LIM, t_start=2.0)
     ts = np.linspace(0.0, a.t_end + 1.0, 777)
     ra, rb = a.sample_many(ts), b.sample_many(ts)
     for name in ('p', 'q', 'v', 'w', 'a', 'alpha'):
@@ -307,13 +307,13 @@ def test_sampling_is_deterministic():
 
 
 def test_hold_without_pose_stops_smoothly_and_stays():
-    traj = make_trajectory('hold', {}, MOVING_START, LIM)
+    traj = plan_trajectory('hold', {}, MOVING_START, LIM)
     out = _dense(traj, dt=0.01)
     _check_limits(out, LIM)
     end = traj.sample(traj.t_end + 10.0)
     assert_allclose(end.v, 0.0)
     assert np.linalg.norm(end.p - MOVING_START.p) < 5.0
-    rest = make_trajectory('hold', {}, STARTS['rest'], LIM)
+    rest = plan_trajectory('hold', {}, STARTS['rest'], LIM)
     assert_allclose(rest.sample(100.0).p, STARTS['rest'].p)
     assert_allclose(rest.sample(100.0).q, STARTS['rest'].q)
 
@@ -332,13 +332,13 @@ def test_hold_without_pose_stops_smoothly_and_stays():
 ])
 def test_invalid_requests_raise(pattern, params, limits):
     with pytest.raises(TrajectoryError):
-        make_trajectory(pattern, params, DesiredState(), limits)
+        plan_trajectory(pattern, params, DesiredState(), limits)
 
 
 def test_invalid_start_raises():
     bad = DesiredState(p=[0.0, float('inf'), 0.0])
     with pytest.raises(TrajectoryError, match='start.p'):
-        make_trajectory('hold', {}, bad, LIM)
+        plan_trajectory('hold', {}, bad, LIM)
 
 
 @settings(max_examples=30, deadline=None, suppress_health_check=[HealthCheck.too_slow])
@@ -366,7 +366,7 @@ def test_random_start_states_within_limits_stay_within_limits(case, seed, vfrac,
         p=rng.uniform(-3.0, 3.0, 3), q=quat_from_euler(tilt, -0.5 * tilt, rng.uniform(-4, 4)),
         v=vfrac * LIM.max_speed * dirs[0], a=afrac * LIM.max_accel * dirs[1],
         w=[0.0, 0.0, wfrac * LIM.max_yaw_rate], alpha=[0.0, 0.0, alfrac * LIM.max_yaw_accel])
-    traj = make_trajectory(*CASES[case], start, LIM, t_start=2.0)
+    traj = plan_trajectory(*CASES[case], start, LIM, t_start=2.0)
     out = traj.sample_many(np.arange(2.0, 2.0 + min(traj.duration + 1.0, 60.0), 0.01))
     _check_limits(out, LIM)
     assert np.abs(np.diff(out['v'], axis=0)).max() <= LIM.max_accel * 0.01 * 1.001

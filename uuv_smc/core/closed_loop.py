@@ -232,9 +232,7 @@ def metrics(result, settle_time=0.0):
     ep = np.linalg.norm(dp, axis=1)
     qd = result['q_d'][mask]
     q = result['q'][mask]
-    dots = np.abs(np.sum(qd * q, axis=1)) / (np.linalg.norm(qd, axis=1) *
-                                             np.linalg.norm(q, axis=1))
-    ang = np.degrees(2.0 * np.arccos(np.clip(dots, 0.0, 1.0)))
+    ang = np.degrees(_metrics.attitude_errors(q, qd))
     return {'position_rmse_m': float(np.sqrt(np.mean(ep ** 2))),
             'position_max_m': float(np.max(ep)),
             'attitude_rmse_deg': float(np.sqrt(np.mean(ang ** 2))),

@@ -41,6 +41,7 @@ rotation from the desired to the actual attitude, ``tau_k`` the commanded body w
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.rotations import attitude_angle_many
 
 __all__ = [
     'position_errors', 'attitude_errors', 'integral_errors', 'settling_time',
@@ -95,8 +96,9 @@ def attitude_errors(q, q_d):
     """
     Return the angle of the rotation between actual and desired attitudes.
 
-    ``theta = 2 atan2(||vec(q_d^* q)||, |w(q_d^* q)|)`` (Fossen 2021, eq. 2.69 with the
-    sign ambiguity of quaternions removed), vectorised.
+    ``theta = 2 atan2(||eps_e||, |w_e|)`` of the error quaternion ``conj(q) * q_d``
+    (Fossen 2021, eq. 2.69 with the sign ambiguity of quaternions removed), the formula of
+    the controller (:func:`uuv_smc.core.rotations.attitude_angle_many`).
 
     Parameters
     ----------
@@ -117,13 +119,7 @@ def attitude_errors(q, q_d):
     nd = np.linalg.norm(q_d, axis=1)
     if np.any(nq < 1e-12) or np.any(nd < 1e-12):
         raise UuvSmcError('q and q_d must not hold zero quaternions')
-    q = q / nq[:, None]
-    q_d = q_d / nd[:, None]
-    w1, v1 = q_d[:, 0], -q_d[:, 1:]      # conjugate of q_d
-    w2, v2 = q[:, 0], q[:, 1:]
-    w = w1 * w2 - np.einsum('ij,ij->i', v1, v2)
-    v = w1[:, None] * v2 + w2[:, None] * v1 + np.cross(v1, v2)
-    return 2.0 * np.arctan2(np.linalg.norm(v, axis=1), np.abs(w))
+    return attitude_angle_many(q / nq[:, None], q_d / nd[:, None])
 
 
 def integral_errors(t, err):

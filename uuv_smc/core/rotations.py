@@ -19,9 +19,16 @@ Quaternions are scalar first, ``q = [w, x, y, z]`` (Fossen's ``[eta, eps1, eps2,
 and rotate body vectors into the world frame: ``v_world = R(q) @ v_body``. Products
 follow the Hamilton convention, so ``R(q1 * q2) = R(q1) @ R(q2)``.
 
-The functions are written for single vectors: a few scalar operations instead of
+The scalar functions are written for single vectors: a few scalar operations instead of
 ``np.cross`` or ``np.linalg`` calls, because they sit in per-message and per-step paths.
-Euler angles (ZYX roll-pitch-yaw, Fossen eq. 2.18) are for reporting only.
+The ``*_many`` functions are their batched forms over leading axes (``(..., 4)``
+quaternions, ``(..., 3)`` vectors), for the planner and the offline metrics; a scalar
+function and its batched form share one formula. Euler angles (ZYX roll-pitch-yaw,
+Fossen eq. 2.18) are for reporting only.
+
+This is the only module that implements quaternion algebra; the rest of the package
+calls it (the hot paths stay scipy-free: ``scipy.spatial.transform.Rotation`` is about
+30x slower per call here).
 """
 
 import math
@@ -34,6 +41,10 @@ __all__ = [
     'skew', 'quat_multiply', 'quat_conjugate', 'quat_normalize', 'quat_to_rotmat',
     'rotmat_to_quat', 'quat_from_euler', 'quat_to_euler', 'quat_from_axis_angle',
     'quat_angle', 'quat_slerp', 'quat_rate_matrix', 'quat_rotate', 'quat_identity',
+    'quat_yaw', 'wrap_angle', 'error_quaternion', 'attitude_error',
+    'quat_multiply_many', 'quat_conjugate_many', 'quat_from_yaw_many', 'quat_exp_many',
+    'quat_log_many', 'quat_rotate_many', 'rotate_z_many', 'quat_slerp_many',
+    'attitude_error_many', 'attitude_angle_many',
 ]
 
 
@@ -78,12 +89,15 @@ def quat_multiply(q1, q2):
     """
     a0, a1, a2, a3 = float(q1[0]), float(q1[1]), float(q1[2]), float(q1[3])
     b0, b1, b2, b3 = float(q2[0]), float(q2[1]), float(q2[2]), float(q2[3])
-    return np.array([
-        a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
-        a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
-        a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
-        a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0,
-    ])
+    return np.array(_hamilton(a0, a1, a2, a3, b0, b1, b2, b3))
+
+
+def _hamilton(a0, a1, a2, a3, b0, b1, b2, b3):
+    """Return the components of ``a * b`` (floats or arrays alike; Fossen eq. 2.61)."""
+    return (a0 * b0 - a1 * b1 - a2 * b2 - a3 * b3,
+            a0 * b1 + a1 * b0 + a2 * b3 - a3 * b2,
+            a0 * b2 - a1 * b3 + a2 * b0 + a3 * b1,
+            a0 * b3 + a1 * b2 - a2 * b1 + a3 * b0)
 
 
 def quat_conjugate(q):
@@ -307,6 +321,63 @@ def quat_from_axis_angle(axis, angle):
     return np.array([math.cos(0.5 * angle), ax * s, ay * s, az * s])
 
 
+def error_quaternion(a0, a1, a2, a3, b0, b1, b2, b3):
+    """
+    Return the components of ``conj(a) * b`` (the attitude error quaternion).
+
+    The one formula of the attitude error (docs/theory.md eq. 2.2): the controller, the
+    metrics and :func:`quat_angle` all call it. It works on floats (the controller's
+    per-message path) and on arrays alike (the batched forms).
+
+    Parameters
+    ----------
+    a0, a1, a2, a3 : float or ndarray
+        Components ``[w, x, y, z]`` of the actual attitude ``a``.
+    b0, b1, b2, b3 : float or ndarray
+        Components of the desired attitude ``b``.
+
+    Returns
+    -------
+    tuple
+        ``(w_e, x_e, y_e, z_e)``; for unit inputs ``w_e = cos(angle / 2)``.
+
+    """
+    return (a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3,
+            a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2,
+            a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1,
+            a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0)
+
+
+def attitude_error(q, q_d):
+    """
+    Return ``(w_e, eps_e, e_theta)`` for the error quaternion ``conj(q) * q_d``.
+
+    Parameters
+    ----------
+    q, q_d : array_like, shape (4,)
+        Actual and desired attitude ``[w, x, y, z]`` (normalised here).
+
+    Returns
+    -------
+    w_e : float
+        Scalar part of ``q_e`` (its sign is the hemisphere, never used alone).
+    eps_e : ndarray, shape (3,)
+        Vector part of ``q_e`` (current body frame).
+    e_theta : ndarray, shape (3,)
+        ``2 sgn(w_e) eps_e`` (docs/theory.md eq. 2.2), with ``sgn(0) = +1``.
+
+    """
+    a0, a1, a2, a3 = q
+    b0, b1, b2, b3 = q_d
+    na = (a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3) ** 0.5
+    nb = (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3) ** 0.5
+    w, x, y, z = error_quaternion(a0, a1, a2, a3, b0, b1, b2, b3)
+    w, x, y, z = w / (na * nb), x / (na * nb), y / (na * nb), z / (na * nb)
+    sgn = 1.0 if w >= 0.0 else -1.0
+    eps = np.array((x, y, z))
+    return w, eps, (2.0 * sgn) * eps
+
+
 def quat_angle(q1, q2):
     """
     Return the angle of the rotation taking ``q1`` to ``q2``.
@@ -319,15 +390,17 @@ def quat_angle(q1, q2):
     Returns
     -------
     float
-        Angle in ``[0, pi]`` (rad); ``q`` and ``-q`` are the same attitude.
+        ``2 atan2(|eps_e|, |w_e|)`` of :func:`error_quaternion`, in ``[0, pi]`` (rad);
+        ``q`` and ``-q`` are the same attitude.
 
     """
-    d = quat_multiply(quat_conjugate(q1), q2)
+    d = error_quaternion(float(q1[0]), float(q1[1]), float(q1[2]), float(q1[3]),
+                         float(q2[0]), float(q2[1]), float(q2[2]), float(q2[3]))
     vn = math.sqrt(d[1] * d[1] + d[2] * d[2] + d[3] * d[3])
     return 2.0 * math.atan2(vn, abs(d[0]))
 
 
-def quat_slerp(q0, q1, s):
+def quat_slerp(q0, q1, s, theta=None, sin_theta=None):
     """
     Interpolate spherically from ``q0`` (``s = 0``) to ``q1`` (``s = 1``), shortest path.
 
@@ -337,26 +410,71 @@ def quat_slerp(q0, q1, s):
         Unit quaternions.
     s : float
         Interpolation parameter, normally in ``[0, 1]``.
+    theta, sin_theta : float, optional
+        The angle ``acos(q0 . q1)`` between the two (half the rotation angle) and its
+        sine, when the caller has them (then ``q0 . q1 >= 0`` is the caller's promise:
+        :class:`uuv_smc.core.sampled.SampledTrajectory` precomputes both per interval).
 
     Returns
     -------
     ndarray, shape (4,)
-        The unit quaternion at ``s``.
+        ``(sin((1 - s) theta) q0 + sin(s theta) q1) / sin(theta)``, normalised; the
+        linear blend below ``theta = 1e-6``.
 
     """
     a = np.asarray(q0, dtype=float)
     b = np.asarray(q1, dtype=float)
-    dot = float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3])
-    if dot < 0.0:
-        b = -b
-        dot = -dot
-    if dot > 0.9995:
-        return quat_normalize(a + s * (b - a))
-    theta = math.acos(min(dot, 1.0))
-    st = math.sin(theta)
-    wa = math.sin((1.0 - s) * theta) / st
-    wb = math.sin(s * theta) / st
-    return quat_normalize(wa * a + wb * b)
+    if theta is None:
+        dot = float(a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3])
+        if dot < 0.0:
+            b = -b
+            dot = -dot
+        theta = math.acos(min(dot, 1.0))
+        sin_theta = math.sin(theta)
+    if theta < 1e-6:
+        q = a + s * (b - a)
+    else:
+        q = (math.sin((1.0 - s) * theta) / sin_theta) * a \
+            + (math.sin(s * theta) / sin_theta) * b
+    return q / math.sqrt(float(q @ q))
+
+
+def quat_yaw(q):
+    """
+    Return the ZYX yaw ``psi`` of a quaternion (Fossen eq. 2.18), in ``(-pi, pi]``.
+
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        Unit quaternion ``[w, x, y, z]``.
+
+    Returns
+    -------
+    float
+        ``atan2(2 (w z + x y), 1 - 2 (y^2 + z^2))`` (rad), the yaw of
+        :func:`quat_to_euler`.
+
+    """
+    w, x, y, z = float(q[0]), float(q[1]), float(q[2]), float(q[3])
+    return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
+def wrap_angle(angle):
+    """
+    Return ``angle`` wrapped into ``[-pi, pi)``.
+
+    Parameters
+    ----------
+    angle : float or array_like
+        Angle(s) (rad).
+
+    Returns
+    -------
+    ndarray
+        ``(angle + pi) mod 2 pi - pi``, elementwise (a 0-d array for a scalar).
+
+    """
+    return (np.asarray(angle) + math.pi) % (2.0 * math.pi) - math.pi
 
 
 def quat_rate_matrix(q):
@@ -381,3 +499,221 @@ def quat_rate_matrix(q):
         [z, w, -x],
         [-y, x, w],
     ])
+
+
+# ------------------------------------------------------------------------- batched forms
+
+def quat_multiply_many(a, b):
+    """
+    Return the Hamilton products ``a * b`` over leading axes (batched :func:`quat_multiply`).
+
+    Parameters
+    ----------
+    a, b : ndarray, shape (..., 4)
+        Quaternions ``[w, x, y, z]`` (broadcast against each other).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        The products.
+
+    """
+    return np.stack(_hamilton(a[..., 0], a[..., 1], a[..., 2], a[..., 3],
+                              b[..., 0], b[..., 1], b[..., 2], b[..., 3]), axis=-1)
+
+
+def quat_conjugate_many(q):
+    """
+    Return the conjugates ``[w, -x, -y, -z]`` over leading axes.
+
+    Parameters
+    ----------
+    q : ndarray, shape (..., 4)
+        Quaternions.
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        The conjugates (inverses of unit quaternions).
+
+    """
+    return q * np.array([1.0, -1.0, -1.0, -1.0])
+
+
+def quat_from_yaw_many(psi):
+    """
+    Return the quaternions ``Qz(psi)`` of rotations about the z axis.
+
+    Parameters
+    ----------
+    psi : float or array_like, shape (...)
+        Yaw angles (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``[cos(psi / 2), 0, 0, sin(psi / 2)]``.
+
+    """
+    psi = np.asarray(psi, dtype=float)
+    z = np.zeros_like(psi)
+    return np.stack([np.cos(0.5 * psi), z, z, np.sin(0.5 * psi)], axis=-1)
+
+
+def quat_exp_many(r):
+    """
+    Return the quaternions of rotation vectors (the exponential map, Fossen eq. 2.64).
+
+    Parameters
+    ----------
+    r : ndarray, shape (..., 3)
+        Rotation vectors ``angle * axis`` (rad).
+
+    Returns
+    -------
+    ndarray, shape (..., 4)
+        ``[cos(|r| / 2), sin(|r| / 2) r / |r|]`` (the identity for ``|r| <= 1e-12``).
+
+    """
+    angle = np.linalg.norm(r, axis=-1)
+    half = 0.5 * angle
+    with np.errstate(invalid='ignore', divide='ignore'):
+        k = np.where(angle > 1e-12, np.sin(half) / np.where(angle > 1e-12, angle, 1.0), 0.5)
+    return np.concatenate([np.cos(half)[..., None], k[..., None] * r], axis=-1)
+
+
+def quat_log_many(q):
+    """
+    Return the rotation vectors of unit quaternions (inverse of :func:`quat_exp_many`).
+
+    Parameters
+    ----------
+    q : ndarray, shape (..., 4)
+        Unit quaternions; ``q`` and ``-q`` give the same result.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``angle * axis`` of the shortest rotation, ``angle`` in ``[0, pi]``.
+
+    """
+    q = np.where(q[..., :1] < 0.0, -q, q)
+    vn = np.linalg.norm(q[..., 1:], axis=-1)
+    angle = 2.0 * np.arctan2(vn, q[..., 0])
+    k = np.where(vn > 1e-12, angle / np.where(vn > 1e-12, vn, 1.0), 2.0)
+    return k[..., None] * q[..., 1:]
+
+
+def quat_rotate_many(q, v):
+    """
+    Return ``R(q) v`` over leading axes (batched :func:`quat_rotate`).
+
+    Parameters
+    ----------
+    q : ndarray, shape (..., 4)
+        Unit quaternions.
+    v : ndarray, shape (..., 3)
+        Body-frame vectors.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``v + 2 w (e x v) + 2 e x (e x v)`` with ``e`` the vector part.
+
+    """
+    w = q[..., :1]
+    u = q[..., 1:]
+    t = 2.0 * np.cross(u, v)
+    return v + w * t + np.cross(u, t)
+
+
+def rotate_z_many(psi, v):
+    """
+    Return ``Rz(psi) v``, the vectors turned by the yaw angles ``psi``.
+
+    Parameters
+    ----------
+    psi : float or ndarray, shape (...)
+        Yaw angles (rad).
+    v : ndarray, shape (..., 3)
+        Vectors.
+
+    Returns
+    -------
+    ndarray, shape (..., 3)
+        ``[c x - s y, s x + c y, z]`` with ``c, s = cos(psi), sin(psi)``.
+
+    """
+    c = np.cos(psi)
+    s = np.sin(psi)
+    return np.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1],
+                     v[..., 2]], axis=-1)
+
+
+def quat_slerp_many(q0, q1, s, theta, sin_theta):
+    """
+    Return the slerps of many quaternion pairs (batched :func:`quat_slerp`).
+
+    Parameters
+    ----------
+    q0, q1 : ndarray, shape (N, 4)
+        Unit quaternions with ``q0 . q1 >= 0`` (same hemisphere).
+    s : ndarray, shape (N, 1)
+        Interpolation parameters.
+    theta, sin_theta : ndarray, shape (N, 1)
+        ``acos(q0 . q1)`` and its sine.
+
+    Returns
+    -------
+    ndarray, shape (N, 4)
+        The normalised interpolants (linear blend where ``theta < 1e-6``).
+
+    """
+    small = theta < 1e-6
+    safe = np.where(small, 1.0, sin_theta)
+    w0 = np.where(small, 1.0 - s, np.sin((1.0 - s) * theta) / safe)
+    w1 = np.where(small, s, np.sin(s * theta) / safe)
+    q = w0 * q0 + w1 * q1
+    return q / np.linalg.norm(q, axis=1)[:, None]
+
+
+def attitude_error_many(q, q_d):
+    """
+    Return the error quaternions ``conj(q) * q_d`` of many samples (normalised inputs).
+
+    Parameters
+    ----------
+    q, q_d : ndarray, shape (N, 4)
+        Actual and desired attitudes, unit quaternions.
+
+    Returns
+    -------
+    w_e : ndarray, shape (N,)
+        Scalar parts.
+    eps_e : ndarray, shape (N, 3)
+        Vector parts (body frame); the attitude error vector is ``2 sgn(w_e) eps_e``.
+
+    """
+    w, x, y, z = error_quaternion(q[:, 0], q[:, 1], q[:, 2], q[:, 3],
+                                  q_d[:, 0], q_d[:, 1], q_d[:, 2], q_d[:, 3])
+    return w, np.stack([x, y, z], axis=-1)
+
+
+def attitude_angle_many(q, q_d):
+    """
+    Return the angles of the rotations between actual and desired attitudes.
+
+    Parameters
+    ----------
+    q, q_d : ndarray, shape (N, 4)
+        Unit quaternions.
+
+    Returns
+    -------
+    ndarray, shape (N,)
+        ``2 atan2(|eps_e|, |w_e|)`` of :func:`attitude_error_many`, in ``[0, pi]`` (rad),
+        the batched :func:`quat_angle`.
+
+    """
+    w, eps = attitude_error_many(q, q_d)
+    return 2.0 * np.arctan2(np.linalg.norm(eps, axis=1), np.abs(w))

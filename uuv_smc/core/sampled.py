@@ -44,8 +44,10 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
+from uuv_smc.core.rotations import quat_slerp
+from uuv_smc.core.rotations import quat_slerp_many
 from uuv_smc.core.state import DesiredState
-from uuv_smc.core.trajectory import quintic_normalised
+from uuv_smc.core.trajectory.quintic import quintic_normalised
 
 __all__ = ['SampledTrajectory', 'from_trajectory']
 
@@ -172,15 +174,7 @@ class SampledTrajectory:
         v = ((((5.0 * c[5] * s + 4.0 * c[4]) * s + 3.0 * c[3]) * s + 2.0 * c[2]) * s
              + c[1]) / h
         a = (((20.0 * c[5] * s + 12.0 * c[4]) * s + 6.0 * c[3]) * s + 2.0 * c[2]) / (h * h)
-        theta = self._theta[i]
-        q0 = self.q[i]
-        q1 = self.q[i + 1]
-        if theta < 1e-6:
-            q = q0 + s * (q1 - q0)
-        else:
-            sn = self._sin[i]
-            q = (math.sin((1.0 - s) * theta) / sn) * q0 + (math.sin(s * theta) / sn) * q1
-        q = q / math.sqrt(float(q @ q))
+        q = quat_slerp(self.q[i], self.q[i + 1], s, self._theta[i], self._sin[i])
         w = self.w[i] + s * (self.w[i + 1] - self.w[i])
         alpha = self.alpha[i] + s * (self.alpha[i + 1] - self.alpha[i])
         return DesiredState(p=p, q=q, v=v, w=w, a=a, alpha=alpha)
@@ -230,14 +224,8 @@ class SampledTrajectory:
                           + 2.0 * c[:, 2]) * s + c[:, 1]) / hb
         out['a'][mid] = (((20.0 * c[:, 5] * s + 12.0 * c[:, 4]) * s + 6.0 * c[:, 3]) * s
                          + 2.0 * c[:, 2]) / (hb * hb)
-        theta = self._theta[i][:, None]
-        sn = self._sin[i][:, None]
-        small = theta < 1e-6
-        safe = np.where(small, 1.0, sn)
-        w0 = np.where(small, 1.0 - s, np.sin((1.0 - s) * theta) / safe)
-        w1 = np.where(small, s, np.sin(s * theta) / safe)
-        q = w0 * self.q[i] + w1 * self.q[i + 1]
-        out['q'][mid] = q / np.linalg.norm(q, axis=1)[:, None]
+        out['q'][mid] = quat_slerp_many(self.q[i], self.q[i + 1], s, self._theta[i][:, None],
+                                        self._sin[i][:, None])
         for name in ('w', 'alpha'):
             arr = getattr(self, name)
             out[name][mid] = arr[i] + s * (arr[i + 1] - arr[i])

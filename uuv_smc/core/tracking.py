@@ -21,7 +21,9 @@ Definitions (desired minus actual, expressed in the *current* body frame FRD,
 - position error ``e_p = R^T (p_d - p)`` (theory eq. 2.1);
 - attitude error quaternion ``q_e = conj(q) * q_d = [w_e, eps_e]`` and the
   attitude error vector ``e_theta = 2 sgn(w_e) eps_e`` (eq. 2.2); ``q`` and ``-q``
-  give the same ``e_theta`` (double cover);
+  give the same ``e_theta`` (double cover); the formula is
+  :func:`uuv_smc.core.rotations.error_quaternion` (single-sample form
+  :func:`uuv_smc.core.rotations.attitude_error`);
 - desired body velocity ``nu_d = [R^T v_d; R^T w_d]`` and ``nu_tilde = nu_d - nu``
   (eq. 2.3);
 - exact error kinematics (eq. 2.4)
@@ -40,6 +42,8 @@ import math
 
 import numpy as np
 
+from uuv_smc.core.rotations import error_quaternion
+
 TrackingErrors = namedtuple('TrackingErrors', ['e', 'e_dot', 'nu_tilde', 'nu_d', 'nu_d_dot'])
 TrackingErrors.__doc__ = """\
 Tracking errors of one instant (all arrays of shape (6,), body frame).
@@ -57,39 +61,6 @@ nu_d : ndarray
 nu_d_dot : ndarray
     Time derivative of ``nu_d`` along the motion (m/s^2, rad/s^2).
 """
-
-
-def attitude_error(q, q_d):
-    """
-    Return ``(w_e, eps_e, e_theta)`` for the error quaternion ``conj(q) * q_d``.
-
-    Parameters
-    ----------
-    q, q_d : array_like, shape (4,)
-        Actual and desired attitude ``[w, x, y, z]`` (normalised here).
-
-    Returns
-    -------
-    w_e : float
-        Scalar part of ``q_e`` (its sign is the hemisphere, never used alone).
-    eps_e : ndarray, shape (3,)
-        Vector part of ``q_e`` (current body frame).
-    e_theta : ndarray, shape (3,)
-        ``2 sgn(w_e) eps_e`` (theory eq. 2.2), with ``sgn(0) = +1``.
-
-    """
-    a0, a1, a2, a3 = q
-    b0, b1, b2, b3 = q_d
-    na = (a0 * a0 + a1 * a1 + a2 * a2 + a3 * a3) ** 0.5
-    nb = (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3) ** 0.5
-    # conj(a) * b, Hamilton product
-    w = (a0 * b0 + a1 * b1 + a2 * b2 + a3 * b3) / (na * nb)
-    x = (a0 * b1 - a1 * b0 - a2 * b3 + a3 * b2) / (na * nb)
-    y = (a0 * b2 + a1 * b3 - a2 * b0 - a3 * b1) / (na * nb)
-    z = (a0 * b3 - a1 * b2 + a2 * b1 - a3 * b0) / (na * nb)
-    sgn = 1.0 if w >= 0.0 else -1.0
-    eps = np.array((x, y, z))
-    return w, eps, (2.0 * sgn) * eps
 
 
 def _cross(a, b):
@@ -141,11 +112,9 @@ def tracking_errors(p, q, nu, desired):
     b0, b1, b2, b3 = np.asarray(desired.q, dtype=float).tolist()
     nb = (b0 * b0 + b1 * b1 + b2 * b2 + b3 * b3) ** 0.5 or math.nan
     b0, b1, b2, b3 = b0 / nb, b1 / nb, b2 / nb, b3 / nb
-    # q_e = conj(q) * q_d
-    we = w * b0 + x * b1 + y * b2 + z * b3
-    eps = (w * b1 - x * b0 - y * b3 + z * b2,
-           w * b2 + x * b3 - y * b0 - z * b1,
-           w * b3 - x * b2 + y * b1 - z * b0)
+    # q_e = conj(q) * q_d (rotations.error_quaternion, the one attitude-error formula)
+    we, ex, ey, ez = error_quaternion(w, x, y, z, b0, b1, b2, b3)
+    eps = (ex, ey, ez)
     sgn = 1.0 if we >= 0.0 else -1.0
     vd = rt(np.asarray(desired.v, dtype=float).tolist())
     wd = rt(np.asarray(desired.w, dtype=float).tolist())

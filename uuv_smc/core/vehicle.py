@@ -38,6 +38,7 @@ import math
 
 import numpy as np
 from uuv_smc.core.errors import VehicleConfigError
+from uuv_smc.core.rotations import skew
 import yaml
 
 __all__ = ['Thruster', 'VehicleParams', 'vehicle_from_dict', 'load_vehicle',
@@ -118,10 +119,6 @@ def _require_positive_definite(arr, what):
             f'{eig.min():.6g})') from None
 
 
-def _skew(v):
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def rigid_body_mass_matrix(mass, inertia_cg, r_g):
     """
     Return the rigid-body mass matrix about the body origin (Fossen 2021 eq. 3.44).
@@ -142,7 +139,7 @@ def rigid_body_mass_matrix(mass, inertia_cg, r_g):
         lower-right block, eq. 3.35).
 
     """
-    S = _skew(np.asarray(r_g, dtype=float))
+    S = skew(np.asarray(r_g, dtype=float))
     M = np.zeros((6, 6))
     M[:3, :3] = mass * np.eye(3)
     M[:3, 3:] = -mass * S

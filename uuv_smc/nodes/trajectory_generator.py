@@ -15,7 +15,7 @@
 """
 The ``trajectory_generator`` node: smooth, limit-aware references on ``trajectory``.
 
-The plan comes from :func:`uuv_smc.core.trajectory.make_trajectory` (pattern and limits
+The plan comes from :func:`uuv_smc.core.trajectory.plan_trajectory` (pattern and limits
 from parameters); a ``waypoints`` (``nav_msgs/Path``) or ``goal_pose``
 (``geometry_msgs/PoseStamped``) message replans from the current desired state at the
 node-clock time of its arrival (:meth:`~uuv_smc.core.trajectory.Trajectory.replan`:
@@ -79,8 +79,8 @@ from uuv_smc.core.rotations import quat_to_euler
 from uuv_smc.core.sampled import from_trajectory
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.trajectory import Limits
-from uuv_smc.core.trajectory import make_trajectory
 from uuv_smc.core.trajectory import PATTERNS
+from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.core.trajectory import YAW_MODES
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
@@ -253,7 +253,7 @@ class TrajectoryGenerator(Node):
             quat_from_euler(0.0, 0.0, start_yaw), conv)
         self._start = DesiredState.hold(p_ned, q_ned)
         # Plan once now (validates the parameters at start, t_start is set later).
-        make_trajectory(self._pattern, self._params, self._start, self._limits)
+        plan_trajectory(self._pattern, self._params, self._start, self._limits)
 
         self.rejected = dict.fromkeys(REJECT_REASONS, 0)
         self.published = 0
@@ -350,7 +350,7 @@ class TrajectoryGenerator(Node):
                 return
             start = self._odom_start if self._start_from_odom else self._start
             try:
-                self._traj = make_trajectory(self._pattern, self._params, start,
+                self._traj = plan_trajectory(self._pattern, self._params, start,
                                              self._limits, t_start=t_start * 1e-9)
             except TrajectoryError as exc:   # pragma: no cover - checked in __init__
                 self.get_logger().error(f'cannot plan the pattern: {exc}')
