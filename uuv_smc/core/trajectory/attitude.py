@@ -50,7 +50,28 @@ def split_attitude(q, psi_hint=None):
 
 
 def chain_tilts(A):
-    """Return tilt start quaternions (K,4), rotation vectors r_k and end quaternion."""
+    """
+    Chain the tilt rotations between consecutive knot tilts.
+
+    Segment ``k`` turns from its start tilt about the fixed body axis ``r_k / |r_k|`` by
+    ``|r_k|``; the start of segment ``k + 1`` is the end of segment ``k``, so rounding does
+    not accumulate.
+
+    Parameters
+    ----------
+    A : array_like, shape (K + 1, 4)
+        Knot tilt quaternions.
+
+    Returns
+    -------
+    starts : ndarray, shape (K, 4)
+        Tilt ``A_k`` at the start of every segment.
+    rvec : ndarray, shape (K, 3)
+        Rotation vectors ``r_k = log(conj(A_k) * A_{k+1})`` (zero for a yaw-only plan).
+    end : ndarray, shape (4,)
+        Tilt at the end of the last segment.
+
+    """
     A = np.array(A, dtype=float)
     if np.all(A == np.array([1.0, 0.0, 0.0, 0.0])):   # yaw only: no tilt anywhere
         return A[:-1].copy(), np.zeros((len(A) - 1, 3)), A[-1].copy()

@@ -38,11 +38,38 @@ _RELEASE_S = 0.25                  # s, release_accelerations before braking
 
 
 def first_state(start):
+    """
+    Return the start's boundary rates for the first segment.
+
+    Parameters
+    ----------
+    start : DesiredState
+        The (validated) start state.
+
+    Returns
+    -------
+    dict
+        ``v0``, ``a0`` (3,) velocity and acceleration, ``yd0``, ``ydd0`` yaw rate and yaw
+        acceleration (the z components of ``w`` and ``alpha``).
+
+    """
     return {'v0': start.v.copy(), 'a0': start.a.copy(), 'yd0': float(start.w[2]),
             'ydd0': float(start.alpha[2])}
 
 
 def set_first(b, first):
+    """
+    Write the start rates of :func:`first_state` into the first segment of ``b``.
+
+    Parameters
+    ----------
+    b : dict
+        Boundary arrays (:func:`~uuv_smc.core.trajectory.quintic.boundaries`); changed in
+        place, nothing when it holds no segment.
+    first : dict
+        The output of :func:`first_state`.
+
+    """
     if b['p0'].shape[0]:
         b['v0'][0] = first['v0']
         b['a0'][0] = first['a0']
@@ -153,7 +180,31 @@ def braking(pattern, start, lim, t_start, psi_hint=None):
 
 
 def brake_then(pattern, start, lim, t_start, plan_rest, psi_hint=None):
-    """Prepend braking to rest; ``plan_rest(rest, t1, psi)`` plans what follows."""
+    """
+    Prepend braking to rest to the plan built by ``plan_rest``.
+
+    Parameters
+    ----------
+    pattern : str
+        Pattern name stored in the plan.
+    start : DesiredState
+        The moving start state.
+    lim : Limits
+        Kinematic limits.
+    t_start : float
+        Absolute time (s) of ``start``.
+    plan_rest : callable or None
+        ``plan_rest(rest, t1, psi)`` plans from the rest state ``rest`` at time ``t1`` with
+        unwrapped yaw ``psi``; ``None``: the plan ends at rest (``hold`` without a target).
+    psi_hint : float, optional
+        Unwrapped yaw the start's yaw is moved towards (multiples of 2 pi).
+
+    Returns
+    -------
+    Trajectory
+        The braking segments followed by the rest of the plan.
+
+    """
     brake, p_stop, y_stop, tilt0 = braking(pattern, start, lim, t_start, psi_hint)
     if plan_rest is None:
         return brake

@@ -28,6 +28,31 @@ from uuv_smc.core.state import DesiredState
 
 
 def param_float(params, name, default=None, positive=False, nonneg=False):
+    """
+    Return pattern parameter ``name`` as a finite float.
+
+    Parameters
+    ----------
+    params : dict
+        Pattern parameters.
+    name : str
+        Parameter name.
+    default : float, optional
+        Value when ``name`` is missing; ``None`` makes the parameter required.
+    positive, nonneg : bool
+        Require ``> 0`` or ``>= 0``.
+
+    Returns
+    -------
+    float
+        The value.
+
+    Raises
+    ------
+    TrajectoryError
+        Missing, not a number, not finite, or out of range; the message names ``name``.
+
+    """
     value = params.get(name, default)
     if value is None:
         raise TrajectoryError(f'missing pattern parameter {name!r}')
@@ -45,6 +70,31 @@ def param_float(params, name, default=None, positive=False, nonneg=False):
 
 
 def param_array(params, name, shape, default=None):
+    """
+    Return pattern parameter ``name`` as a finite float array of ``shape``.
+
+    Parameters
+    ----------
+    params : dict
+        Pattern parameters.
+    name : str
+        Parameter name.
+    shape : tuple of int
+        Wanted shape; a leading ``-1`` accepts any multiple of the remaining size.
+    default : array_like, optional
+        Value when ``name`` is missing.
+
+    Returns
+    -------
+    ndarray or None
+        The array (reshaped), ``None`` when missing without default.
+
+    Raises
+    ------
+    TrajectoryError
+        Not numeric, wrong number of values or not finite; the message names ``name``.
+
+    """
     value = params.get(name, default)
     if value is None:
         return None
@@ -69,6 +119,25 @@ def param_array(params, name, shape, default=None):
 
 
 def check_start(start):
+    """
+    Return the start state validated, with its quaternion normalised.
+
+    Parameters
+    ----------
+    start : DesiredState
+        The state the plan starts from.
+
+    Returns
+    -------
+    DesiredState
+        A copy with unit ``q``.
+
+    Raises
+    ------
+    TrajectoryError
+        Not a DesiredState, a non-finite field or a zero quaternion.
+
+    """
     if not isinstance(start, DesiredState):
         raise TrajectoryError(f'start must be a DesiredState, got {type(start)}')
     for name in ('p', 'q', 'v', 'w', 'a', 'alpha'):
@@ -82,6 +151,27 @@ def check_start(start):
 
 
 def unit_quaternion(q, name):
+    """
+    Return the quaternion ``q`` normalised.
+
+    Parameters
+    ----------
+    q : array_like, shape (4,)
+        A quaternion parameter.
+    name : str
+        Its name, for the error message.
+
+    Returns
+    -------
+    ndarray, shape (4,)
+        ``q / |q|``.
+
+    Raises
+    ------
+    TrajectoryError
+        ``|q| < 1e-6``.
+
+    """
     n = float(np.linalg.norm(q))
     if n < 1e-6:
         raise TrajectoryError(f'{name} must be a non-zero quaternion')

@@ -34,7 +34,29 @@ from uuv_smc.core.trajectory.reference import E3
 
 
 class PatternTail:
-    """An analytic periodic curve ``c(theta)`` run at constant phase rate ``omega``."""
+    """
+    An analytic periodic curve ``c(theta)`` run at constant phase rate ``omega``.
+
+    The endless part of a circle, helix or figure-eight plan, after its lead-in.
+
+    Parameters
+    ----------
+    geometry : Circle or FigureEight
+        The curve.
+    theta0 : float
+        Phase at the start of the tail (rad).
+    omega : float
+        Phase rate (rad/s).
+    yaw_mode : str
+        ``'tangent'`` (heading of the velocity) or ``'fixed'``.
+    yaw_fixed : float
+        Yaw of the fixed mode (rad, unwrapped).
+    yaw_offset : float
+        Multiple of 2 pi added to the tangent heading (continuity with the lead-in).
+    table : HeadingTable
+        Unwrapping table of the curve's heading.
+
+    """
 
     def __init__(self, geometry, theta0, omega, yaw_mode, yaw_fixed, yaw_offset, table):
         self.geometry = geometry
@@ -46,7 +68,21 @@ class PatternTail:
         self.table = table
 
     def kinematics(self, theta):
-        """Return p, v, a, jerk and yaw, yaw rate, yaw acceleration at phases ``theta``."""
+        """
+        Return the tail's kinematics at phases ``theta``.
+
+        Parameters
+        ----------
+        theta : ndarray, shape (N,)
+            Phases (rad).
+
+        Returns
+        -------
+        tuple
+            ``p, v, a, j`` (N, 3) position and its first three time derivatives, ``psi``,
+            ``psi_dot``, ``psi_ddot`` (N,) yaw (unwrapped), yaw rate and yaw acceleration.
+
+        """
         p, d1, d2, d3 = self.geometry.evaluate(theta)
         om = self.omega
         v, a, j = d1 * om, d2 * om * om, d3 * om ** 3
@@ -60,6 +96,20 @@ class PatternTail:
         return p, v, a, j, psi, psid, psidd
 
     def evaluate(self, tau, mask, out):
+        """
+        Write the desired states at tail times ``tau`` into ``out``.
+
+        Parameters
+        ----------
+        tau : ndarray, shape (N,)
+            Times (s) since the start of the tail.
+        mask : ndarray of bool
+            Rows of ``out`` to fill.
+        out : dict
+            Arrays of :meth:`~uuv_smc.core.trajectory.Trajectory.sample_many`; the attitude is
+            the yaw only, ``w`` and ``alpha`` are about the vertical.
+
+        """
         theta = self.theta0 + self.omega * tau
         p, v, a, _, psi, psid, psidd = self.kinematics(theta)
         out['p'][mask] = p
@@ -71,7 +121,21 @@ class PatternTail:
 
 
 def heading_kinematics(v, a, j):
-    """Heading of the horizontal velocity and its first two time derivatives."""
+    """
+    Return the heading of the horizontal velocity and its two time derivatives.
+
+    Parameters
+    ----------
+    v, a, j : ndarray, shape (N, 3)
+        Velocity, acceleration and jerk.
+
+    Returns
+    -------
+    tuple of ndarray, shape (N,)
+        ``psi = atan2(v_y, v_x)`` (wrapped), ``psi_dot = (v x a)_z / |v_xy|^2`` and its
+        derivative ``psi_ddot``.
+
+    """
     vx, vy, ax, ay, jx, jy = v[:, 0], v[:, 1], a[:, 0], a[:, 1], j[:, 0], j[:, 1]
     n = vx * vx + vy * vy
     num = vx * ay - vy * ax
@@ -82,7 +146,15 @@ def heading_kinematics(v, a, j):
 
 
 class HeadingTable:
-    """Continuous (unwrapped) heading over the phase, to pick the 2 pi branch."""
+    """
+    Continuous (unwrapped) heading over the phase of a curve, to pick the 2 pi branch.
+
+    Parameters
+    ----------
+    geometry : Circle or FigureEight
+        The curve; its tangent heading is tabulated on 1441 phases of one period.
+
+    """
 
     def __init__(self, geometry):
         self.theta = np.linspace(0.0, 2.0 * math.pi, 1441)
@@ -92,6 +164,23 @@ class HeadingTable:
         self.delta = self.psi[-1] - self.psi[0]
 
     def unwrap(self, theta, psi_wrapped):
+        """
+        Return the wrapped headings moved to the branch of the continuous heading.
+
+        Parameters
+        ----------
+        theta : ndarray, shape (N,)
+            Phases (rad), any number of periods.
+        psi_wrapped : ndarray, shape (N,)
+            Headings at those phases, in ``(-pi, pi]``.
+
+        Returns
+        -------
+        ndarray, shape (N,)
+            ``psi_wrapped + 2 pi k`` nearest to the tabulated heading (plus the heading gained
+            per full period).
+
+        """
         turns = np.floor(theta / (2.0 * math.pi))
         ref = np.interp(theta - turns * 2.0 * math.pi, self.theta, self.psi) \
             + turns * self.delta
@@ -99,7 +188,23 @@ class HeadingTable:
 
 
 class Circle:
-    """Circle or helix about a vertical axis; ``sense`` +1 is clockwise seen from above."""
+    """
+    Circle or helix about a vertical axis; ``sense`` +1 is clockwise seen from above.
+
+    ``c(theta) = center + [r cos(s theta), r sin(s theta), pitch theta / 2 pi]``.
+
+    Parameters
+    ----------
+    center : ndarray, shape (3,)
+        Centre at phase 0 (m, NED).
+    radius : float
+        Radius (m).
+    sense : float
+        +1 (clockwise from above) or -1.
+    pitch : float
+        Depth gained per turn (m; 0 for a circle).
+
+    """
 
     def __init__(self, center, radius, sense, pitch=0.0):
         self.center = center
@@ -108,6 +213,20 @@ class Circle:
         self.pitch = pitch
 
     def evaluate(self, theta):
+        """
+        Return the curve and its first three phase derivatives at ``theta``.
+
+        Parameters
+        ----------
+        theta : ndarray, shape (N,)
+            Phases (rad).
+
+        Returns
+        -------
+        tuple of ndarray, shape (N, 3)
+            ``c, dc/dtheta, d2c/dtheta2, d3c/dtheta3``.
+
+        """
         r, s = self.radius, self.sense
         c, sn = np.cos(s * theta), np.sin(s * theta)
         z = np.zeros_like(theta)
@@ -120,7 +239,19 @@ class Circle:
 
 
 class FigureEight:
-    """Lemniscate of Gerono: ``x = L/2 sin(theta)``, ``y = W/2 sin(2 theta)``, rotated."""
+    """
+    Lemniscate of Gerono: ``x = L/2 sin(theta)``, ``y = W/2 sin(2 theta)``, rotated.
+
+    Parameters
+    ----------
+    center : ndarray, shape (3,)
+        Crossing point of the eight (m, NED).
+    length, width : float
+        Extent along and across the long axis (m).
+    heading : float
+        Direction of the long axis (rad from north).
+
+    """
 
     def __init__(self, center, length, width, heading):
         self.center = center
@@ -129,6 +260,20 @@ class FigureEight:
         self.heading = heading
 
     def evaluate(self, theta):
+        """
+        Return the curve and its first three phase derivatives at ``theta``.
+
+        Parameters
+        ----------
+        theta : ndarray, shape (N,)
+            Phases (rad).
+
+        Returns
+        -------
+        tuple of ndarray, shape (N, 3)
+            ``c, dc/dtheta, d2c/dtheta2, d3c/dtheta3`` in the world frame.
+
+        """
         hx, hy = self.hx, self.hy
         s1, c1 = np.sin(theta), np.cos(theta)
         s2, c2 = np.sin(2.0 * theta), np.cos(2.0 * theta)
@@ -143,7 +288,28 @@ class FigureEight:
 
 
 def pattern_rate(geometry, lim, speed, yaw_mode):
-    """Largest phase rate with speed <= ``speed`` and every limit met (with margin)."""
+    """
+    Return the largest phase rate with speed <= ``speed`` and every limit met.
+
+    Parameters
+    ----------
+    geometry : Circle or FigureEight
+        The curve.
+    lim : Limits
+        Kinematic limits (used with :data:`PLANNING_MARGIN`).
+    speed : float
+        Requested speed (m/s).
+    yaw_mode : str
+        With ``'tangent'`` the heading rate and acceleration bound the rate too.
+
+    Returns
+    -------
+    float
+        Phase rate ``omega`` (rad/s): the minimum over the bounds from speed
+        ``omega |c'|``, acceleration ``omega^2 |c''|`` and, for the tangent heading, yaw
+        rate and yaw acceleration (maxima over one period).
+
+    """
     theta = np.linspace(0.0, 2.0 * math.pi, 1441)
     _, d1, d2, d3 = geometry.evaluate(theta)
     m = PLANNING_MARGIN
@@ -158,6 +324,35 @@ def pattern_rate(geometry, lim, speed, yaw_mode):
 
 
 def lawnmower_points(params, start, yaw0):
+    """
+    Return the waypoints of a lawnmower survey.
+
+    Rows of ``row_length`` alternate direction, ``row_spacing`` apart, joined by two
+    quarter circles of ``turn_radius`` (4 points each, 22.5 deg steps) and the straight
+    between them.
+
+    Parameters
+    ----------
+    params : dict
+        ``rows`` (integer), ``row_length``, ``row_spacing``, ``turn_radius``
+        (<= spacing / 2), ``heading`` (of the rows, default ``yaw0``), ``origin``
+        (default the start position), ``side`` (``'right'`` or ``'left'``).
+    start : DesiredState
+        The start state.
+    yaw0 : float
+        The start yaw (rad).
+
+    Returns
+    -------
+    ndarray, shape (N, 3)
+        Waypoints in the world frame, without the origin when the start is on it.
+
+    Raises
+    ------
+    TrajectoryError
+        Invalid parameters.
+
+    """
     rows = int(param_float(params, 'rows', 4, positive=True))
     if rows != param_float(params, 'rows', 4):
         raise TrajectoryError("parameter 'rows' must be an integer")

@@ -75,7 +75,25 @@ class Limits:
 
     @classmethod
     def from_any(cls, limits):
-        """Return ``limits`` as :class:`Limits` (``None``: defaults; dict: by field)."""
+        """
+        Return ``limits`` as :class:`Limits`.
+
+        Parameters
+        ----------
+        limits : Limits, dict or None
+            ``None``: the defaults; a dict: fields by name.
+
+        Returns
+        -------
+        Limits
+            The limits.
+
+        Raises
+        ------
+        TrajectoryError
+            Unknown field names or another type.
+
+        """
         if limits is None:
             return cls()
         if isinstance(limits, cls):
@@ -89,7 +107,26 @@ class Limits:
 
 
 def quintic_normalised(x0, v0, a0, x1, v1, a1, T):
-    """Return ``C3, C4, C5`` with ``x(s T) = x0 + v0 T s + a0 T^2 s^2 / 2 + C3 s^3 ...``."""
+    """
+    Return the higher coefficients of the quintic joining two boundary states.
+
+    ``x(s T) = x0 + v0 T s + a0 T^2 s^2 / 2 + C3 s^3 + C4 s^4 + C5 s^5`` for
+    ``s in [0, 1]`` meets ``(x0, v0, a0)`` at ``s = 0`` and ``(x1, v1, a1)`` at ``s = 1``
+    (quintic Hermite interpolant, Biagiotti & Melchiorri 2008, sec. 2.1.6).
+
+    Parameters
+    ----------
+    x0, v0, a0, x1, v1, a1 : float or ndarray
+        Boundary value, rate and second rate (broadcast together).
+    T : float or ndarray
+        Duration (s).
+
+    Returns
+    -------
+    tuple
+        ``(C3, C4, C5)`` in normalised time.
+
+    """
     h = x1 - x0 - v0 * T - 0.5 * a0 * T * T
     dv = (v1 - v0 - a0 * T) * T
     da = (a1 - a0) * T * T
@@ -98,19 +135,65 @@ def quintic_normalised(x0, v0, a0, x1, v1, a1, T):
 
 
 def quintic_coeffs(x0, v0, a0, x1, v1, a1, T):
-    """Return polynomial coefficients ``(..., 6, d)`` in local time, lowest order first."""
+    """
+    Return the polynomial coefficients of quintic segments in local time.
+
+    Parameters
+    ----------
+    x0, v0, a0, x1, v1, a1 : ndarray, shape (K, d)
+        Boundary states of ``K`` segments of dimension ``d``.
+    T : ndarray, shape (K,)
+        Durations (s).
+
+    Returns
+    -------
+    ndarray, shape (K, 6, d)
+        ``c`` with ``x(tau) = sum_i c[i] tau^i``, lowest order first.
+
+    """
     Tb = T[..., None]
     c3, c4, c5 = quintic_normalised(x0, v0, a0, x1, v1, a1, Tb)
     return np.stack([x0, v0, 0.5 * a0, c3 / Tb ** 3, c4 / Tb ** 4, c5 / Tb ** 5], axis=-2)
 
 
 def free_end(x0, v0, a0, T):
-    """End point of the braking quintic to rest (cubic velocity profile)."""
+    """
+    Return the end point of the braking quintic to rest (cubic velocity profile).
+
+    Parameters
+    ----------
+    x0, v0, a0 : float or ndarray
+        Start value, rate and second rate.
+    T : float or ndarray
+        Braking duration (s).
+
+    Returns
+    -------
+    float or ndarray
+        ``x0 + v0 T / 2 + a0 T^2 / 12``: the point reached when the rate follows the cubic
+        Hermite profile from ``(v0, a0)`` to rest in ``T``.
+
+    """
     return x0 + v0 * (T / 2.0) + a0 * (T * T / 12.0)
 
 
 def poly_state(c, tau):
-    """Value, first and second derivative of coefficient rows ``c`` (6, d) at ``tau``."""
+    """
+    Return the value and first two derivatives of a polynomial at ``tau``.
+
+    Parameters
+    ----------
+    c : ndarray, shape (6, d)
+        Coefficients, lowest order first (:func:`quintic_coeffs`).
+    tau : float
+        Local time (s).
+
+    Returns
+    -------
+    tuple of ndarray, shape (d,)
+        ``x(tau), x'(tau), x''(tau)``.
+
+    """
     k = np.arange(6)
     tk = tau ** np.maximum(k - 2, 0)
     x = sum(c[i] * tau ** i for i in range(6))
@@ -120,6 +203,22 @@ def poly_state(c, tau):
 
 
 def boundaries(n):
+    """
+    Return zeroed boundary arrays for ``n`` segments.
+
+    Parameters
+    ----------
+    n : int
+        Number of segments.
+
+    Returns
+    -------
+    dict
+        ``p0, v0, a0, p1, v1, a1`` (n, 3) translation states at both ends, ``y0, yd0,
+        ydd0, y1, yd1, ydd1`` (n,) yaw states, ``theta`` (n,) tilt angle of each segment,
+        ``free`` (n,) bool: the end position and yaw are free (braking to rest).
+
+    """
     return {'p0': np.zeros((n, 3)), 'v0': np.zeros((n, 3)), 'a0': np.zeros((n, 3)),
             'p1': np.zeros((n, 3)), 'v1': np.zeros((n, 3)), 'a1': np.zeros((n, 3)),
             'y0': np.zeros(n), 'yd0': np.zeros(n), 'ydd0': np.zeros(n),
@@ -177,7 +276,24 @@ def feasible(b, T, lim, s_grid):
 
 
 def reference_durations(b, lim):
-    """Return a (K,) time scale per segment (rest-to-rest time, braking time)."""
+    """
+    Return a time scale per segment to centre the duration search on.
+
+    Parameters
+    ----------
+    b : dict
+        Boundary arrays (:func:`boundaries`).
+    lim : Limits
+        Kinematic limits.
+
+    Returns
+    -------
+    ndarray, shape (K,)
+        The largest of the rest-to-rest times of distance and yaw angle under each limit,
+        the times to change the boundary speeds and rates at the acceleration limits, and
+        10 ms.
+
+    """
     d = np.linalg.norm(b['p1'] - b['p0'], axis=1)
     dy = np.abs(b['y1'] - b['y0']) + b['theta']
     speed = (np.linalg.norm(b['v0'], axis=1) + np.linalg.norm(b['v1'], axis=1))
@@ -232,7 +348,24 @@ def min_durations(b, lim):
 
 
 def least_violating(b, lim):
-    """Smallest feasible duration, else the grid duration that violates the least."""
+    """
+    Return the smallest feasible duration of one segment, else the least violating one.
+
+    Parameters
+    ----------
+    b : dict
+        Boundary arrays of a single segment.
+    lim : Limits
+        Kinematic limits.
+
+    Returns
+    -------
+    float
+        :func:`min_durations` when it finds one; otherwise (a start at a limit and
+        accelerating beyond it) the grid duration with the smallest worst ratio of value
+        to limit.
+
+    """
     T = min_durations(b, lim)
     if np.isnan(T[0]):
         # The start state cannot be braked within the limits (it is at a limit and

@@ -34,15 +34,16 @@ from uuv_smc.core.trajectory.quintic import free_end
 from uuv_smc.core.trajectory.quintic import quintic_coeffs
 
 
-E3 = np.array([0.0, 0.0, 1.0])
+E3 = np.array([0.0, 0.0, 1.0])   # the world z axis (down, NED)
 
 
 class Trajectory:
     """
     A planned reference: piecewise quintic segments, optionally followed by a pattern.
 
-    Use :func:`plan_trajectory` to build one. Attributes: ``t_start`` (s, absolute),
-    ``duration`` (s, ``inf`` for endless patterns), ``t_end``, ``limits``, ``pattern``.
+    Use :func:`~uuv_smc.core.trajectory.plan_trajectory` to build one. Attributes:
+    ``t_start`` (s, absolute), ``duration`` (s, ``inf`` for endless patterns), ``t_end``,
+    ``limits``, ``pattern``.
     Between ``t_start`` and ``t_end`` the state follows the plan; before ``t_start`` it
     is the state at ``t_start``; after the end of a finite plan it holds the final pose
     with zero velocity and acceleration.
@@ -76,7 +77,20 @@ class Trajectory:
         return self._tail is not None
 
     def sample(self, t):
-        """Return the :class:`DesiredState` at absolute time ``t`` (s)."""
+        """
+        Return the :class:`DesiredState` at absolute time ``t`` (s).
+
+        Parameters
+        ----------
+        t : float
+            Absolute time (s).
+
+        Returns
+        -------
+        DesiredState
+            Pose, velocities and accelerations of the plan (world NED).
+
+        """
         out = self.sample_many(np.array([float(t)]))
         return DesiredState(p=out['p'][0], q=out['q'][0], v=out['v'][0], w=out['w'][0],
                             a=out['a'][0], alpha=out['alpha'][0])
@@ -112,6 +126,23 @@ class Trajectory:
         return out
 
     def _eval_segments(self, ts, mask, out):
+        """
+        Write the states of the quintic segments at times ``ts`` into ``out``.
+
+        Position and yaw are Horner evaluations of the segment polynomials; the attitude is
+        ``Qz(psi) * A_k * exp(sigma(s) r_k)`` with the smoothstep ``sigma``, the angular velocity
+        ``psi_dot e_z + Rz(psi) u_k sigma_dot`` and the angular acceleration its derivative.
+
+        Parameters
+        ----------
+        ts : ndarray, shape (N,)
+            Absolute times (s) before the end of the segments.
+        mask : ndarray of bool
+            Rows of ``out`` to fill.
+        out : dict
+            Arrays of :meth:`sample_many`.
+
+        """
         knots = self._knots
         idx = np.clip(np.searchsorted(knots, ts, side='right') - 1, 0, len(knots) - 2)
         T = knots[idx + 1] - knots[idx]
@@ -175,7 +206,37 @@ class Trajectory:
 
 
 def assemble(pattern, lim, t_start, b, T, tilts, rvec, final_q_tilt, tail=None):
-    """Build a :class:`Trajectory` from boundary arrays and durations."""
+    """
+    Build a :class:`Trajectory` from boundary arrays and durations.
+
+    Parameters
+    ----------
+    pattern : str
+        Pattern name.
+    lim : Limits
+        Kinematic limits.
+    t_start : float
+        Absolute start time (s).
+    b : dict
+        Boundary arrays (:func:`~uuv_smc.core.trajectory.quintic.boundaries`); with no
+        segment, ``final_p`` and ``final_q`` give the pose held.
+    T : ndarray, shape (K,)
+        Segment durations (s).
+    tilts, rvec : ndarray, shape (K, 4), (K, 3)
+        Start tilt and tilt rotation vector of every segment
+        (:func:`~uuv_smc.core.trajectory.attitude.chain_tilts`).
+    final_q_tilt : ndarray, shape (4,)
+        Tilt at the end of the last segment.
+    tail : PatternTail, optional
+        Endless pattern after the segments.
+
+    Returns
+    -------
+    Trajectory
+        The plan; free end points are resolved with
+        :func:`~uuv_smc.core.trajectory.quintic.free_end`.
+
+    """
     K = len(T)
     knots = t_start + np.concatenate([[0.0], np.cumsum(T)])
     p1 = np.where(b['free'][:, None], free_end(b['p0'], b['v0'], b['a0'], T[:, None]),
@@ -196,7 +257,20 @@ def assemble(pattern, lim, t_start, b, T, tilts, rvec, final_q_tilt, tail=None):
 
 
 def concat(first, later):
-    """Return ``first`` followed by ``later`` (which starts where ``first`` ends)."""
+    """
+    Return the plan ``first`` followed by ``later``.
+
+    Parameters
+    ----------
+    first, later : Trajectory
+        ``later`` starts where and when ``first`` ends.
+
+    Returns
+    -------
+    Trajectory
+        One plan with the segments of both (and the final pose and tail of ``later``).
+
+    """
     if later._pos.shape[0] == 0:
         return first
     return Trajectory(first.pattern, first.limits, first.t_start,

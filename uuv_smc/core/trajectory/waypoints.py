@@ -85,7 +85,25 @@ def knot_speeds(P, lim):
 
 
 def tangent_yaws(P, dirs, psi0):
-    """Knot headings for the tangent mode: knot direction, else segment direction."""
+    """
+    Return the knot headings of the tangent yaw mode.
+
+    Parameters
+    ----------
+    P : ndarray, shape (n, 3)
+        Knot positions (the start first).
+    dirs : ndarray, shape (n, 3)
+        Knot directions of :func:`knot_speeds`.
+    psi0 : float
+        Start yaw (rad, unwrapped).
+
+    Returns
+    -------
+    ndarray, shape (n,)
+        Unwrapped headings: of the knot direction, else of the incoming segment, else
+        the previous heading.
+
+    """
     n = len(P)
     yaws = np.empty(n)
     yaws[0] = psi0
@@ -103,7 +121,40 @@ def tangent_yaws(P, dirs, psi0):
 
 def plan_waypoints(pattern, start, positions, lim, t_start, yaw_mode, yaw_fixed,
                    yaws=None, orientations=None, psi_hint=None):
-    """Plan quintic segments from ``start`` through ``positions`` (N, 3) to rest."""
+    """
+    Plan quintic segments from ``start`` through ``positions`` to rest.
+
+    Parameters
+    ----------
+    pattern : str
+        Pattern name stored in the plan.
+    start : DesiredState
+        Validated start state.
+    positions : ndarray, shape (N, 3)
+        Waypoints (m, NED); each is a knot.
+    lim : Limits
+        Kinematic limits.
+    t_start : float
+        Absolute time (s) of ``start``.
+    yaw_mode : str
+        ``'fixed'``, ``'tangent'`` or ``'waypoint'``.
+    yaw_fixed : float
+        Yaw of the fixed mode (rad).
+    yaws : ndarray, shape (N,), optional
+        Per-waypoint yaw (waypoint mode).
+    orientations : ndarray, shape (N, 4), optional
+        Per-waypoint attitude (waypoint mode; takes precedence over ``yaws``).
+    psi_hint : float, optional
+        Unwrapped yaw the start's yaw is moved towards.
+
+    Returns
+    -------
+    Trajectory
+        Knots at the waypoints, the shortest feasible segment durations; knot speeds are
+        halved where a segment cannot meet the limits, and a start that cannot be
+        followed brakes first.
+
+    """
     psi0, tilt0 = split_attitude(start.q, psi_hint)
     P = np.vstack([start.p[None, :], positions])
     n = len(P)
@@ -197,7 +248,43 @@ def plan_waypoints(pattern, start, positions, lim, t_start, yaw_mode, yaw_fixed,
 
 def plan_pattern(pattern, geometry, start, lim, t_start, speed, yaw_mode, yaw_fixed,
                  psi_hint=None):
-    """Lead-in quintic from ``start`` to an entry point ahead on ``geometry``."""
+    """
+    Plan the lead-in quintic from ``start`` onto an endless pattern curve.
+
+    Parameters
+    ----------
+    pattern : str
+        Pattern name.
+    geometry : Circle or FigureEight
+        The curve.
+    start : DesiredState
+        Validated start state.
+    lim : Limits
+        Kinematic limits.
+    t_start : float
+        Absolute time (s) of ``start``.
+    speed : float
+        Requested speed on the curve (m/s).
+    yaw_mode : str
+        ``'tangent'`` (``'waypoint'`` is taken as tangent) or ``'fixed'``.
+    yaw_fixed : float
+        Yaw of the fixed mode (rad).
+    psi_hint : float, optional
+        Unwrapped yaw the start's yaw is moved towards.
+
+    Returns
+    -------
+    Trajectory
+        One lead-in segment to the first feasible entry point ahead of the nearest point
+        of the curve (matching its velocity, acceleration, yaw, yaw rate and yaw
+        acceleration), then the :class:`~uuv_smc.core.trajectory.patterns.PatternTail`.
+
+    Raises
+    ------
+    TrajectoryError
+        No entry point is reachable within the limits from rest.
+
+    """
     if yaw_mode == 'waypoint':
         yaw_mode = 'tangent'
     omega = pattern_rate(geometry, lim, speed, yaw_mode)
