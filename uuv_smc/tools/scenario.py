@@ -37,6 +37,7 @@ import time
 from uuv_smc.config import read_ros_params
 from uuv_smc.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.rotations import quat_yaw
 
 
 class ScenarioError(UuvSmcError):
@@ -142,7 +143,7 @@ def plant_start(plant_config, plant_overrides=None):
     ori = [float(v) for v in params.get('initial.orientation', (0.0, 0.0, 0.0))]
     if len(ori) == 4:
         x, y, z, w = ori
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        yaw = quat_yaw((w, x, y, z))
     else:
         yaw = ori[2]
     return {'start.position': position, 'start.yaw': yaw}
