@@ -36,7 +36,7 @@ os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_bench_log_
 from benchlib import reserve_domain_id  # noqa: E402
 
 from uuv_smc.core import closed_loop  # noqa: E402
-from uuv_smc.core.control import load_controller_config  # noqa: E402
+from uuv_smc.core.builder import load_controller_config  # noqa: E402
 from uuv_smc.core.vehicle import load_vehicle  # noqa: E402
 from uuv_smc.tools.scenario import EXECUTORS  # noqa: E402
 from uuv_smc.tools.scenario import run_scenario  # noqa: E402

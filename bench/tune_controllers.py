@@ -69,9 +69,18 @@ CANDIDATES = {
 
 
 def load_scenario():
-    """Return ``(plant_params, nominal_params)`` of the robustness scenario."""
+    """
+    Return ``(plant_params, nominal_params)`` of the robustness scenario.
+
+    The nominal vehicle is the one the shipped ``smc_bluerov2_heavy`` controller file
+    gives the node (``vehicle_config`` with its ``vehicle.*`` overrides).
+    """
+    from uuv_smc.core.builder import nominal_vehicle
+    from uuv_smc.core.config import read_ros_params
+    from uuv_smc.core.config import resolve_config
     from uuv_smc.core.vehicle import load_vehicle
-    return load_vehicle('bluerov2_heavy'), load_vehicle('bluerov2_heavy_wu')
+    nominal = nominal_vehicle(read_ros_params(resolve_config('smc_bluerov2_heavy')))
+    return load_vehicle('bluerov2_heavy'), nominal
 
 
 def evaluate(ctype, gains, plant, nominal, duration=DURATION, seed=0):

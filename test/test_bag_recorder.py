@@ -286,7 +286,7 @@ def test_replay_reproduces_a_recorded_closed_loop(domain_id, tmp_path, controlle
     # trajectories: the wrench must be the one the live controller published, which
     # checks the recorder's log times and the evaluator's "trajectory in force",
     # station-keeping and frame semantics against the real node.
-    from uuv_smc.config import resolve_config
+    from uuv_smc.core.config import resolve_config
     from uuv_smc.tools import evaluate_bag
     from uuv_smc.tools.scenario import run_scenario
     from uuv_smc.tools.scenario import Scenario

@@ -20,7 +20,7 @@ import numpy as np
 import pytest
 
 from uuv_smc.core import closed_loop as cl
-from uuv_smc.core.control import load_controller_config
+from uuv_smc.core.builder import load_controller_config
 from uuv_smc.core.control import validate_gains
 from uuv_smc.core.dynamics import VehicleModel
 from uuv_smc.core.rotations import quat_angle

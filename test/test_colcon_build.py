@@ -57,7 +57,7 @@ def test_colcon_build_layout(tmp_path):
     assert not (site / 'test').exists(), 'tests must not be installed as a package'
     env = dict(os.environ, AMENT_PREFIX_PATH=str(prefix), PYTHONPATH=str(site))
     probe = subprocess.run(
-        [sys.executable, '-c', 'import uuv_smc, uuv_smc.config as c; '
+        [sys.executable, '-c', 'import uuv_smc, uuv_smc.core.config as c; '
          'print(uuv_smc.__file__); print(c.config_dir())'],
         cwd=tmp_path, env=env, capture_output=True, text=True, check=True)
     module_file, folder = probe.stdout.split()

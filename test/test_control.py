@@ -299,7 +299,7 @@ def test_set_nominal_swaps_the_model(vb, wu):
 
 @pytest.mark.parametrize('name', ['smc_bluerov2_heavy', 'smc_rexrov'])
 def test_shipped_configs_are_valid(name):
-    from uuv_smc.core.control import load_controller_config
+    from uuv_smc.core.builder import load_controller_config
     cfg = load_controller_config(name)
     assert cfg['controller_type'] in TYPES
     params = load_vehicle(cfg['vehicle_config'])
@@ -308,7 +308,7 @@ def test_shipped_configs_are_valid(name):
 
 
 def test_config_with_a_bad_gain_names_file_and_gain(tmp_path):
-    from uuv_smc.core.control import load_controller_config
+    from uuv_smc.core.builder import load_controller_config
     path = tmp_path / 'bad.yaml'
     path.write_text('/**:\n  ros__parameters:\n    controller_type: smc\n'
                     '    smc: {boundary_layer: [0.1, 0.1, 0.1, 0.1, 0.1, 0.0]}\n')

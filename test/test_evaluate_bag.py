@@ -482,7 +482,7 @@ def test_replay_with_other_gains_differs_and_cli(tmp_path, capsys):
 
 @pytest.mark.parametrize('controller_type', ['pid', 'inverse_dynamics'])
 def test_replay_type_override_with_the_shipped_params(tmp_path, capsys, controller_type):
-    from uuv_smc.config import resolve_config
+    from uuv_smc.core.config import resolve_config
     bag = _write_controlled_run(tmp_path / 'bag', duration=2.0)
     params = resolve_config('smc_bluerov2_heavy')
     code, out, err = _run(capsys, [str(bag), '--replay', str(params), '--replay-type',

@@ -36,7 +36,7 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import resolve_config
 from uuv_smc.core.dynamics import Plant
 from uuv_smc.core.rotations import quat_from_euler
 from uuv_smc.core.rotations import quat_to_rotmat

@@ -36,7 +36,7 @@ from rclpy.qos import ReliabilityPolicy
 from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import resolve_config
 from uuv_smc.tools import bagio
 from uuv_smc.tools import evaluate_bag
 

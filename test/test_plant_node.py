@@ -35,7 +35,7 @@ from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock as ClockMsg
 
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import VehicleConfigError
 from uuv_smc.nodes.plant_simulator import PlantSimulator
 import yaml

@@ -18,7 +18,7 @@ import math
 
 import pytest
 
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import resolve_config
 from uuv_smc.tools.scenario import node_arguments
 from uuv_smc.tools.scenario import plant_start
 

@@ -27,7 +27,7 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from uuv_smc.config import config_dir
+from uuv_smc.core.config import config_dir
 from uuv_smc.core.errors import TrajectoryError
 from uuv_smc.core.sampled import SampledTrajectory
 from uuv_smc.nodes import common

@@ -19,7 +19,7 @@ import copy
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
-from uuv_smc.config import config_dir
+from uuv_smc.core.config import config_dir
 from uuv_smc.core.errors import VehicleConfigError
 from uuv_smc.core.vehicle import load_vehicle, Thruster, vehicle_from_dict
 import yaml

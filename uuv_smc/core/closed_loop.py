@@ -25,6 +25,7 @@ import math
 
 import numpy as np
 
+from uuv_smc.core import builder
 from uuv_smc.core import metrics as _metrics
 from uuv_smc.core.control import make_controller
 from uuv_smc.core.errors import ControllerConfigError
@@ -105,14 +106,6 @@ def _build_plant(params, current, ideal_actuators, x0):
     return Plant(params, ideal_actuators=ideal_actuators, current=current, x0=x0)
 
 
-def _auto_wrench_limits(params):
-    thrusters = getattr(params, 'thrusters', None)
-    if not thrusters:
-        return None
-    from uuv_smc.core.thrusters import ThrusterAllocator
-    return ThrusterAllocator(thrusters).wrench_limits
-
-
 def simulate(plant_params, nominal_params, controller_type, gains, reference, duration,
              control_rate=50.0, current=None, noise=None, seed=0, x0=None,
              ideal_actuators=False, wrench_limits='auto', controller=None):
@@ -148,7 +141,8 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
     ideal_actuators : bool
         Apply the wrench directly (no thruster allocation or lag).
     wrench_limits : 'auto', None or array_like
-        Controller wrench bound; ``'auto'`` derives it from the nominal thrusters.
+        Controller wrench bound; ``'auto'``: the nominal thrusters' limits, as the node
+        has them (:func:`uuv_smc.core.builder.wrench_limits`).
     controller : Controller, optional
         Use this controller instead of building one (its gains are kept).
 
@@ -165,7 +159,7 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
     dt = 1.0 / float(control_rate)
     n = int(round(duration * control_rate))
     if controller is None:
-        limits = _auto_wrench_limits(nominal_params) if isinstance(wrench_limits, str) \
+        limits = builder.wrench_limits(nominal_params)[1] if isinstance(wrench_limits, str) \
             else wrench_limits
         controller = make_controller(controller_type, nominal_params, gains, limits)
     if x0 is None:

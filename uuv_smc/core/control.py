@@ -43,14 +43,13 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import ControllerConfigError
-from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.tracking import _cross
 from uuv_smc.core.tracking import tracking_errors
 
 __all__ = [
     'GainSpec', 'GAIN_SCHEMAS', 'CONTROLLER_TYPES', 'ControlOutput', 'Controller',
     'SlidingModeController', 'PidController', 'NominalModel', 'default_gains',
-    'validate_gains', 'make_controller', 'load_controller_config',
+    'validate_gains', 'make_controller',
 ]
 
 CONTROLLER_TYPES = ('smc', 'inverse_dynamics', 'pid')
@@ -679,51 +678,3 @@ def make_controller(controller_type, nominal, gains=None, wrench_limits=None):
     return SlidingModeController(nominal, gains, wrench_limits,
                                  robust=(controller_type == 'smc'))
 
-
-def load_controller_config(name_or_path):
-    """
-    Read a controller parameters file (``config/smc_*.yaml``, ROS params format).
-
-    Parameters
-    ----------
-    name_or_path : str or os.PathLike
-        A file path or a name in the package's ``config/`` folder
-        (``'smc_bluerov2_heavy'``).
-
-    Returns
-    -------
-    dict
-        ``vehicle_config`` (str), ``controller_type`` (str) and the validated gains
-        ``smc`` and ``pid`` (complete dicts; ``inverse_dynamics`` uses ``smc``) of
-        the ``/**`` (or single node) section's ``ros__parameters``.
-
-    Raises
-    ------
-    ControllerConfigError
-        If the file has no ``ros__parameters`` or holds an invalid gain.
-
-    """
-    from uuv_smc.config import read_ros_params
-    from uuv_smc.config import resolve_config
-    path = resolve_config(name_or_path)
-    try:
-        flat = read_ros_params(path)
-    except UuvSmcError as exc:
-        raise ControllerConfigError(str(exc)) from None
-    params = {}
-    for name, value in flat.items():
-        group, _, gain = name.partition('.')
-        if gain and group in GAIN_SCHEMAS:
-            params.setdefault(group, {})[gain] = value
-        else:
-            params[name] = value
-    ctype = params.get('controller_type', 'smc')
-    _schema(ctype)
-    try:
-        out = {'vehicle_config': str(params.get('vehicle_config', '')),
-               'controller_type': ctype,
-               'smc': validate_gains('smc', params.get('smc') or {}),
-               'pid': validate_gains('pid', params.get('pid') or {})}
-    except ControllerConfigError as exc:
-        raise ControllerConfigError(f'{path}: {exc}') from None
-    return out

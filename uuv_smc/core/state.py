@@ -122,3 +122,32 @@ def continues(old, new):
     """
     position, angle = desired_distance(old, new)
     return position <= CONTINUITY_POSITION_M and angle <= CONTINUITY_ANGLE_RAD
+
+
+def reference_continues(old, trajectory, t):
+    """
+    Tell whether switching to ``trajectory`` at time ``t`` keeps the integral states.
+
+    The one integral-reset rule of the controller node and of the offline replay: the
+    integral states (the estimate of the current and buoyancy offsets) are kept when the
+    new trajectory continues the reference in force (:func:`continues`) at the last
+    control instant, and reset otherwise.
+
+    Parameters
+    ----------
+    old : DesiredState or None
+        The reference in force at ``t`` (None: there is none yet).
+    trajectory : object
+        The new trajectory, anything with ``sample(t) -> DesiredState``.
+    t : float or None
+        The last control instant (s); None before the first one.
+
+    Returns
+    -------
+    bool
+        True to keep the integral states, False to reset them.
+
+    """
+    if old is None or t is None:
+        return False
+    return continues(old, trajectory.sample(t))

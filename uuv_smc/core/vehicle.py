@@ -41,7 +41,8 @@ from uuv_smc.core.errors import VehicleConfigError
 import yaml
 
 __all__ = ['Thruster', 'VehicleParams', 'vehicle_from_dict', 'load_vehicle',
-           'rigid_body_mass_matrix', 'vehicle_changes', 'BODY_FRAMES']
+           'rigid_body_mass_matrix', 'vehicle_changes', 'vehicle_parameters',
+           'apply_vehicle_parameters', 'VEHICLE_PARAMETERS', 'BODY_FRAMES']
 
 BODY_FRAMES = ('frd', 'flu')
 SYMMETRY_RTOL = 1e-3
@@ -515,7 +516,7 @@ def load_vehicle(name_or_path):
     ----------
     name_or_path : str or os.PathLike
         A file path or the name of a file in the package's ``config/`` folder
-        (``'bluerov2_heavy'``), resolved by :func:`uuv_smc.config.resolve_config`.
+        (``'bluerov2_heavy'``), resolved by :func:`uuv_smc.core.config.resolve_config`.
 
     Returns
     -------
@@ -527,11 +528,11 @@ def load_vehicle(name_or_path):
     VehicleConfigError
         If the file cannot be parsed or a field is invalid (the message names the file
         and the field).
-    uuv_smc.config.ConfigNotFoundError
+    uuv_smc.core.config.ConfigNotFoundError
         If no such file exists.
 
     """
-    from uuv_smc.config import resolve_config
+    from uuv_smc.core.config import resolve_config
     path = resolve_config(name_or_path)
     try:
         with open(path, 'r', encoding='utf-8') as f:
@@ -543,8 +544,100 @@ def load_vehicle(name_or_path):
     return vehicle_from_dict(data, source=str(path))
 
 
+#: The ``vehicle.*`` parameters of ``smc_controller`` (and of its parameter files):
+#: field name -> (description, read_only). Matrices are given row-major, or as their
+#: diagonal when the matrix is diagonal; the geometry ``r_g``, ``r_b`` is read-only.
+VEHICLE_PARAMETERS = {
+    'mass': ('rigid-body mass m (kg)', False),
+    'volume': ('displaced volume (m^3)', False),
+    'rho': ('water density (kg/m^3)', False),
+    'gravity': ('gravitational acceleration (m/s^2)', False),
+    'inertia': ('inertia tensor about the CG, body FRD (kg m^2): 3 values (diagonal) or '
+                '9 (row-major)', False),
+    'added_mass': ('added mass M_A (kg, kg m, kg m^2): 6 values (diagonal) or 36 '
+                   '(row-major)', False),
+    'linear_damping': ('linear damping magnitudes D_l: 6 values (diagonal) or 36 '
+                       '(row-major)', False),
+    'quadratic_damping': ('quadratic damping magnitudes D_q diagonal (6 values)', False),
+    'r_g': ('centre of gravity in the body FRD frame (m); geometry, read-only', True),
+    'r_b': ('centre of buoyancy in the body FRD frame (m); geometry, read-only', True),
+}
 _SCALAR_FIELDS = ('mass', 'volume', 'rho', 'gravity')
 _MATRIX_FIELDS = {'inertia': 3, 'added_mass': 6, 'linear_damping': 6}
+_GEOMETRY_FIELDS = tuple(k for k, (_, read_only) in VEHICLE_PARAMETERS.items() if read_only)
+
+
+def _matrix_param(matrix):
+    """Return a matrix as its diagonal if it is diagonal, else row-major, as floats."""
+    m = np.asarray(matrix, dtype=float)
+    if np.count_nonzero(m - np.diag(np.diag(m))) == 0:
+        return [float(v) for v in np.diag(m)]
+    return [float(v) for v in m.ravel()]
+
+
+def vehicle_parameters(vehicle):
+    """
+    Return the :data:`VEHICLE_PARAMETERS` values of a vehicle, as parameter values.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        The vehicle.
+
+    Returns
+    -------
+    dict
+        Field name to float or list of floats (matrices as their diagonal when diagonal,
+        else row-major); the inverse of :func:`vehicle_changes`.
+
+    """
+    values = {name: float(getattr(vehicle, name)) for name in _SCALAR_FIELDS}
+    values.update({name: _matrix_param(getattr(vehicle, name)) for name in _MATRIX_FIELDS})
+    for name in ('quadratic_damping',) + _GEOMETRY_FIELDS:
+        values[name] = [float(v) for v in np.asarray(getattr(vehicle, name))]
+    return {name: values[name] for name in VEHICLE_PARAMETERS}
+
+
+def apply_vehicle_parameters(vehicle, values, prefix='vehicle.'):
+    """
+    Return ``vehicle`` with the ``vehicle.*`` parameter values applied.
+
+    Parameters
+    ----------
+    vehicle : VehicleParams
+        The vehicle of the file (``vehicle_config``).
+    values : dict
+        Field name (without ``prefix``) to value; names not in
+        :data:`VEHICLE_PARAMETERS` are ignored.
+    prefix : str
+        Prefix of the names in error messages.
+
+    Returns
+    -------
+    VehicleParams
+        ``vehicle`` itself when nothing changes, else a validated copy.
+
+    Raises
+    ------
+    VehicleConfigError
+        A value of the wrong size or type, or a geometry value (``r_g``, ``r_b``) that
+        differs from the file's (geometry cannot be overridden).
+
+    """
+    for name in _GEOMETRY_FIELDS:
+        if name not in values:
+            continue
+        try:
+            value = np.asarray(values[name], dtype=float)
+        except (TypeError, ValueError):
+            value = None
+        if value is None or value.shape != (3,) or \
+                not np.allclose(value, getattr(vehicle, name)):
+            raise VehicleConfigError(
+                f'parameter {prefix}{name} is geometry of the vehicle file and '
+                f'cannot be overridden; edit the vehicle file instead')
+    changes = vehicle_changes(values, prefix)
+    return vehicle.replace(**changes) if changes else vehicle
 
 
 def vehicle_changes(values, prefix='vehicle.'):

@@ -55,16 +55,20 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from uuv_smc.core.builder import build_controller
+from uuv_smc.core.builder import DEFAULT_CONTROLLER_TYPE
+from uuv_smc.core.builder import DEFAULT_VEHICLE
 from uuv_smc.core.control import CONTROLLER_TYPES
 from uuv_smc.core.control import GAIN_SCHEMAS
 from uuv_smc.core.control import make_controller
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.sampled import SampledTrajectory
-from uuv_smc.core.state import continues
 from uuv_smc.core.state import DesiredState
-from uuv_smc.core.thrusters import ThrusterAllocator
+from uuv_smc.core.state import reference_continues
+from uuv_smc.core.vehicle import apply_vehicle_parameters
 from uuv_smc.core.vehicle import load_vehicle
-from uuv_smc.core.vehicle import vehicle_changes
+from uuv_smc.core.vehicle import VEHICLE_PARAMETERS
+from uuv_smc.core.vehicle import vehicle_parameters
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
@@ -73,23 +77,6 @@ _NS = 1_000_000_000
 ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
 
-# Nominal-model values exposed as vehicle.* parameters: name -> (description, read_only).
-# Matrices are given row-major, or as their diagonal when the file's matrix is diagonal.
-_VEHICLE_FIELDS = {
-    'mass': ('rigid-body mass m (kg)', False),
-    'volume': ('displaced volume (m^3)', False),
-    'rho': ('water density (kg/m^3)', False),
-    'gravity': ('gravitational acceleration (m/s^2)', False),
-    'inertia': ('inertia tensor about the CG, body FRD (kg m^2): 3 values (diagonal) or '
-                '9 (row-major)', False),
-    'added_mass': ('added mass M_A (kg, kg m, kg m^2): 6 values (diagonal) or 36 '
-                   '(row-major)', False),
-    'linear_damping': ('linear damping magnitudes D_l: 6 values (diagonal) or 36 '
-                       '(row-major)', False),
-    'quadratic_damping': ('quadratic damping magnitudes D_q diagonal (6 values)', False),
-    'r_g': ('centre of gravity in the body FRD frame (m); geometry, read-only', True),
-    'r_b': ('centre of buoyancy in the body FRD frame (m); geometry, read-only', True),
-}
 
 
 class SmcControllerError(UuvSmcError):
@@ -98,30 +85,6 @@ class SmcControllerError(UuvSmcError):
 
 def _schema_prefix(controller_type):
     return 'pid' if controller_type == 'pid' else 'smc'
-
-
-def _matrix_param(matrix):
-    """Return a matrix as its diagonal if it is diagonal, else row-major, as floats."""
-    m = np.asarray(matrix, dtype=float)
-    if np.count_nonzero(m - np.diag(np.diag(m))) == 0:
-        return [float(v) for v in np.diag(m)]
-    return [float(v) for v in m.ravel()]
-
-
-def _vehicle_to_params(vehicle):
-    """Return the ``vehicle.*`` parameter values of a VehicleParams."""
-    return {
-        'mass': float(vehicle.mass),
-        'volume': float(vehicle.volume),
-        'rho': float(vehicle.rho),
-        'gravity': float(vehicle.gravity),
-        'inertia': _matrix_param(vehicle.inertia),
-        'added_mass': _matrix_param(vehicle.added_mass),
-        'linear_damping': _matrix_param(vehicle.linear_damping),
-        'quadratic_damping': [float(v) for v in np.asarray(vehicle.quadratic_damping)],
-        'r_g': [float(v) for v in np.asarray(vehicle.r_g)],
-        'r_b': [float(v) for v in np.asarray(vehicle.r_b)],
-    }
 
 
 class SmcController(Node):
@@ -152,11 +115,11 @@ class SmcController(Node):
         super().__init__(node_name, **kwargs)
         self._frames = common.declare_frame_parameters(self)
         vehicle_config = self.declare_parameter(
-            'vehicle_config', 'bluerov2_heavy', common.descriptor(
+            'vehicle_config', DEFAULT_VEHICLE, common.descriptor(
                 'nominal vehicle model: a name in the package config/ folder or a path',
                 read_only=True)).value
         self._controller_type = self.declare_parameter(
-            'controller_type', 'smc', common.descriptor(
+            'controller_type', DEFAULT_CONTROLLER_TYPE, common.descriptor(
                 'control law: smc (sliding mode), inverse_dynamics (same law without '
                 'the robust term), pid (body-frame PID baseline)', read_only=True,
                 additional_constraints='one of: ' + ', '.join(CONTROLLER_TYPES))).value
@@ -186,29 +149,26 @@ class SmcController(Node):
                 'both reliable and best-effort (sensor-data) publishers',
                 read_only=True, additional_constraints='one of: reliable, best_effort')).value
 
-        self._vehicle = load_vehicle(vehicle_config)
-        for name, value in _vehicle_to_params(self._vehicle).items():
-            desc, read_only = _VEHICLE_FIELDS[name]
+        # The file's values are the defaults of the vehicle.* parameters.
+        for name, value in vehicle_parameters(load_vehicle(vehicle_config)).items():
+            desc, read_only = VEHICLE_PARAMETERS[name]
             common.declare_numeric(self, 'vehicle.' + name, value,
                                    common.descriptor(desc, read_only=read_only))
-        self._vehicle = self._vehicle.replace(**vehicle_changes(
-            {n: self.get_parameter('vehicle.' + n).value for n in _VEHICLE_FIELDS
-             if not _VEHICLE_FIELDS[n][1]}))
-        self._check_geometry_overrides()
-
         self._gains = {prefix: self._declare_gains(prefix) for prefix in GAIN_SCHEMAS}
-        self._allocator = None
-        self._limits = None  # a vehicle file without thrusters: no wrench limits
-        if self._vehicle.thrusters:
-            self._allocator = ThrusterAllocator(self._vehicle.thrusters)
-            self._limits = np.asarray(self._allocator.wrench_limits, dtype=float)
-        elif self._allocate:
+        flat = {'vehicle_config': vehicle_config, 'controller_type': self._controller_type}
+        flat.update({'vehicle.' + n: self.get_parameter('vehicle.' + n).value
+                     for n in VEHICLE_PARAMETERS})
+        flat.update({f'{prefix}.{n}': v for prefix, gains in self._gains.items()
+                     for n, v in gains.items()})
+        built = build_controller(flat)
+        self._vehicle = built.vehicle
+        self._allocator = built.allocator
+        self._limits = built.wrench_limits  # a vehicle file without thrusters: None
+        self._controller = built.controller
+        if self._allocate and self._allocator is None:
             raise SmcControllerError(
                 f'parameter thruster_allocation: vehicle {self._vehicle.name!r} has no '
                 f'thrusters to allocate to')
-        prefix = _schema_prefix(self._controller_type)
-        self._controller = make_controller(self._controller_type, self._vehicle,
-                                           self._gains[prefix], self._limits)
 
         self._lock = threading.Lock()
         self._trajectory = None
@@ -265,14 +225,6 @@ class SmcController(Node):
         self._watchdog = self.create_timer(
             min(1.0 / self._zero_rate, self._odom_timeout / 2.0), self._on_watchdog)
 
-    def _check_geometry_overrides(self):
-        for name in ('r_g', 'r_b'):
-            value = np.asarray(self.get_parameter('vehicle.' + name).value, dtype=float)
-            if value.shape != (3,) or not np.allclose(value, getattr(self._vehicle, name)):
-                raise SmcControllerError(
-                    f'parameter vehicle.{name} is geometry of the vehicle file and '
-                    f'cannot be overridden; edit the vehicle file instead')
-
     def _declare_gains(self, prefix):
         gains = {}
         for name, spec in GAIN_SCHEMAS[prefix].items():
@@ -312,7 +264,7 @@ class SmcController(Node):
                 value = list(value)
             if head in GAIN_SCHEMAS and tail in GAIN_SCHEMAS[head]:
                 gains[head][tail] = value
-            elif head == 'vehicle' and tail in _VEHICLE_FIELDS:
+            elif head == 'vehicle' and tail in VEHICLE_PARAMETERS:
                 vehicle[tail] = value
             else:
                 other[param.name] = param
@@ -331,7 +283,7 @@ class SmcController(Node):
                      for prefix in GAIN_SCHEMAS}
         vehicle = self._vehicle
         if vehicle_values:
-            vehicle = vehicle.replace(**vehicle_changes(vehicle_values))
+            vehicle = apply_vehicle_parameters(vehicle, vehicle_values)
         odom_timeout = self._odom_timeout
         if 'odom_timeout' in other:
             odom_timeout = other['odom_timeout'].value
@@ -453,15 +405,13 @@ class SmcController(Node):
         A rolling-horizon republication or a replan that starts from the current desired
         state continues it; the integral states (the estimate of current and buoyancy
         offsets) stay valid then and are kept. A plan that jumps away from it
-        (:func:`uuv_smc.core.state.continues`) resets them.
+        (:func:`uuv_smc.core.state.reference_continues`) resets them.
         """
         if self._last_stamp_ns is None:
             return False
         t = self._last_stamp_ns * 1e-9
         old = self._trajectory.sample(t) if self._trajectory is not None else self._hold
-        if old is None:
-            return False
-        return continues(old, trajectory.sample(t))
+        return reference_continues(old, trajectory, t)
 
     def _on_enable(self, request, response):
         enable = bool(request.data)

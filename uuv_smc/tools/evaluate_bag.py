@@ -48,7 +48,7 @@ import time
 
 import numpy as np
 
-from uuv_smc.config import read_ros_params
+from uuv_smc.core.config import read_ros_params
 from uuv_smc.core import frames
 from uuv_smc.core import metrics
 from uuv_smc.core.errors import UuvSmcError
@@ -502,12 +502,13 @@ class Replay:
     """
     The controller core run offline over recorded odometry (shadow mode).
 
-    Built from a ``smc_controller`` parameters file as the node builds its controller:
-    ``controller_type``, the gains ``smc.*`` or ``pid.*``, the nominal model of
-    ``vehicle_config`` with the ``vehicle.*`` inertial and damping overrides, and the
-    wrench limits of that vehicle's thrusters. Call it with NED/FRD arrays; the integral
-    states are reset when a new trajectory message jumps away from the reference in force
-    (:func:`uuv_smc.core.state.continues`), as the node does.
+    Built from a ``smc_controller`` parameters file by the node's builder
+    (:func:`uuv_smc.core.builder.build_controller`: ``controller_type``, the gains
+    ``smc.*`` or ``pid.*``, the nominal model of ``vehicle_config`` with the
+    ``vehicle.*`` overrides, and the wrench limits of that vehicle's thrusters). Call it
+    with NED/FRD arrays; the integral states are reset when a new trajectory message
+    jumps away from the reference in force, by the node's rule
+    (:func:`uuv_smc.core.state.reference_continues`).
 
     Parameters
     ----------
@@ -519,25 +520,12 @@ class Replay:
     """
 
     def __init__(self, params_path, controller_type=None):
-        from uuv_smc.core.control import make_controller
-        from uuv_smc.core.thrusters import ThrusterAllocator
-        from uuv_smc.core.vehicle import load_vehicle
-        from uuv_smc.core.vehicle import vehicle_changes
-        params = read_ros_params(params_path)
-        self.controller_type = str(controller_type or params.get('controller_type', 'smc'))
-        vehicle = load_vehicle(params.get('vehicle_config', 'bluerov2_heavy'))
-        changes = vehicle_changes({k[len('vehicle.'):]: v for k, v in params.items()
-                                   if k.startswith('vehicle.')})
-        if changes:
-            vehicle = vehicle.replace(**changes)
-        prefix = 'pid' if self.controller_type == 'pid' else 'smc'
-        gains = {k[len(prefix) + 1:]: v for k, v in params.items()
-                 if k.startswith(prefix + '.')}
-        limits = (np.asarray(ThrusterAllocator(vehicle.thrusters).wrench_limits, dtype=float)
-                  if vehicle.thrusters else None)
-        self.vehicle = vehicle
-        self.wrench_limits = limits
-        self.controller = make_controller(self.controller_type, vehicle, gains, limits)
+        from uuv_smc.core.builder import build_controller
+        built = build_controller(read_ros_params(params_path), controller_type)
+        self.controller_type = built.controller_type
+        self.vehicle = built.vehicle
+        self.wrench_limits = built.wrench_limits
+        self.controller = built.controller
         self.source = str(params_path)
 
     def __call__(self, t, p, q, nu, desired, index, trajectories=()):
@@ -560,8 +548,8 @@ class Replay:
             resets the integral states).
 
         """
-        from uuv_smc.core.state import continues
         from uuv_smc.core.state import DesiredState
+        from uuv_smc.core.state import reference_continues
         ctrl = self.controller
         ctrl.reset()
         n = t.size
@@ -573,8 +561,8 @@ class Replay:
         for k in range(n):
             des = DesiredState(*(desired[key][k] for key in keys))
             if last_index is not None and index[k] != last_index:
-                if not (index[k] < len(trajectories) and continues(
-                        last_des, trajectories[index[k]].sample(last_t))):
+                if not (index[k] < len(trajectories) and reference_continues(
+                        last_des, trajectories[index[k]], last_t)):
                     ctrl.reset_integral()
             last_index = index[k]
             last_des = des

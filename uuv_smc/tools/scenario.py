@@ -34,8 +34,8 @@ import signal
 import sys
 import time
 
-from uuv_smc.config import read_ros_params
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import read_ros_params
+from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
 
 
@@ -99,7 +99,7 @@ def node_arguments(config=None, overrides=None):
     Parameters
     ----------
     config : str, optional
-        A name in ``config/`` or a path; resolved with :func:`uuv_smc.config.resolve_config`.
+        A name in ``config/`` or a path; resolved with :func:`uuv_smc.core.config.resolve_config`.
     overrides : dict, optional
         Parameters set after the file.
 

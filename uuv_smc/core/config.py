@@ -47,7 +47,7 @@ def config_dir():
         If neither location exists.
 
     """
-    source = Path(__file__).resolve().parent.parent / 'config'
+    source = Path(__file__).resolve().parents[2] / 'config'
     if source.is_dir():
         return source
     try:
