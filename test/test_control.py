@@ -24,7 +24,6 @@ from uuv_smc.core.control import ControllerConfigError
 from uuv_smc.core.control import default_gains
 from uuv_smc.core.control import GAIN_SCHEMAS
 from uuv_smc.core.control import make_controller
-from uuv_smc.core.control import NominalModel
 from uuv_smc.core.control import validate_gains
 from uuv_smc.core.rotations import quat_from_euler
 from uuv_smc.core.state import DesiredState
@@ -48,6 +47,11 @@ def vb():
 @pytest.fixture(scope='module')
 def wu():
     return load_vehicle('bluerov2_heavy_wu')
+
+
+@pytest.fixture(scope='module')
+def rexrov():
+    return load_vehicle('rexrov')
 
 
 def _state(seed=0):
@@ -132,15 +136,26 @@ def test_wrench_limits_are_validated(vb):
 
 # --- the law --------------------------------------------------------------------------
 
-def test_nominal_terms_match_the_plant_model(vb, wu):
+def test_hot_path_terms_match_the_readable_model(vb, wu, rexrov):
+    # The controller's vector forms of C, D and g equal the readable matrices of the one
+    # model (and g the rotation-matrix form of eq. 4.6), to round-off.
     from uuv_smc.core.dynamics import VehicleModel
-    for params in (vb, wu):
+    from uuv_smc.core.rotations import quat_to_rotmat
+    for params in (vb, wu, rexrov):
         model = VehicleModel(params)
-        nom = NominalModel(params)
         for seed in range(5):
             _, q, nu, _ = _state(seed)
-            assert_allclose(nom.coriolis(nu) + nom.damping(nu) + nom.restoring(q),
-                            model.forces(q, nu, nu), rtol=1e-10, atol=1e-10)
+            assert_allclose(model.coriolis_forces(nu), model.C(nu) @ nu,
+                            rtol=1e-12, atol=1e-10)
+            assert_allclose(model.damping_forces(nu), model.D(nu) @ nu,
+                            rtol=1e-12, atol=1e-10)
+            R = quat_to_rotmat(q)
+            f_g = R.T @ np.array([0.0, 0.0, params.weight])
+            f_b = -R.T @ np.array([0.0, 0.0, params.buoyancy])
+            g = -np.concatenate([f_g + f_b, np.cross(params.r_g, f_g) +
+                                 np.cross(params.r_b, f_b)])
+            assert_allclose(model.g(q), g, rtol=1e-12, atol=1e-10)
+            assert_allclose(model.g(3.0 * q), g, rtol=1e-12, atol=1e-10)
 
 
 @pytest.mark.parametrize('variant', SMC_VARIANTS)
@@ -150,7 +165,8 @@ def test_inverse_dynamics_decouples_with_the_exact_model(vb, variant):
     # check a - delta_a against the definition computed here from the errors.
     from uuv_smc.core.tracking import tracking_errors
     ctrl = make_controller('smc', vb, variant)
-    nom = NominalModel(vb)
+    from uuv_smc.core.dynamics import VehicleModel
+    nom = VehicleModel(vb)
     p, q, nu, d = _state(3)
     out = ctrl.update(0.0, p, q, nu, d, 0.02)
     te = tracking_errors(p, q, nu, d)
@@ -163,7 +179,7 @@ def test_inverse_dynamics_decouples_with_the_exact_model(vb, variant):
         s = te.nu_tilde + lam * te.e
         a_eq = te.nu_d_dot + lam * te.e_dot + k * s
     assert_allclose(out.s, s, atol=1e-12)
-    n = nom.coriolis(nu) + nom.damping(nu) + nom.restoring(q)
+    n = nom.forces(q, nu)
     assert_allclose(np.linalg.solve(vb.M, out.tau_eq - n), a_eq, atol=1e-9)
     assert_allclose(out.tau, out.tau_eq + out.tau_robust, atol=1e-9)
     # the robust term points along s in each 3-block (sliding condition s' delta_a >= 0)

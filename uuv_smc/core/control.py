@@ -18,7 +18,8 @@ Trajectory-tracking controllers: sliding mode (default) and two baselines.
 All controllers compute a body-frame wrench ``tau = [X, Y, Z, K, M, N]`` from the
 measured state ``(p, q, nu)`` and a :class:`~uuv_smc.core.state.DesiredState`
 (docs/theory.md). The model-based ones use the nominal model
-``M_hat, C_hat, D_hat, g_hat`` of a :class:`~uuv_smc.core.vehicle.VehicleParams`:
+``M_hat, C_hat, D_hat, g_hat`` of a :class:`~uuv_smc.core.vehicle.VehicleParams`,
+evaluated by :class:`~uuv_smc.core.dynamics.VehicleModel` (the plant's model):
 
 - ``'smc'``: inverse dynamics ``tau = M_hat a + C_hat(nu) nu + D_hat(nu) nu +
   g_hat(q)`` (theory eq. 3.4) with the sliding-mode outer loop
@@ -42,13 +43,13 @@ import math
 
 import numpy as np
 
+from uuv_smc.core.dynamics import VehicleModel
 from uuv_smc.core.errors import ControllerConfigError
-from uuv_smc.core.tracking import _cross
 from uuv_smc.core.tracking import tracking_errors
 
 __all__ = [
     'GainSpec', 'GAIN_SCHEMAS', 'CONTROLLER_TYPES', 'ControlOutput', 'Controller',
-    'SlidingModeController', 'PidController', 'NominalModel', 'default_gains',
+    'SlidingModeController', 'PidController', 'default_gains',
     'validate_gains', 'make_controller',
 ]
 
@@ -288,64 +289,6 @@ class ControlOutput:
     saturated: bool
 
 
-class NominalModel:
-    """
-    Nominal rigid-body plus hydrodynamic model used by the inverse dynamics.
-
-    Evaluates, for the controller's hot path, the terms of Fossen (2021) eq. 6.3
-    without current (``nu_r = nu``): ``C(nu) nu`` from the Kirchhoff form of a
-    symmetric ``M = M_RB + M_A`` (eq. 6.43), ``D(nu) nu = D_lin nu +
-    diag(d_quad) |nu| nu`` and ``g(q)`` (eq. 4.6, quaternion form).
-
-    Parameters
-    ----------
-    params : uuv_smc.core.vehicle.VehicleParams
-        The nominal vehicle.
-
-    """
-
-    def __init__(self, params):
-        self.params = params
-        M = np.asarray(params.M, dtype=float)
-        self.M = 0.5 * (M + M.T)
-        self.M_inv = np.linalg.inv(self.M)
-        self.M_inv_abs = np.abs(self.M_inv)
-        self.D_lin = np.asarray(params.linear_damping, dtype=float)
-        self.d_quad = np.asarray(params.quadratic_damping, dtype=float)
-        W = float(params.weight)
-        B = float(params.buoyancy)
-        self.W_minus_B = W - B
-        self.moment_arm = W * np.asarray(params.r_g, dtype=float) - \
-            B * np.asarray(params.r_b, dtype=float)
-        self._arm = self.moment_arm.tolist()
-
-    def coriolis(self, nu):
-        """Return ``C(nu) nu`` (eq. 6.43) for the nominal ``M``."""
-        pm = (self.M @ nu).tolist()
-        n = nu.tolist()
-        v = n[:3]
-        w = n[3:]
-        p1 = pm[:3]
-        a = _cross(w, p1)
-        b = _cross(v, p1)
-        c = _cross(w, pm[3:])
-        return np.array((a[0], a[1], a[2], b[0] + c[0], b[1] + c[1], b[2] + c[2]))
-
-    def damping(self, nu):
-        """Return ``D(nu) nu`` with positive damping magnitudes."""
-        return self.D_lin @ nu + self.d_quad * np.abs(nu) * nu
-
-    def restoring(self, q):
-        """Return ``g(q)`` (eq. 4.6): ``-[(W-B) k; (W r_g - B r_b) x k]``, ``k = R^T e_z``."""
-        w, x, y, z = np.asarray(q, dtype=float).tolist()
-        n2 = w * w + x * x + y * y + z * z or math.nan
-        k = (2.0 * (x * z - w * y) / n2, 2.0 * (y * z + w * x) / n2,
-             (w * w - x * x - y * y + z * z) / n2)
-        f = -self.W_minus_B
-        m = _cross(self._arm, k)
-        return np.array((f * k[0], f * k[1], f * k[2], -m[0], -m[1], -m[2]))
-
-
 def _f64(values):
     return np.asarray(values, dtype=float).copy()
 
@@ -395,9 +338,10 @@ class Controller:
         """Swap the nominal vehicle model (atomic: built first, then assigned)."""
         if params is None or not hasattr(params, 'M'):
             raise ControllerConfigError('nominal: expected a VehicleParams')
-        model = NominalModel(params)
+        model = VehicleModel(params)
         if not np.all(np.isfinite(model.M_inv)):
             raise ControllerConfigError('nominal: inertia matrix M is not invertible')
+        self._M_inv_abs = np.abs(model.M_inv)
         self.nominal = model
 
     def set_wrench_limits(self, wrench_limits):
@@ -539,9 +483,9 @@ class SlidingModeController(Controller):
             s = nu_tilde + lam * e
             a_eq = nu_d_dot + lam * e_dot + self._k * s
         model = self.nominal
-        cor = model.coriolis(nu)
-        dmp = model.damping(nu)
-        res = model.restoring(q)
+        cor = model.coriolis_forces(nu)
+        dmp = model.damping_forces(nu)
+        res = model.g(q)
         m_a = model.M @ a_eq
         tau_eq = m_a + cor + dmp + res
         sigma = s * self._inv_eps
@@ -598,7 +542,7 @@ class SlidingModeController(Controller):
         b_m, b_d, b_g = self._beta
         w = b_m * (np.abs(m_a) + np.abs(cor)) + b_d * np.abs(dmp) + \
             b_g * np.abs(res) + self._dist
-        b = self.nominal.M_inv_abs @ w
+        b = self._M_inv_abs @ w
         out = np.empty(6)
         for i in (0, 3):
             blk = b[i:i + 3]
@@ -636,7 +580,7 @@ class PidController(Controller):
         e, _, nu_tilde, _, _ = tracking_errors(p, q, nu, desired)
         tau_eq = self._kp * e + self._ki * self._z + self._kd * nu_tilde
         if self._ff:
-            tau_eq = tau_eq + self.nominal.restoring(q)
+            tau_eq = tau_eq + self.nominal.g(q)
         tau, saturated = self._saturate(tau_eq)
         if 0.0 < dt < math.inf and not saturated:
             z = np.minimum(np.maximum(self._z + e * dt, -self._z_lim), self._z_lim)

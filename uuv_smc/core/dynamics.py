@@ -29,7 +29,7 @@ with the relative velocity ``nu_r = nu - [R(q)^T V_c; 0]`` for a world-frame cur
   -S(M21 v + M22 w)]]``, hence ``nu' C nu = 0``;
 * ``D(nu_r) = D_lin + diag(d_q * |nu_r|)`` (eq. 6.57 with positive coefficients);
 * ``g(q) = -[f_g + f_b; r_g x f_g + r_b x f_b]``, ``f_g = R^T [0, 0, W]``,
-  ``f_b = -R^T [0, 0, B]`` (eq. 4.6, rotation-matrix form, no Euler angles).
+  ``f_b = -R^T [0, 0, B]`` (eq. 4.6, from the quaternion, no Euler angles).
 
 :class:`VehicleModel` gives the terms as readable numpy functions. :class:`Plant`
 integrates the same equations with a state derivative *generated* once per vehicle:
@@ -48,6 +48,7 @@ from uuv_smc.core.errors import UuvSmcError, VehicleConfigError
 from uuv_smc.core.rotations import quat_to_rotmat
 from uuv_smc.core.rotations import skew
 from uuv_smc.core.thrusters import ThrusterAllocator
+from uuv_smc.core.tracking import _cross
 
 __all__ = ['VehicleModel', 'Plant', 'PlantError', 'DEFAULT_SUBSTEP', 'coriolis_matrix']
 
@@ -91,7 +92,13 @@ def coriolis_matrix(M, nu):
 
 class VehicleModel:
     """
-    The terms of Fossen's model for one vehicle (readable numpy reference).
+    The terms of Fossen's model for one vehicle: the one implementation of C, D and g.
+
+    The matrices ``C_RB``, ``C_A``, ``D`` are the readable reference; the controller's
+    hot path uses the vector forms :meth:`coriolis_forces` and :meth:`damping_forces`
+    (the same terms multiplied out, checked against the matrices by the tests) and
+    :meth:`g`. The plant's generated derivative is checked against
+    :meth:`state_derivative`.
 
     Parameters
     ----------
@@ -112,6 +119,8 @@ class VehicleModel:
         self.B = float(params.buoyancy)
         self.r_g = np.array(params.r_g)
         self.r_b = np.array(params.r_b)
+        self._W_minus_B = self.W - self.B
+        self._arm = (self.W * self.r_g - self.B * self.r_b).tolist()
 
     def C_RB(self, nu):
         """Return the rigid-body Coriolis matrix at ``nu`` (6, 6), Fossen eq. 6.43 form."""
@@ -136,18 +145,44 @@ class VehicleModel:
         Parameters
         ----------
         q : array_like, shape (4,)
-            Unit attitude quaternion (body to NED).
+            Attitude quaternion (body to NED); a non-unit one is normalised.
 
         Returns
         -------
         ndarray, shape (6,)
-            ``-[f_g + f_b; r_g x f_g + r_b x f_b]`` in the body frame.
+            ``-[(W - B) k; (W r_g - B r_b) x k]`` in the body frame, with
+            ``k = R(q)^T e_z`` the world down axis in the body frame (the same as
+            ``-[f_g + f_b; r_g x f_g + r_b x f_b]``, ``f_g = W k``, ``f_b = -B k``).
 
         """
-        R = quat_to_rotmat(np.asarray(q, dtype=float))
-        f_g = R.T @ np.array([0.0, 0.0, self.W])
-        f_b = -R.T @ np.array([0.0, 0.0, self.B])
-        return -np.concatenate([f_g + f_b, np.cross(self.r_g, f_g) + np.cross(self.r_b, f_b)])
+        w, x, y, z = np.asarray(q, dtype=float).tolist()
+        n2 = w * w + x * x + y * y + z * z or math.nan
+        k = (2.0 * (x * z - w * y) / n2, 2.0 * (y * z + w * x) / n2,
+             (w * w - x * x - y * y + z * z) / n2)
+        f = -self._W_minus_B
+        m = _cross(self._arm, k)
+        return np.array((f * k[0], f * k[1], f * k[2], -m[0], -m[1], -m[2]))
+
+    def coriolis_forces(self, nu):
+        """
+        Return ``C(nu) nu = C_RB(nu) nu + C_A(nu) nu`` (6,), without current (hot path).
+
+        The Kirchhoff form of eq. 6.43 for ``M = M_RB + M_A``: with ``[p1; p2] = M nu``,
+        ``C(nu) nu = [w x p1; v x p1 + w x p2]``; equal to ``C(nu) @ nu``.
+        """
+        pm = (self.M @ nu).tolist()
+        n = nu.tolist()
+        v = n[:3]
+        w = n[3:]
+        p1 = pm[:3]
+        a = _cross(w, p1)
+        b = _cross(v, p1)
+        c = _cross(w, pm[3:])
+        return np.array((a[0], a[1], a[2], b[0] + c[0], b[1] + c[1], b[2] + c[2]))
+
+    def damping_forces(self, nu):
+        """Return ``D(nu) nu = D_lin nu + d_q |nu| nu`` (6,) (hot path; equal to ``D @ nu``)."""
+        return self.D_lin @ nu + self.d_quad * np.abs(nu) * nu
 
     def relative_velocity(self, q, nu, current=None):
         """Return ``nu_r = nu - [R(q)^T V_c; 0]`` for a world current ``V_c`` (3,)."""
