@@ -31,7 +31,6 @@ from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 from trajectory_msgs.msg import MultiDOFJointTrajectory
-import yaml
 
 from uuv_smc.core.builder import build_controller
 from uuv_smc.core.builder import nominal_vehicle
@@ -49,6 +48,7 @@ from uuv_smc.nodes.common import FrameConfig
 from uuv_smc.nodes.common import LATCHED_QOS
 from uuv_smc.nodes.smc_controller import SmcController
 from uuv_smc.tools.evaluate_bag import Replay
+import yaml
 
 FRAMES = FrameConfig('enu_flu', 'odom', 'base_link')
 RELIABLE = QoSProfile(depth=50, reliability=ReliabilityPolicy.RELIABLE)
@@ -113,7 +113,7 @@ def _node_wrenches(ros_context, executor, params, controller_type, odometry, pla
     assert spin_until(executor, lambda: feeder.odom_pub.get_subscription_count() > 0
                       and feeder.traj_pub.get_subscription_count() > 0
                       and feeder.count_publishers('cmd_wrench') > 0, 10.0)
-    plan_at = {index: msg for index, msg in plans}
+    plan_at = dict(plans)
     for k, msg in enumerate(odometry):
         if k in plan_at:
             accepted = node.trajectories_accepted

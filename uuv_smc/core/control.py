@@ -621,4 +621,3 @@ def make_controller(controller_type, nominal, gains=None, wrench_limits=None):
         return PidController(nominal, gains, wrench_limits)
     return SlidingModeController(nominal, gains, wrench_limits,
                                  robust=(controller_type == 'smc'))
-

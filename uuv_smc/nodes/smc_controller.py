@@ -78,7 +78,6 @@ ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
 
 
-
 class SmcControllerError(UuvSmcError):
     """A smc_controller parameter is invalid (the message names the parameter)."""
 

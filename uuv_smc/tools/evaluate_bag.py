@@ -48,9 +48,9 @@ import time
 
 import numpy as np
 
-from uuv_smc.core.config import read_ros_params
 from uuv_smc.core import frames
 from uuv_smc.core import metrics
+from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.tools import bagio
 
