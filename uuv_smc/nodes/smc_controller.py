@@ -58,6 +58,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 from uuv_smc.core.builder import build_controller
 from uuv_smc.core.builder import DEFAULT_CONTROLLER_TYPE
 from uuv_smc.core.builder import DEFAULT_VEHICLE
+from uuv_smc.core.builder import split_parameters
 from uuv_smc.core.control import CONTROLLER_TYPES
 from uuv_smc.core.control import GAIN_SCHEMAS
 from uuv_smc.core.control import make_controller
@@ -251,23 +252,16 @@ class SmcController(Node):
             gains[name] = list(value) if spec.kind == 'float6' else value
         return gains
 
-    def _split(self, params):
+    @staticmethod
+    def _split(params):
         """Sort parameter updates into gains per schema, vehicle values and others."""
-        gains = {prefix: {} for prefix in GAIN_SCHEMAS}
-        vehicle = {}
-        other = {}
+        values = {}
         for param in params:
-            head, _, tail = param.name.partition('.')
             value = param.value
             if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
                 value = list(value)
-            if head in GAIN_SCHEMAS and tail in GAIN_SCHEMAS[head]:
-                gains[head][tail] = value
-            elif head == 'vehicle' and tail in VEHICLE_PARAMETERS:
-                vehicle[tail] = value
-            else:
-                other[param.name] = param
-        return gains, vehicle, other
+            values[param.name] = value
+        return split_parameters(values)
 
     def _candidate(self, params):
         """Build the configuration ``params`` would produce; raise ValueError if invalid."""
@@ -285,7 +279,7 @@ class SmcController(Node):
             vehicle = apply_vehicle_parameters(vehicle, vehicle_values)
         odom_timeout = self._odom_timeout
         if 'odom_timeout' in other:
-            odom_timeout = other['odom_timeout'].value
+            odom_timeout = other['odom_timeout']
             if not isinstance(odom_timeout, float) or not odom_timeout > 0.0:
                 raise SmcControllerError('odom_timeout must be a positive number (s)')
         # A trial controller validates every gain and the nominal model together.
