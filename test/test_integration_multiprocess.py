@@ -37,7 +37,7 @@ from rosbags.rosbag2 import Reader
 from rosgraph_msgs.msg import Clock
 
 from uuv_smc.bag.topics import typestore
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import resolve_config
 from uuv_smc.tools import evaluate_bag
 
 BIN = Path(sys.executable).parent

@@ -17,7 +17,7 @@ The package is layered core <- bag <- nodes <- tools: no module imports a layer 
 
 ``core`` is pure numpy (checked in ``test_core_purity.py``), ``bag`` (rosbag2 I/O with
 ``rosbags``) needs no ROS install, ``nodes`` are the rclpy nodes, ``tools`` the command
-lines and the scenario runner. ``config`` and ``progress`` are leaf helpers.
+lines and the scenario runner. ``progress`` is a leaf helper any layer may use.
 """
 
 import ast
@@ -31,11 +31,10 @@ PACKAGE = Path(__file__).resolve().parent.parent / 'uuv_smc'
 
 #: Which parts of uuv_smc each part may import (function-level imports included).
 ALLOWED = {
-    'core': {'core', 'config'},
-    'config': {'core'},
+    'core': {'core'},
     'progress': set(),
-    'bag': {'core', 'config', 'progress', 'bag'},
-    'nodes': {'core', 'config', 'progress', 'bag', 'nodes'},
+    'bag': {'core', 'progress', 'bag'},
+    'nodes': {'core', 'progress', 'bag', 'nodes'},
 }
 
 

@@ -33,8 +33,8 @@ import os
 import signal
 import time
 
-from uuv_smc.config import read_ros_params
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import read_ros_params
+from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.rotations import quat_yaw
 from uuv_smc.progress import ProgressBar
@@ -100,7 +100,7 @@ def node_arguments(config=None, overrides=None):
     Parameters
     ----------
     config : str, optional
-        A name in ``config/`` or a path; resolved with :func:`uuv_smc.config.resolve_config`.
+        A name in ``config/`` or a path; resolved with :func:`uuv_smc.core.config.resolve_config`.
     overrides : dict, optional
         Parameters set after the file.
 
