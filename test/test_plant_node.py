@@ -164,24 +164,31 @@ def test_lockstep_timeout_continues_with_the_last_wrench(ros_context, executor):
 
 
 def test_realtime_odometry_rate(ros_context, executor):
+    # Realtime mode publishes one odometry per period of the node clock. The node clock is
+    # driven here by a simulated /clock in 10 ms steps, each waited for, so the check runs
+    # in lockstep with the node: a busy CPU slows it down but cannot change the count.
     rate = 50.0
     plant = PlantSimulator(context=ros_context, parameter_overrides=[
-        Parameter('odom_rate', value=rate)])
+        Parameter('odom_rate', value=rate), Parameter('use_sim_time', value=True)])
     msgs = []
-    sub = Node('counter', context=ros_context)
-    sub.create_subscription(Odometry, 'odom', msgs.append, RELIABLE)
+    helper = Node('counter', context=ros_context)
+    sub = helper.create_subscription(Odometry, 'odom', msgs.append, RELIABLE)
+    clock_pub = helper.create_publisher(ClockMsg, '/clock', RELIABLE)
     executor.add_node(plant)
-    executor.add_node(sub)
-    assert spin_until(executor, lambda: len(msgs) >= 5, 10.0)
-    window = 2.0
-    start = len(msgs)
-    spin_until(executor, lambda: False, window)
-    stamps = np.array([odom_row(m)[0] for m in msgs[start:]]) * 1e-9
-    # Count messages whose stamps fall in a 2 s window of node-clock time: 100 expected;
-    # tolerance 10 % for timer jitter on a loaded 2-core machine.
-    in_window = np.sum(stamps < stamps[0] + window)
-    assert abs(in_window - rate * window) <= 0.1 * rate * window, in_window
-    np.testing.assert_allclose(np.median(np.diff(stamps)), 1.0 / rate, rtol=0.1)
+    executor.add_node(helper)
+    assert spin_until(executor, lambda: sub.get_publisher_count() > 0
+                      and clock_pub.get_subscription_count() > 0, 10.0)
+    step_ns, period_ns = 10_000_000, 20_000_000
+    n_steps = 200   # 2 s of node-clock time: 100 periods
+    for k in range(1, n_steps + 1):
+        clock = ClockMsg()
+        clock.clock.sec, clock.clock.nanosec = divmod(k * step_ns, 1_000_000_000)
+        clock_pub.publish(clock)
+        assert spin_until(executor, lambda: plant.get_clock().now().nanoseconds == k * step_ns
+                          and len(msgs) == k * step_ns // period_ns, 10.0), (k, len(msgs))
+    stamps = [odom_row(m)[0] for m in msgs]
+    assert stamps == [period_ns * (i + 1) for i in range(n_steps // 2)]
+    assert plant.plant.t == pytest.approx((stamps[-1] - stamps[0]) * 1e-9, abs=1e-12)
     assert all(m.header.frame_id == 'odom' and m.child_frame_id == 'base_link'
                for m in msgs)
 

@@ -56,6 +56,9 @@ CLOCK_QOS = QoSProfile(
 
 RELIABILITY_CHOICES = ('reliable', 'best_effort')
 
+#: Shortest interval (s) between two repetitions of the same throttled warning of a node.
+THROTTLE_S = 2.0
+
 #: Default frame ids per convention: REP-103/105 names, and the ``_ned``/``_frd`` suffixes
 #: of REP-105's marine extension for the NED/FRD variant.
 DEFAULT_FRAMES = {
@@ -284,6 +287,12 @@ def declare_numeric(node, name, default, desc):
     from rclpy.exceptions import InvalidParameterValueException
     from rclpy.parameter import Parameter
 
+    # rclpy 7.1.6 has no public API for this: Node.declare_parameters() takes the override
+    # as it came from the command line or params file (``self._parameter_overrides[name]``)
+    # and rejects an INTEGER value for a DOUBLE descriptor (InvalidParameterTypeException);
+    # no public method reads or replaces an override before the declaration. So the
+    # override is converted in the node's private ``_parameter_overrides`` dict, here and
+    # nowhere else.
     overrides = getattr(node, '_parameter_overrides', {})
     override = overrides.get(name)
     if override is not None:

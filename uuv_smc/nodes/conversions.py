@@ -33,7 +33,8 @@ import numpy as np
 from uuv_smc.core import frames
 from uuv_smc.core.errors import UuvSmcError
 
-_NS = 1_000_000_000
+#: Nanoseconds per second (ROS stamps are integer nanoseconds).
+NS_PER_S = 1_000_000_000
 _MIN_QUAT_NORM = 1e-6
 
 
@@ -47,14 +48,14 @@ class MessageRejected(UuvSmcError):
 
 def stamp_to_ns(stamp):
     """Return a ``builtin_interfaces/Time`` as integer nanoseconds."""
-    return int(stamp.sec) * _NS + int(stamp.nanosec)
+    return int(stamp.sec) * NS_PER_S + int(stamp.nanosec)
 
 
 def fill_stamp(stamp, t_ns):
     """Set a ``builtin_interfaces/Time`` (in place) from integer nanoseconds."""
     t_ns = int(t_ns)
-    stamp.sec = t_ns // _NS
-    stamp.nanosec = t_ns % _NS
+    stamp.sec = t_ns // NS_PER_S
+    stamp.nanosec = t_ns % NS_PER_S
     return stamp
 
 
@@ -235,7 +236,7 @@ def trajectory_to_arrays(msg, frame_config):
         if not point.transforms:
             raise MessageRejected('empty', f'point {i} has no transform')
         tfs = point.time_from_start
-        t[i] = (t0_ns + int(tfs.sec) * _NS + int(tfs.nanosec)) * 1e-9
+        t[i] = (t0_ns + int(tfs.sec) * NS_PER_S + int(tfs.nanosec)) * 1e-9
         tf = point.transforms[0]
         p[i] = (tf.translation.x, tf.translation.y, tf.translation.z)
         r = tf.rotation
@@ -317,8 +318,8 @@ def make_trajectory_msg(t0_ns, time_from_start, p, q, v, w, a, alpha, frame_conf
         point.velocities = [vel]
         point.accelerations = [acc]
         offset_ns = int(round(offset * 1e9))
-        point.time_from_start.sec = offset_ns // _NS
-        point.time_from_start.nanosec = offset_ns % _NS
+        point.time_from_start.sec = offset_ns // NS_PER_S
+        point.time_from_start.nanosec = offset_ns % NS_PER_S
         points.append(point)
     msg.points = points
     return msg

@@ -41,9 +41,6 @@ Two modes:
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
-from rcl_interfaces.msg import FloatingPointRange
-from rcl_interfaces.msg import IntegerRange
-from rcl_interfaces.msg import ParameterDescriptor
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock
 from rclpy.clock import ClockType
@@ -55,6 +52,7 @@ from std_msgs.msg import Float64MultiArray
 from uuv_smc.core import frames
 from uuv_smc.core import rotations
 from uuv_smc.core.current import OceanCurrent
+from uuv_smc.core.dynamics import DEFAULT_SUBSTEP
 from uuv_smc.core.dynamics import Plant
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.sensors import OdometryNoise
@@ -62,15 +60,9 @@ from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
-try:  # the default substep comes from the core's accuracy study
-    from uuv_smc.core.dynamics import DEFAULT_SUBSTEP
-except ImportError:  # pragma: no cover - older core
-    DEFAULT_SUBSTEP = 0.005
 
 MODES = ('realtime', 'lockstep')
 INPUTS = ('wrench', 'thrusters')
-_THROTTLE_S = 2.0
-_NS = 1_000_000_000
 # Start-up: after both topics are matched, wait this long (wall) before the first step so
 # that discovery has completed in both directions and the first odometry is not lost.
 _LOCKSTEP_SETTLE_S = 0.3
@@ -80,10 +72,6 @@ _MAX_REALTIME_PERIODS = 10
 
 class PlantSimulatorError(UuvSmcError):
     """A plant_simulator parameter is invalid (the message names the parameter)."""
-
-
-def _float_range(lo, hi, step=0.0):
-    return [FloatingPointRange(from_value=float(lo), to_value=float(hi), step=float(step))]
 
 
 class PlantSimulator(Node):
@@ -111,17 +99,17 @@ class PlantSimulator(Node):
 
     def __init__(self, node_name=DEFAULT_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self._declare_parameters()
+        cfg = self._declare_parameters()
         self._frames = common.declare_frame_parameters(self)
-        cfg = self._read_parameters()
 
         self._vehicle = load_vehicle(cfg['vehicle_config'])
         self._n_thrusters = len(self._vehicle.thrusters)
         self._mode = cfg['mode']
         self._input = cfg['input']
         self._period = 1.0 / cfg['odom_rate']
-        self._period_ns = int(round(self._period * _NS))
+        self._period_ns = int(round(self._period * conversions.NS_PER_S))
         self._lockstep_timeout = cfg['lockstep_timeout']
+        self._subscriber_waits = cfg['lockstep.wait_for_subscribers']
 
         seed = cfg['seed']
         conv = self._frames.convention
@@ -186,82 +174,70 @@ class PlantSimulator(Node):
 
     # ------------------------------------------------------------------ parameters
     def _declare_parameters(self):
-        ro = {'read_only': True}
-        specs = [
-            ('vehicle_config', 'bluerov2_heavy', ParameterDescriptor(
-                description='vehicle YAML: a name in the package config/ folder or a path',
-                **ro)),
-            ('initial.position', [0.0, 0.0, 0.0], ParameterDescriptor(
-                description='initial position of the body origin in world_frame (m)',
-                **ro)),
-            ('initial.orientation', [0.0, 0.0, 0.0], ParameterDescriptor(
-                description='initial attitude of the body in world_frame: 3 values = '
-                            'roll, pitch, yaw (rad, ZYX), 4 values = quaternion x, y, z, w',
-                **ro)),
-            ('initial.velocity', [0.0] * 6, ParameterDescriptor(
-                description='initial body twist u, v, w (m/s), p, q, r (rad/s) in body_frame',
-                **ro)),
-            ('odom_rate', 50.0, ParameterDescriptor(
-                description='odometry rate = control period in lockstep (Hz)',
-                floating_point_range=_float_range(1.0, 2000.0), **ro)),
-            ('substep', float(DEFAULT_SUBSTEP), ParameterDescriptor(
-                description='RK4 integration substep (s); the default comes from the '
-                            'accuracy study of the core (bench/)',
-                floating_point_range=_float_range(1e-5, 0.1), **ro)),
-            ('mode', 'realtime', ParameterDescriptor(
-                description='realtime (node clock) or lockstep (publishes /clock, waits '
-                            'for the cmd_wrench answering each odometry)',
-                additional_constraints='one of: ' + ', '.join(MODES), **ro)),
-            ('lockstep_timeout', 1.0, ParameterDescriptor(
-                description='lockstep: wall seconds to wait for the answer before '
-                            'continuing with the last input',
-                floating_point_range=_float_range(0.001, 3600.0))),
-            ('ideal_actuators', False, ParameterDescriptor(
-                description='true: the commanded wrench acts directly; false: through '
-                            'allocation, thruster saturation and lag', **ro)),
-            ('input', 'wrench', ParameterDescriptor(
-                description='wrench (subscribe cmd_wrench) or thrusters (subscribe '
-                            'thruster_cmd, one force per thruster in N)',
-                additional_constraints='one of: ' + ', '.join(INPUTS), **ro)),
-            ('current.mean', [0.0, 0.0, 0.0], ParameterDescriptor(
-                description='mean ocean current velocity in world_frame (m/s)', **ro)),
-            ('current.sigma', [0.0, 0.0, 0.0], ParameterDescriptor(
-                description='stationary standard deviation of the Gauss-Markov current '
-                            'per world axis (m/s)', **ro)),
-            ('current.time_constant', 60.0, ParameterDescriptor(
-                description='Gauss-Markov current correlation time (s)',
-                floating_point_range=_float_range(1e-3, 1e6), **ro)),
-            ('noise.position_sigma', 0.0, ParameterDescriptor(
-                description='odometry position noise standard deviation (m)',
-                floating_point_range=_float_range(0.0, 10.0), **ro)),
-            ('noise.orientation_sigma', 0.0, ParameterDescriptor(
-                description='odometry attitude noise standard deviation (rad)',
-                floating_point_range=_float_range(0.0, 1.0), **ro)),
-            ('noise.linear_velocity_sigma', 0.0, ParameterDescriptor(
-                description='odometry linear velocity noise standard deviation (m/s)',
-                floating_point_range=_float_range(0.0, 10.0), **ro)),
-            ('noise.angular_velocity_sigma', 0.0, ParameterDescriptor(
-                description='odometry angular velocity noise standard deviation (rad/s)',
-                floating_point_range=_float_range(0.0, 10.0), **ro)),
-            ('seed', 0, ParameterDescriptor(
-                description='random seed of the current and the odometry noise',
-                integer_range=[IntegerRange(from_value=0, to_value=2**31 - 1, step=1)],
-                **ro)),
-            ('publish_ground_truth', False, ParameterDescriptor(
-                description='also publish the noise-free state on ~/ground_truth '
-                            '(nav_msgs/Odometry, same stamp and frames as odom)', **ro)),
-        ]
-        for name, default, descriptor in specs:
-            common.declare_numeric(self, name, default, descriptor)
+        """Declare every plant parameter and return the validated values by name."""
+        def declare(name, default, description, **kwargs):
+            cfg[name] = common.declare_numeric(self, name, default, common.descriptor(
+                description, **dict({'read_only': True}, **kwargs)))
 
-    def _read_parameters(self):
-        names = ['vehicle_config', 'initial.position', 'initial.orientation',
-                 'initial.velocity', 'odom_rate', 'substep', 'mode', 'lockstep_timeout',
-                 'ideal_actuators', 'input', 'current.mean', 'current.sigma',
-                 'current.time_constant', 'noise.position_sigma', 'noise.orientation_sigma',
-                 'noise.linear_velocity_sigma', 'noise.angular_velocity_sigma', 'seed',
-                 'publish_ground_truth']
-        cfg = {name: self.get_parameter(name).value for name in names}
+        cfg = {}
+        declare('vehicle_config', 'bluerov2_heavy',
+                'vehicle YAML: a name in the package config/ folder or a path')
+        declare('initial.position', [0.0, 0.0, 0.0],
+                'initial position of the body origin in world_frame (m)')
+        declare('initial.orientation', [0.0, 0.0, 0.0],
+                'initial attitude of the body in world_frame: 3 values = roll, pitch, yaw '
+                '(rad, ZYX), 4 values = quaternion x, y, z, w')
+        declare('initial.velocity', [0.0] * 6,
+                'initial body twist u, v, w (m/s), p, q, r (rad/s) in body_frame')
+        declare('odom_rate', 50.0, 'odometry rate = control period in lockstep (Hz)',
+                float_range=(1.0, 2000.0))
+        declare('substep', float(DEFAULT_SUBSTEP),
+                'RK4 integration substep (s); the default comes from the accuracy study of '
+                'the core (bench/)', float_range=(1e-5, 0.1))
+        declare('mode', 'realtime',
+                'realtime (node clock) or lockstep (publishes /clock, waits for the '
+                'cmd_wrench answering each odometry)',
+                additional_constraints='one of: ' + ', '.join(MODES))
+        declare('lockstep_timeout', 1.0,
+                'lockstep: wall seconds to wait for the answer before continuing with the '
+                'last input', float_range=(0.001, 3600.0), read_only=False)
+        declare('lockstep.wait_for_subscribers', ['odom:1'],
+                'lockstep: before the first step, wait until each listed topic has at least '
+                'count subscriptions of other nodes (entries topic:count, count 1 if '
+                'omitted; relative names resolve in the node namespace). List the bag '
+                'recorder\'s topics too (e.g. odom:2, cmd_wrench:1) so that a recorded run '
+                'is complete from its first step',
+                additional_constraints='list of topic or topic:count, count >= 1')
+        declare('ideal_actuators', False,
+                'true: the commanded wrench acts directly; false: through allocation, '
+                'thruster saturation and lag')
+        declare('input', 'wrench',
+                'wrench (subscribe cmd_wrench) or thrusters (subscribe thruster_cmd, one '
+                'force per thruster in N)',
+                additional_constraints='one of: ' + ', '.join(INPUTS))
+        declare('current.mean', [0.0, 0.0, 0.0],
+                'mean ocean current velocity in world_frame (m/s)')
+        declare('current.sigma', [0.0, 0.0, 0.0],
+                'stationary standard deviation of the Gauss-Markov current per world axis '
+                '(m/s)')
+        declare('current.time_constant', 60.0, 'Gauss-Markov current correlation time (s)',
+                float_range=(1e-3, 1e6))
+        declare('noise.position_sigma', 0.0, 'odometry position noise standard deviation (m)',
+                float_range=(0.0, 10.0))
+        declare('noise.orientation_sigma', 0.0,
+                'odometry attitude noise standard deviation (rad)', float_range=(0.0, 1.0))
+        declare('noise.linear_velocity_sigma', 0.0,
+                'odometry linear velocity noise standard deviation (m/s)',
+                float_range=(0.0, 10.0))
+        declare('noise.angular_velocity_sigma', 0.0,
+                'odometry angular velocity noise standard deviation (rad/s)',
+                float_range=(0.0, 10.0))
+        declare('seed', 0, 'random seed of the current and the odometry noise',
+                int_range=(0, 2**31 - 1))
+        declare('publish_ground_truth', False,
+                'also publish the noise-free state on ~/ground_truth (nav_msgs/Odometry, same '
+                'stamp and frames as odom)')
+
         for name, n in (('initial.position', 3), ('initial.velocity', 6),
                         ('current.mean', 3), ('current.sigma', 3)):
             cfg[name] = self._vector(name, cfg[name], (n,))
@@ -277,7 +253,25 @@ class PlantSimulator(Node):
             raise PlantSimulatorError(
                 f'parameter substep: {cfg["substep"]:g} s is longer than the odometry '
                 f'period {1.0 / cfg["odom_rate"]:g} s')
+        cfg['lockstep.wait_for_subscribers'] = self._subscriber_waits(
+            cfg['lockstep.wait_for_subscribers'])
         return cfg
+
+    def _subscriber_waits(self, entries):
+        waits = {}
+        for entry in entries:
+            topic, _, count = entry.strip().rpartition(':') if ':' in entry else (
+                entry.strip(), '', '1')
+            try:
+                count = int(count)
+            except ValueError:
+                count = 0
+            if not topic or count < 1:
+                raise PlantSimulatorError(
+                    f'parameter lockstep.wait_for_subscribers: {entry!r} is not topic or '
+                    f'topic:count with a count >= 1')
+            waits[self.resolve_topic_name(topic)] = count
+        return waits
 
     @staticmethod
     def _vector(name, value, sizes):
@@ -364,7 +358,7 @@ class PlantSimulator(Node):
     def _reject(self, text):
         self._rejected += 1
         self.get_logger().warning(f'{text} ({self._rejected} rejected so far)',
-                                  throttle_duration_sec=_THROTTLE_S)
+                                  throttle_duration_sec=common.THROTTLE_S)
 
     @property
     def rejected_count(self):
@@ -412,19 +406,33 @@ class PlantSimulator(Node):
         if dt > _MAX_REALTIME_PERIODS * self._period:
             self.get_logger().warning(
                 f'node clock jumped by {dt:.3f} s; integrating only '
-                f'{_MAX_REALTIME_PERIODS} periods', throttle_duration_sec=_THROTTLE_S)
+                f'{_MAX_REALTIME_PERIODS} periods', throttle_duration_sec=common.THROTTLE_S)
             dt = _MAX_REALTIME_PERIODS * self._period
         self._step(dt)
         self._publish_odometry(now_ns)
 
     # ------------------------------------------------------------------ lockstep
-    def _input_matched(self):
-        return (self._odom_pub.get_subscription_count() > 0
-                and self._input_sub_publisher_count() > 0)
+    def _missing_subscribers(self):
+        """Return ``topic: (seen, wanted)`` of every start condition not met yet."""
+        missing = {}
+        for topic, wanted in self._subscriber_waits.items():
+            own = sum(1 for sub in self.subscriptions if sub.topic_name == topic)
+            seen = self.count_subscribers(topic) - own
+            if seen < wanted:
+                missing[topic] = (seen, wanted)
+        return missing
 
-    def _input_sub_publisher_count(self):
-        topic = self._input_sub.topic_name
-        return self.count_publishers(topic)
+    def _input_matched(self):
+        if not (self._odom_pub.get_subscription_count() > 0
+                and self.count_publishers(self._input_sub.topic_name) > 0):
+            return False
+        missing = self._missing_subscribers()
+        if missing:
+            self.get_logger().info(
+                'lockstep: waiting for subscribers: ' + ', '.join(
+                    f'{topic} {seen}/{wanted}' for topic, (seen, wanted) in missing.items()),
+                throttle_duration_sec=common.THROTTLE_S)
+        return not missing
 
     def _publish_current(self):
         conversions.fill_stamp(self._clock_msg.clock, self._t_ns)
@@ -459,7 +467,7 @@ class PlantSimulator(Node):
             self.get_logger().warning(
                 f'lockstep: no answer to the odometry of t = {self._t_ns * 1e-9:.3f} s '
                 f'within {self._lockstep_timeout:g} s; continuing with the last input '
-                f'({self._timeouts} timeouts so far)', throttle_duration_sec=_THROTTLE_S)
+                f'({self._timeouts} timeouts so far)', throttle_duration_sec=common.THROTTLE_S)
             self._advance()
 
     @property

@@ -68,8 +68,6 @@ from uuv_smc.core.vehicle import vehicle_changes
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
-_THROTTLE_S = 2.0
-_NS = 1_000_000_000
 ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
 
@@ -246,7 +244,7 @@ class SmcController(Node):
         self.create_service(SetBool, '~/enable', self._on_enable)
 
         self._last_odom_ns = self.get_clock().now().nanoseconds  # grace period at start
-        self._zero_period_ns = int(_NS / self._zero_rate)
+        self._zero_period_ns = int(conversions.NS_PER_S / self._zero_rate)
         self._watchdog = None
         self._start_watchdog()
 
@@ -375,7 +373,7 @@ class SmcController(Node):
         self.get_logger().warning(
             f'odometry dropped ({detail}); {total} dropped so far '
             f'({", ".join(f"{k} {v}" for k, v in self.dropped.items() if v)})',
-            throttle_duration_sec=_THROTTLE_S)
+            throttle_duration_sec=common.THROTTLE_S)
 
     def _on_odom(self, msg):
         now_ns = self.get_clock().now().nanoseconds
@@ -433,7 +431,7 @@ class SmcController(Node):
         except (conversions.MessageRejected, ValueError) as exc:
             self.trajectories_rejected += 1
             self.get_logger().warning(f'trajectory rejected: {exc}',
-                                      throttle_duration_sec=_THROTTLE_S)
+                                      throttle_duration_sec=common.THROTTLE_S)
             return
         with self._lock:
             continues = self._continues(trajectory)

@@ -85,8 +85,6 @@ from uuv_smc.core.trajectory import YAW_MODES
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
-_NS = 1_000_000_000
-_THROTTLE_S = 2.0
 _POLL_S = 0.05
 REJECT_REASONS = ('empty', 'wrong_frame', 'non_finite', 'zero_quaternion', 'planner')
 
@@ -224,7 +222,8 @@ class TrajectoryGenerator(Node):
             'negative: when the node clock first reads a non-zero time. A fixed start '
             'makes a lockstep closed loop independent of when /clock arrives',
             float_range=(-1.0, 1e9), **ro))
-        self._start_ns = int(round(start_time * _NS)) if start_time >= 0.0 else None
+        self._start_ns = (int(round(start_time * conversions.NS_PER_S)) if start_time >= 0.0
+                          else None)
         self._dt = common.declare_numeric(self, 'sample_period', 0.1, common.descriptor(
             'spacing of the published points (s)', float_range=(1e-3, 10.0), **ro))
         self._period = common.declare_numeric(self, 'publish_period', 10.0, common.descriptor(
@@ -373,7 +372,7 @@ class TrajectoryGenerator(Node):
             _, p, q, _ = conversions.odometry_to_state(msg, self._frames)
         except conversions.MessageRejected as exc:
             self.get_logger().warning(f'odom refused as start: {exc}',
-                                      throttle_duration_sec=_THROTTLE_S)
+                                      throttle_duration_sec=common.THROTTLE_S)
             return
         self._odom_start = DesiredState.hold(p, q)
 
@@ -382,7 +381,7 @@ class TrajectoryGenerator(Node):
         self.rejected[reason] = self.rejected.get(reason, 0) + 1
         self.get_logger().warning(
             f'{what} refused ({reason}): {detail}; keeping the current plan',
-            throttle_duration_sec=_THROTTLE_S)
+            throttle_duration_sec=common.THROTTLE_S)
 
     def _on_path(self, msg):
         try:
@@ -436,10 +435,10 @@ class TrajectoryGenerator(Node):
             dt = self._dt
             if (t_end - t_start) / dt + 1 > self._max_points:
                 dt = (t_end - t_start) / (self._max_points - 2)
-            t0_ns = int(round(t_start * _NS))
+            t0_ns = int(round(t_start * conversions.NS_PER_S))
         else:
             if (not force and self._last_pub_ns is not None
-                    and now - self._last_pub_ns < self._period * _NS):
+                    and now - self._last_pub_ns < self._period * conversions.NS_PER_S):
                 return
             k0 = max(0, int(math.floor((now * 1e-9 - traj.t_start) / self._dt)) - 1)
             t_start = traj.t_start + k0 * self._dt
@@ -447,7 +446,7 @@ class TrajectoryGenerator(Node):
             dt = self._dt
             # Every message of one plan carries the plan's start as t0 (header.stamp), so
             # a receiver can tell a continuation from a new plan.
-            t0_ns = int(round(traj.t_start * _NS))
+            t0_ns = int(round(traj.t_start * conversions.NS_PER_S))
         sampled = from_trajectory(traj, 0.0, t_start, t_end, dt,
                                   grid_origin=traj.t_start if traj.endless else None)
         msg = conversions.make_trajectory_msg(

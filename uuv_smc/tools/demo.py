@@ -31,13 +31,13 @@ import os
 from pathlib import Path
 import sys
 
+from uuv_smc.core.control import CONTROLLER_TYPES
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.tools.bagio import DEFAULT_TOPICS
 from uuv_smc.tools.scenario import EXECUTORS
 from uuv_smc.tools.scenario import run_scenario
 from uuv_smc.tools.scenario import Scenario
 
-CONTROLLER_TYPES = ('smc', 'inverse_dynamics', 'pid')
 VEHICLES = {
     'bluerov2_heavy': ('plant_bluerov2_heavy_current', 'smc_bluerov2_heavy'),
     'rexrov': ('plant_rexrov_current', 'smc_rexrov'),

@@ -117,6 +117,28 @@ def node_arguments(config=None, overrides=None):
     return args
 
 
+def subscriber_counts(nodes):
+    """
+    Return the plant's ``lockstep.wait_for_subscribers`` entries for the given nodes.
+
+    Parameters
+    ----------
+    nodes : iterable of rclpy.node.Node
+        The nodes whose subscriptions the simulator must see before its first step.
+
+    Returns
+    -------
+    list of str
+        ``topic:count`` per subscribed topic (absolute names, sorted).
+
+    """
+    counts = {}
+    for node in nodes:
+        for sub in node.subscriptions:
+            counts[sub.topic_name] = counts.get(sub.topic_name, 0) + 1
+    return [f'{topic}:{n}' for topic, n in sorted(counts.items())]
+
+
 def plant_start(plant_config, plant_overrides=None):
     """
     Return trajectory_generator overrides that start its plan at the simulator's pose.
@@ -289,6 +311,9 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
             if time.monotonic() - start > 30.0:
                 raise ScenarioError('the controller received no trajectory within 30 s')
             executor.spin_once(timeout_sec=0.05)
+        # Lockstep starts only once every subscription of the other nodes is matched (the
+        # recorder's included), so the bag holds the run from its first step.
+        plant_overrides.setdefault('lockstep.wait_for_subscribers', subscriber_counts(nodes))
         plant = PlantSimulator(cli_args=node_arguments(scenario.plant_config, plant_overrides),
                                **common)
         nodes.append(plant)
