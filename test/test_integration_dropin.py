@@ -70,6 +70,7 @@ class FakeVehicle(Node):
         self.tau_frd = np.zeros(6)
         self.wrenches = []
         self.bad_frames = 0
+        self.last_stamp = None
         self.pub = self.create_publisher(Odometry, 'odom', qos_profile_sensor_data)
         self.create_subscription(WrenchStamped, 'cmd_wrench', self._on_wrench, 10)
         self.create_timer(1.0 / RATE, self._tick)
@@ -84,9 +85,15 @@ class FakeVehicle(Node):
         self.wrenches.append(flu)
 
     def _tick(self):
-        self.plant.step(1.0 / RATE, tau=self.tau_frd)
+        # Like a real vehicle, the body moves on the wall clock: each step integrates the
+        # time elapsed between two odometry stamps, not the nominal period, so a tick
+        # delayed by a busy CPU leaves state and stamp consistent (only sampled later).
+        now = self.get_clock().now()
+        if self.last_stamp is not None:
+            self.plant.step((now - self.last_stamp).nanoseconds * 1e-9, tau=self.tau_frd)
+        self.last_stamp = now
         msg = Odometry()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = now.to_msg()
         msg.header.frame_id = 'odom'
         msg.child_frame_id = 'base_link'
         p_enu = A_W @ self.plant.p
@@ -157,16 +164,25 @@ def test_controller_flies_an_enu_vehicle_stack(ros_context, executor):
     t0 = planner.get_clock().now()
     pub.publish(_enu_trajectory_msg(traj, t0.to_msg(), times))
 
-    settle = traj.duration + 6.0
-    spin_until(executor, lambda: (planner.get_clock().now() - t0).nanoseconds * 1e-9 > settle,
-               timeout_sec=settle + 30.0)
+    def final_errors():
+        error = np.linalg.norm(vehicle.plant.p - goal_ned)
+        yaw = math.atan2(*(quat_to_rotmat(vehicle.plant.q)[[1, 0], 0]))
+        return error, abs(math.remainder(yaw - goal_yaw, 2 * math.pi))
 
-    error = np.linalg.norm(vehicle.plant.p - goal_ned)
-    yaw = math.atan2(*(quat_to_rotmat(vehicle.plant.q)[[1, 0], 0]))
+    def arrived():
+        plan_over = (planner.get_clock().now() - t0).nanoseconds * 1e-9 > traj.duration
+        error, yaw_error = final_errors()
+        settled = np.linalg.norm(vehicle.plant.nu[:3]) < 0.02
+        return plan_over and settled and error < 0.05 and yaw_error < math.radians(2.0)
+
+    # Wait for the arrival itself (plan over, at rest on the goal); the deadline is generous
+    # because a loaded CPU samples the loop less often, which only slows the settling.
+    spin_until(executor, arrived, timeout_sec=traj.duration + 60.0)
+    error, yaw_error = final_errors()
     assert vehicle.bad_frames == 0
     assert sum(controller.dropped.values()) == 0, controller.dropped
     # The vehicle must arrive: within 5 cm and 2 deg of the goal (real time, [WU] nominal
     # model on the [VB] vehicle, no current: the integral surface removes the offset).
     assert error < 0.05, f'final position error {error:.3f} m'
-    assert abs(math.remainder(yaw - goal_yaw, 2 * math.pi)) < math.radians(2.0), yaw
+    assert yaw_error < math.radians(2.0), yaw_error
     assert all(np.all(np.isfinite(w)) for w in vehicle.wrenches)

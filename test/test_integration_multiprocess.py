@@ -70,8 +70,14 @@ def test_namespaced_multiprocess_closed_loop(ros_env, ros_context, executor, tmp
             log_dir=logs)
         procs['smc_controller'] = _start(
             'smc_controller', *_params('smc_bluerov2_heavy'), *sim, env=ros_env, log_dir=logs)
+        # The lockstep start waits for every subscription of the recorded topics (the
+        # recorder's included) so that the bag holds the run from its first step.
+        waits = ['odom:2', 'cmd_wrench:1', 'smc_controller/sliding_surface:1',
+                 'smc_controller/tracking_error:1', 'smc_controller/control_terms:1',
+                 '/clock:3']
         procs['plant_simulator'] = _start(
             'plant_simulator', *_params('plant_bluerov2_heavy'), '-p', 'mode:=lockstep',
+            '-p', f'lockstep.wait_for_subscribers:={waits}',
             env=ros_env, log_dir=logs)
 
         import rclpy

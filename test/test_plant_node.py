@@ -163,6 +163,33 @@ def test_lockstep_timeout_continues_with_the_last_wrench(ros_context, executor):
     np.testing.assert_array_equal(plant.applied_wrench, 0.0)
 
 
+def test_lockstep_start_waits_for_listed_subscribers(ros_context, executor):
+    # odom:2 = the controller and a recorder: no step before the recorder subscribes, so
+    # the recorder gets the run from t = 0 (complete by construction, not by luck).
+    plant = PlantSimulator(context=ros_context, parameter_overrides=lockstep_params() + [
+        Parameter('lockstep.wait_for_subscribers', value=['odom:2'])])
+    echo = EchoPD(ros_context)
+    executor.add_node(plant)
+    executor.add_node(echo)
+    assert spin_until(executor, lambda: echo.pub.get_subscription_count() > 0, 10.0)
+    # Three times the start-up settle time of the plant: it would have started by now.
+    assert not spin_until(executor, lambda: len(echo.rows) > 0, 1.0)
+    recorded = []
+    recorder = Node('recorder', context=ros_context)
+    recorder.create_subscription(Odometry, 'odom', recorded.append, RELIABLE)
+    executor.add_node(recorder)
+    assert spin_until(executor, lambda: len(recorded) >= 20, 10.0)
+    stamps = [odom_row(m)[0] for m in recorded[:20]]
+    assert stamps == [20_000_000 * i for i in range(20)]
+
+
+@pytest.mark.parametrize('entry', ['odom:0', 'odom:x', ':2', ''])
+def test_invalid_subscriber_wait_fails_at_start(ros_context, entry):
+    with pytest.raises(ValueError, match='lockstep.wait_for_subscribers'):
+        PlantSimulator(context=ros_context, parameter_overrides=[
+            Parameter('lockstep.wait_for_subscribers', value=['odom:1', entry])])
+
+
 def test_realtime_odometry_rate(ros_context, executor):
     # Realtime mode publishes one odometry per period of the node clock. The node clock is
     # driven here by a simulated /clock in 10 ms steps, each waited for, so the check runs

@@ -33,9 +33,10 @@ Two modes:
     with the last wrench and warns), integrates one period ``1 / odom_rate`` and repeats,
     as fast as the controller answers. The step is triggered directly by the subscription
     callback that receives the matching wrench; a wall timer only handles start-up
-    (waiting until the odometry and input topics are matched) and the timeout, so the
-    node never busy-spins. With a fixed ``seed`` a lockstep run is bit-for-bit
-    reproducible.
+    (waiting until the odometry and input topics are matched and every subscription
+    listed in ``lockstep.wait_for_subscribers`` -- a bag recorder's, say -- is seen) and
+    the timeout, so the node never busy-spins. With a fixed ``seed`` a lockstep run is
+    bit-for-bit reproducible.
 """
 
 from geometry_msgs.msg import WrenchStamped
@@ -205,7 +206,7 @@ class PlantSimulator(Node):
                 'lockstep: before the first step, wait until each listed topic has at least '
                 'count subscriptions of other nodes (entries topic:count, count 1 if '
                 'omitted; relative names resolve in the node namespace). List the bag '
-                'recorder\'s topics too (e.g. odom:2, cmd_wrench:1) so that a recorded run '
+                "recorder's topics too (e.g. odom:2, cmd_wrench:1) so that a recorded run "
                 'is complete from its first step',
                 additional_constraints='list of topic or topic:count, count >= 1')
         declare('ideal_actuators', False,
