@@ -137,3 +137,18 @@ def spin_until(executor, condition, timeout_sec, step_sec=0.01):
             return True
         executor.spin_once(timeout_sec=step_sec)
     return bool(condition())
+
+
+def matched(node, topic):
+    """
+    Return True when every endpoint of ``node`` on ``topic`` is matched with a peer.
+
+    Publishers need a matched subscription, subscriptions a matched publisher: the DDS
+    match of this side, which the graph (``count_publishers``) does not show. Waiting on
+    both nodes of a pair replaces a fixed "let discovery settle" sleep.
+    """
+    name = node.resolve_topic_name(topic)
+    pubs = [p for p in node.publishers if p.topic_name == name]
+    subs = [s for s in node.subscriptions if s.topic_name == name]
+    return bool(pubs or subs) and all(p.get_subscription_count() > 0 for p in pubs) \
+        and all(s.get_publisher_count() > 0 for s in subs)

@@ -27,6 +27,7 @@ import subprocess
 import sys
 import time
 
+from conftest import matched
 from conftest import spin_until
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -98,9 +99,9 @@ def make_pair(ros_context, executor, **overrides):
     probe = Probe(ros_context)
     executor.add_node(node)
     executor.add_node(probe)
-    assert spin_until(executor, lambda: probe.odom_pub.get_subscription_count() > 0
-                      and probe.count_publishers('cmd_wrench') > 0, 10.0)
-    spin_until(executor, lambda: False, 0.2)  # let discovery settle both ways
+    # Discovery both ways: the probe's and the controller's endpoints are all matched.
+    assert spin_until(executor, lambda: all(
+        matched(n, topic) for n in (node, probe) for topic in ('odom', 'cmd_wrench')), 10.0)
     return node, probe
 
 
@@ -120,7 +121,11 @@ def test_one_wrench_per_odometry_with_matching_stamp(ros_context, executor):
         # The vehicle sits 0.5 m away from the first (held) pose after the first message.
         probe.odom(t_ns, p=(0.0 if i == 0 else 0.5, 0.0, 0.0))
         assert send_and_wait(executor, probe, i + 1)
-    spin_until(executor, lambda: False, 0.2)  # nothing extra arrives
+    # Nothing extra arrives: answers come in order, so once the answer to one more
+    # odometry message is in, every earlier answer is too.
+    stamps.append(stamps[-1] + 20_000_000)
+    probe.odom(stamps[-1], p=(0.5, 0.0, 0.0))
+    assert wait_for_stamp(executor, probe, stamps[-1])
     assert [stamp_ns(w) for w in probe.wrenches] == stamps
     assert node.answered == len(stamps)
     taus = np.array([wrench_array(w) for w in probe.wrenches])
@@ -164,8 +169,10 @@ def test_malformed_odometry_is_dropped_and_counted(ros_context, executor):
             last_good = stamp
             assert send_and_wait(executor, probe, len(good))
         else:
-            spin_until(executor, lambda: False, 0.05)
-    spin_until(executor, lambda: False, 0.2)
+            n_dropped = sum(node.dropped.values()) + 1
+            assert spin_until(executor, lambda: sum(node.dropped.values()) == n_dropped, 5.0)
+    # The last case is good and answered: messages are taken in order, so every earlier
+    # one has been handled (answered or dropped) by now.
     assert [stamp_ns(w) for w in probe.wrenches] == good
     assert np.all(np.isfinite([wrench_array(w) for w in probe.wrenches]))
     expected = {reason: sum(1 for kind, _ in cases if kind == reason)
@@ -361,8 +368,8 @@ def test_thruster_allocation_output(ros_context, executor):
     node, probe = make_pair(ros_context, executor, thruster_allocation=True)
     thrusts = []
     probe.create_subscription(Float64MultiArray, 'thruster_cmd', thrusts.append, RELIABLE)
-    assert spin_until(executor, lambda: probe.count_publishers('thruster_cmd') > 0, 5.0)
-    spin_until(executor, lambda: False, 0.2)
+    assert spin_until(executor, lambda: matched(probe, 'thruster_cmd')
+                      and matched(node, 'thruster_cmd'), 5.0)
     probe.odom(1_000_000_000)
     assert send_and_wait(executor, probe, 1)
     probe.odom(1_020_000_000, p=(3.0, -2.0, 1.0))  # far away: saturating command
@@ -400,23 +407,31 @@ def test_shutdown_publishes_zero_wrench(ros_env, ros_context, executor):
         probe = Probe(ros_context)
         executor.add_node(probe)
         assert spin_until(executor, lambda: probe.count_publishers('cmd_wrench') > 0
-                          and probe.odom_pub.get_subscription_count() > 0, 20.0)
-        spin_until(executor, lambda: False, 0.3)
+                          and matched(probe, 'odom') and matched(probe, 'cmd_wrench'), 20.0)
+        # The controller's side of discovery is not visible here: repeat the first (hold)
+        # pose until it is answered, then wait for the answer to the last one sent.
         t_ns = 1_000_000_000
+        deadline = time.monotonic() + 20.0
+        while not probe.wrenches and time.monotonic() < deadline:
+            t_ns += 20_000_000
+            probe.odom(t_ns)
+            spin_until(executor, lambda: bool(probe.wrenches), 0.2)
+        assert wait_for_stamp(executor, probe, t_ns)
+        n0 = len(probe.wrenches)
         for i in range(10):
             t_ns += 20_000_000
-            probe.odom(t_ns, p=(0.0 if i == 0 else 0.8, 0.0, 0.0))
-            spin_until(executor, lambda: False, 0.02)
-        assert spin_until(executor, lambda: len(probe.wrenches) >= 10, 5.0)
+            probe.odom(t_ns, p=(0.8, 0.0, 0.0))
+            assert send_and_wait(executor, probe, n0 + i + 1)
         assert np.linalg.norm(wrench_array(probe.wrenches[-1])) > 0.0
         proc.send_signal(signal.SIGINT)
         deadline = time.monotonic() + 10.0
         while proc.poll() is None and time.monotonic() < deadline:
             executor.spin_once(timeout_sec=0.02)
-        spin_until(executor, lambda: False, 0.3)
         assert proc.poll() == 0, proc.stderr.read() if proc.poll() is not None else ''
+        # The zero wrench was published before the process exited; wait for its delivery.
+        assert send_and_wait(executor, probe, n0 + 11)
         np.testing.assert_array_equal(wrench_array(probe.wrenches[-1]), 0.0)
-        assert len(probe.wrenches) == 11
+        assert len(probe.wrenches) == n0 + 11
     finally:
         if proc.poll() is None:
             proc.kill()
