@@ -20,12 +20,14 @@ import subprocess
 import sys
 import time
 
+from conftest import matched
 from conftest import spin_until
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy
@@ -43,6 +45,7 @@ import yaml
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+RELIABLE_DEEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def _odom(i):
@@ -107,7 +110,10 @@ def test_records_topics_in_process(ros_context, executor, tmp_path, storage):
         executor, lambda: odom_pub.get_subscription_count() > 0
         and wrench_pub.get_subscription_count() > 0
         and s_pub.get_subscription_count() > 0, 10.0)
-    spin_until(executor, lambda: False, 0.5)   # the recorder's side of discovery
+    # The recorder's side of discovery: its subscriptions are matched too.
+    assert spin_until(executor, lambda: all(
+        matched(rec, topic) for topic in ('odom', 'cmd_wrench',
+                                          'smc_controller/sliding_surface')), 10.0)
     n = 20
     for i in range(n):
         odom_pub.publish(_odom(i))
@@ -196,16 +202,26 @@ def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp
     try:
         node = Node('publisher', context=ros_context, namespace='/bluerov2')
         executor.add_node(node)
-        pub = node.create_publisher(Odometry, 'odom', 10)
+        # History deep enough that no sample is replaced before the recorder acknowledges it.
+        pub = node.create_publisher(Odometry, 'odom', RELIABLE_DEEP)
         assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 20.0), \
             'the recorder never subscribed'
-        # Discovery completes on the publisher side first; give the recorder's side time.
-        spin_until(executor, lambda: False, 1.0)
+        # Discovery completes on the publisher side first. The recorder's side has matched
+        # once it acknowledges a message: send warm-up messages (stamp 1000 s + k) until one
+        # is acknowledged.
+        deadline = time.monotonic() + 20.0
+        warmups = 0
+        while time.monotonic() < deadline:
+            pub.publish(_odom(1000 + warmups))
+            warmups += 1
+            if pub.wait_for_all_acked(Duration(seconds=0.2)):
+                break
+        assert pub.wait_for_all_acked(Duration(seconds=0.0)), 'the recorder never matched'
         n = 30
         for i in range(n):
             pub.publish(_odom(i))
-            executor.spin_once(timeout_sec=0.005)
-        time.sleep(1.0)   # let the recorder take everything before the signal
+        # Everything is in the recorder's queue; it takes what it has before closing.
+        assert pub.wait_for_all_acked(Duration(seconds=20.0))
         proc.send_signal(sig)
         output, _ = proc.communicate(timeout=20)
     finally:
@@ -216,11 +232,15 @@ def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp
     meta = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     counts = {t['topic_metadata']['name']: t['message_count']
               for t in meta['topics_with_message_count']}
-    assert counts['/bluerov2/odom'] == n
+    assert n <= counts['/bluerov2/odom'] <= n + warmups
     assert meta['storage_identifier'] == 'mcap'
     assert meta['message_count'] >= n
     msgs = _read(out)
-    assert [m.header.stamp.sec for m in msgs['/bluerov2/odom']] == list(range(n))
+    stamps = [m.header.stamp.sec for m in msgs['/bluerov2/odom']]
+    assert [s for s in stamps if s < 1000] == list(range(n))
+    recorded_warmups = stamps[:len(stamps) - n]
+    assert recorded_warmups == sorted(set(recorded_warmups))
+    assert all(1000 <= s < 1000 + warmups for s in recorded_warmups)
 
 
 def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):
@@ -238,8 +258,8 @@ def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):
         Parameter('record_clock', value=True)])
     executor.add_node(rec)
     assert spin_until(executor, lambda: odom_pub.get_subscription_count() > 0
-                      and clock_pub.get_subscription_count() > 0, 10.0)
-    spin_until(executor, lambda: False, 0.5)
+                      and clock_pub.get_subscription_count() > 0
+                      and matched(rec, 'odom') and matched(rec, '/clock'), 10.0)
 
     def tick(sec):
         clock = Clock()

@@ -101,6 +101,8 @@ class BagRecorder(Node):
     """
 
     DEFAULT_NAME = 'bag_recorder'
+    #: :func:`~uuv_smc.nodes.common.run_node` records what arrived before a signal.
+    DRAIN_ON_SHUTDOWN = True
 
     def __init__(self, **kwargs):
         super().__init__(self.DEFAULT_NAME, **kwargs)

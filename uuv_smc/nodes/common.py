@@ -33,7 +33,9 @@ from rcl_interfaces.msg import FloatingPointRange
 from rcl_interfaces.msg import IntegerRange
 from rcl_interfaces.msg import ParameterDescriptor
 import rclpy
+from rclpy.executors import ShutdownException
 from rclpy.executors import SingleThreadedExecutor
+from rclpy.executors import TimeoutException
 from rclpy.qos import DurabilityPolicy
 from rclpy.qos import HistoryPolicy
 from rclpy.qos import QoSProfile
@@ -188,6 +190,22 @@ def declare_frame_parameters(node):
     return FrameConfig(convention, world or world_default, body or body_default)
 
 
+#: Ready callbacks :func:`run_node` still runs after a signal for a node that sets
+#: ``DRAIN_ON_SHUTDOWN`` (the recorder: room for its queues of pending messages).
+_DRAIN_CALLBACKS = 2000
+
+
+def _drain(executor, limit=_DRAIN_CALLBACKS):
+    """Run the callbacks that are ready now, up to ``limit``; return when none is left."""
+    for _ in range(limit):
+        try:
+            handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
+        except (TimeoutException, ShutdownException):
+            return
+        handler()
+        handler.result()  # raise what the callback raised, as spin_once does
+
+
 class _StopFlag:
     """Set by SIGINT/SIGTERM; polled by the spin loop of :func:`run_node`."""
 
@@ -207,9 +225,11 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
     rclpy's own signal handler shuts the context down, after which nothing can be
     published. This helper initialises rclpy with :attr:`SignalHandlerOptions.NO`,
     installs its own handlers, spins a :class:`SingleThreadedExecutor` with ``spin_once``
-    until a signal arrives, calls ``node.on_shutdown()`` if the node has one (the
-    controller publishes its zero wrench there, the recorder closes its bag), and only
-    then destroys the node and shuts rclpy down.
+    until a signal arrives, runs the callbacks already ready if the node sets
+    ``DRAIN_ON_SHUTDOWN`` (the recorder keeps the messages received before the signal),
+    calls ``node.on_shutdown()`` if the node has one (the controller publishes its zero
+    wrench there, the recorder closes its bag), and only then destroys the node and shuts
+    rclpy down.
 
     Parameters
     ----------
@@ -243,6 +263,8 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
         executor.add_node(node)
         while not stop.requested and rclpy.ok():
             executor.spin_once(timeout_sec=spin_period_sec)
+        if getattr(node, 'DRAIN_ON_SHUTDOWN', False):
+            _drain(executor)
         on_shutdown = getattr(node, 'on_shutdown', None)
         if on_shutdown is not None and rclpy.ok():
             on_shutdown()
