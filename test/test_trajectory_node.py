@@ -16,6 +16,7 @@
 
 import math
 
+from conftest import matched
 from conftest import spin_until
 from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Odometry
@@ -156,7 +157,7 @@ def test_bad_paths_are_refused_and_the_plan_continues(ros_context, executor, kin
         bad = probe.path([(1.0, float('nan'), 1.0)])
     probe.path_pub.publish(bad)
     assert spin_until(executor, lambda: gen.rejected[kind] == 1, TIMEOUT)
-    spin_until(executor, lambda: len(probe.msgs) > 1, 0.5)
+    # A refused path publishes nothing: the next plan received must be the goal's (below).
     assert len(probe.msgs) == 1, 'a refused path must not publish a new plan'
     assert gen.trajectory is plan
     # A valid goal afterwards replans (from the current desired state).
@@ -202,7 +203,9 @@ def test_params_file_with_namespace_and_rolling_horizon(ros_context, executor):
 def test_sim_time_plan_starts_at_first_clock(ros_context, executor):
     gen = _generator(ros_context, executor, {'pattern': 'circle', 'use_sim_time': True})
     probe = Probe(ros_context, executor)
-    spin_until(executor, lambda: bool(probe.msgs), 0.5)
+    # Connected, yet nothing: a plan published before /clock would also be received
+    # first, ahead of the one checked below (same latched publisher, in order).
+    assert spin_until(executor, lambda: matched(probe.node, 'trajectory'), TIMEOUT)
     assert not probe.msgs, 'no trajectory before /clock arrives'
     clock = ClockMsg()
     clock.clock.sec = 1000
@@ -236,7 +239,8 @@ def test_start_from_odometry(ros_context, executor):
     gen = _generator(ros_context, executor, {'pattern': 'circle', 'circle.radius': 3.0,
                                              'start_from_odom': True})
     probe = Probe(ros_context, executor)
-    spin_until(executor, lambda: bool(probe.msgs), 0.5)
+    # Connected, yet nothing (a premature plan would arrive first and fail the checks below).
+    assert spin_until(executor, lambda: matched(probe.node, 'trajectory'), TIMEOUT)
     assert not probe.msgs, 'no trajectory before the first odometry'
     odom = Odometry()
     odom.header.frame_id = 'odom'
