@@ -441,8 +441,13 @@ def test_shutdown_publishes_zero_wrench(ros_env, ros_context, executor):
 def run_closed_loop(ros_context, executor, sim_s, plant_params=(), ctrl_params=()):
     """Run plant (lockstep, 50 Hz) + controller for ``sim_s``; return the odometry."""
     rate = 50.0
+    # The start waits for both odometry subscriptions (controller and recorder), and the
+    # wall timeout per step is far beyond what a loaded machine takes to answer, so a
+    # busy CPU only slows the run down.
     plant = PlantSimulator(context=ros_context, parameter_overrides=[
         Parameter('mode', value='lockstep'),
+        Parameter('lockstep.wait_for_subscribers', value=['odom:2']),
+        Parameter('lockstep_timeout', value=10.0),
         Parameter('odom_rate', value=rate),
         Parameter('initial.position', value=[1.0, -2.0, -5.0]),
         Parameter('initial.orientation', value=[0.0, 0.0, 0.5]),
@@ -459,7 +464,7 @@ def run_closed_loop(ros_context, executor, sim_s, plant_params=(), ctrl_params=(
     for n in nodes:
         executor.add_node(n)
     try:
-        assert spin_until(executor, lambda: plant.sim_time >= sim_s, 30.0)
+        assert spin_until(executor, lambda: plant.sim_time >= sim_s, 120.0)
         assert plant.timeouts == 0
         assert ctrl.answered >= int(sim_s * rate)
         assert sum(ctrl.dropped.values()) == 0

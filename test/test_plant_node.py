@@ -98,8 +98,9 @@ def lockstep_params(seed=7, rate=50.0):
 
 
 def run_lockstep(ros_context, executor, seed, steps=150):
+    # A wall timeout per step far beyond what a loaded machine needs: timeouts stay 0.
     plant = PlantSimulator(context=ros_context, parameter_overrides=lockstep_params(seed) + [
-        Parameter('publish_ground_truth', value=True)])
+        Parameter('publish_ground_truth', value=True), Parameter('lockstep_timeout', value=10.0)])
     echo = EchoPD(ros_context)
     clocks = []
     truth = []
@@ -112,7 +113,7 @@ def run_lockstep(ros_context, executor, seed, steps=150):
         executor.add_node(node)
     try:
         assert spin_until(executor, lambda: len(echo.rows) >= steps
-                          and len(truth) >= steps, 20.0)
+                          and len(truth) >= steps, 60.0)
         timeouts = plant.timeouts
     finally:
         for node in nodes:

@@ -425,7 +425,7 @@ class PlantSimulator(Node):
 
     def _input_matched(self):
         if not (self._odom_pub.get_subscription_count() > 0
-                and self.count_publishers(self._input_sub.topic_name) > 0):
+                and self._input_sub.get_publisher_count() > 0):
             return False
         missing = self._missing_subscribers()
         if missing:
