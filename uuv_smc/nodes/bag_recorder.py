@@ -52,7 +52,10 @@ from uuv_smc.core.errors import BagError
 from uuv_smc.nodes.common import descriptor
 from uuv_smc.nodes.common import run_node
 
-#: Subscription queue depth: room for bursts at 100 Hz while the bag is written.
+#: Queue depth of a best-effort subscription: room for bursts at 100 Hz while the bag is
+#: written. Reliable topics are subscribed with KEEP_ALL: a sample is acknowledged only once
+#: it is queued here, so a recorder that falls behind (a loaded machine) delays the
+#: publisher's acknowledgements instead of losing messages (the lockstep plant paces on them).
 DEPTH = 100
 
 
@@ -67,7 +70,7 @@ def _message_class(msgtype):
 
 def _qos(reliable, latched):
     return QoSProfile(
-        history=HistoryPolicy.KEEP_LAST, depth=DEPTH,
+        history=HistoryPolicy.KEEP_ALL if reliable else HistoryPolicy.KEEP_LAST, depth=DEPTH,
         reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
         durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
 

@@ -35,8 +35,12 @@ Two modes:
     callback that receives the matching wrench; a wall timer only handles start-up
     (waiting until the odometry and input topics are matched and every subscription
     listed in ``lockstep.wait_for_subscribers`` -- a bag recorder's, say -- is seen) and
-    the timeout, so the node never busy-spins. With a fixed ``seed`` a lockstep run is
-    bit-for-bit reproducible.
+    the timeout, so the node never busy-spins. Before it publishes the next odometry it
+    waits until every reliable ``odom`` subscriber has acknowledged the last one (DDS
+    acknowledgement, not the subscriber's callback): with a depth-1 history an odometry
+    message is never overwritten before a slow reader (a bag recorder on a loaded
+    machine) has it, so a recorded lockstep run is complete by construction. With a fixed
+    ``seed`` a lockstep run is bit-for-bit reproducible.
 """
 
 from geometry_msgs.msg import WrenchStamped
@@ -45,6 +49,7 @@ import numpy as np
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.clock import Clock
 from rclpy.clock import ClockType
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
@@ -446,6 +451,13 @@ class PlantSimulator(Node):
         self._waiting = False
         self._step(self._period_ns * 1e-9)  # exactly the stamp increment
         self._t_ns += self._period_ns
+        # Pace on the slowest reliable reader: the depth-1 history would otherwise drop
+        # the last odometry for a reader that has not acknowledged it yet.
+        if not self._odom_pub.wait_for_all_acked(Duration(seconds=self._lockstep_timeout)):
+            self.get_logger().warning(
+                f'lockstep: an odom subscriber did not acknowledge within '
+                f'{self._lockstep_timeout:g} s; it may miss messages',
+                throttle_duration_sec=common.THROTTLE_S)
         self._publish_current()
 
     def _on_lockstep_timer(self):
