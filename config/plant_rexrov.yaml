@@ -1,10 +1,11 @@
 # plant_simulator parameters for the RexROV work-class ROV (a ros__parameters file):
 #   plant_simulator --ros-args --params-file config/plant_rexrov.yaml
-# The vehicle itself is described in rexrov.yaml ([BERG] data). Vectors are in the
-# node's frame convention (frame_convention; default enu_flu: world ENU, body FLU).
+# The vehicle is rexrov_gazebo.yaml, uuv_simulator's Gazebo RexROV ([BERG] data); the
+# controller's nominal model is rexrov.yaml. Vectors are in the node's frame convention
+# (frame_convention; default enu_flu: world ENU, body FLU).
 /**:
   ros__parameters:
-    vehicle_config: rexrov
+    vehicle_config: rexrov_gazebo   # the uuv_simulator Gazebo vehicle (the controller: rexrov)
     frame_convention: enu_flu
     world_frame: odom
     body_frame: base_link

@@ -4,7 +4,7 @@
 # Vectors are in the node's frame convention (default enu_flu: world ENU, body FLU).
 /**:
   ros__parameters:
-    vehicle_config: rexrov
+    vehicle_config: rexrov_gazebo   # the uuv_simulator Gazebo vehicle (the controller: rexrov)
     frame_convention: enu_flu
     world_frame: odom
     body_frame: base_link

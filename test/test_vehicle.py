@@ -24,7 +24,7 @@ from uuv_smc.core.errors import VehicleConfigError
 from uuv_smc.core.vehicle import load_vehicle, Thruster, vehicle_from_dict
 import yaml
 
-VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov')
+VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov', 'rexrov_gazebo')
 
 
 def _base():
@@ -73,8 +73,10 @@ def test_rexrov_flu_data_converted_to_frd():
     T = np.diag([1.0, -1, -1, 1, -1, -1])
     with open(config_dir() / 'rexrov.yaml', encoding='utf-8') as f:
         raw = yaml.safe_load(f)
-    M_A_flu = np.array(raw['added_mass'])
-    assert_allclose(v.added_mass, T @ (0.5 * (M_A_flu + M_A_flu.T)) @ T, atol=1e-12)
+    # The added mass states its own frame (FRD, as uuv_simulator applies it): not converted.
+    assert raw['added_mass']['frame'] == 'frd'
+    M_A = np.array(raw['added_mass']['value'])
+    assert_allclose(v.added_mass, 0.5 * (M_A + M_A.T), atol=1e-12)
     A = np.diag([1.0, -1, -1])
     assert_allclose(v.inertia, A @ np.array(raw['inertia']) @ A, atol=1e-12)
     # Thrust directions: the upper thrusters push up in FLU, i.e. -z in FRD.

@@ -20,7 +20,9 @@ derivatives and the thruster layout of one vehicle in SI units. All values are s
 the core's body frame FRD with the origin {b} at the vehicle reference point (the CG for
 the bundled vehicles); a file may declare ``body_frame: flu`` when its numbers are
 written in Forward-Left-Up (as the published RexROV data is) and they are converted on
-load with ``T = diag(1, -1, -1, 1, -1, -1)``.
+load with ``T = diag(1, -1, -1, 1, -1, -1)``. A single field may state its own frame,
+``added_mass: {frame: frd, value: [...]}``, when its source applies it in another frame
+than the rest of the file (uuv_simulator's RexROV added mass is such a field).
 
 Rigid-body mass matrix, Fossen 2021 eq. 3.44 with the inertia ``I_g`` given about the CG::
 
@@ -414,7 +416,9 @@ def vehicle_from_dict(d, source='<dict>'):
     Parameters
     ----------
     d : dict
-        Keys: ``name``, ``body_frame`` (``frd`` default or ``flu``), ``mass``,
+        Keys: ``name``, ``body_frame`` (``frd`` default or ``flu``: the frame of every
+        vector and matrix that does not state its own as ``{frame: ..., value: ...}``),
+        ``mass``,
         ``volume``, ``rho``, ``gravity``, ``r_g``, ``r_b``, ``inertia`` (3 numbers or 3x3),
         ``added_mass`` and ``linear_damping`` (6 numbers or 6x6), ``quadratic_damping``
         (6 numbers), ``thrusters`` (list of dicts with ``position``, ``direction``,
@@ -447,27 +451,56 @@ def vehicle_from_dict(d, source='<dict>'):
     if frame not in BODY_FRAMES:
         raise VehicleConfigError(where + f'body_frame: must be one of {BODY_FRAMES}, '
                                  f'got {frame!r}')
-    flu = frame == 'flu'
     try:
-        r_g = _vector(d['r_g'], 3, 'r_g')
-        r_b = _vector(d['r_b'], 3, 'r_b')
-        inertia = _matrix(d['inertia'], 3, 'inertia')
-        added = _matrix(d['added_mass'], 6, 'added_mass')
-        lin = _matrix(d['linear_damping'], 6, 'linear_damping')
-        if flu:
-            r_g, r_b = r_g * _FLU_TO_FRD3, r_b * _FLU_TO_FRD3
-            inertia = _FLU_TO_FRD3[:, None] * inertia * _FLU_TO_FRD3[None, :]
-            added = _FLU_TO_FRD6[:, None] * added * _FLU_TO_FRD6[None, :]
-            lin = _FLU_TO_FRD6[:, None] * lin * _FLU_TO_FRD6[None, :]
+        r_g, flu = _framed(d, 'r_g', frame)
+        r_g = _vector(r_g, 3, 'r_g') * (_FLU_TO_FRD3 if flu else 1.0)
+        r_b, flu = _framed(d, 'r_b', frame)
+        r_b = _vector(r_b, 3, 'r_b') * (_FLU_TO_FRD3 if flu else 1.0)
+        inertia, flu = _framed(d, 'inertia', frame)
+        inertia = _to_frd(_matrix(inertia, 3, 'inertia'), _FLU_TO_FRD3, flu)
+        added, flu = _framed(d, 'added_mass', frame)
+        added = _to_frd(_matrix(added, 6, 'added_mass'), _FLU_TO_FRD6, flu)
+        lin, flu = _framed(d, 'linear_damping', frame)
+        lin = _to_frd(_matrix(lin, 6, 'linear_damping'), _FLU_TO_FRD6, flu)
+        quad, _ = _framed(d, 'quadratic_damping', frame)  # diagonal: the same in both
         thrusters = _thrusters_from_list(d.get('thrusters', []),
-                                         d.get('thruster_defaults', {}) or {}, flu)
+                                         d.get('thruster_defaults', {}) or {},
+                                         frame == 'flu')
     except VehicleConfigError as exc:
         raise VehicleConfigError(where + str(exc)) from None
     return VehicleParams(
         name=str(d.get('name', '')), mass=d['mass'], volume=d['volume'], rho=d['rho'],
         gravity=d['gravity'], r_g=r_g, r_b=r_b, inertia=inertia, added_mass=added,
-        linear_damping=lin, quadratic_damping=d['quadratic_damping'],
+        linear_damping=lin, quadratic_damping=quad,
         thrusters=thrusters, source=str(source))
+
+
+def _framed(d, key, default_frame):
+    """
+    Return ``(value, is_flu)`` of field ``key``, given plainly or as ``{frame, value}``.
+
+    A field written as a mapping ``{frame: frd|flu, value: ...}`` states its own frame
+    (the RexROV's added mass is given in FRD, as uuv_simulator applies it, while its
+    geometry is FLU); a plain value is in the file's ``body_frame``.
+    """
+    value = d[key]
+    frame = default_frame
+    if isinstance(value, dict):
+        unknown = sorted(set(value) - {'frame', 'value'})
+        if unknown or 'value' not in value:
+            raise VehicleConfigError(
+                f'{key}: a mapping must have the keys frame and value, got {sorted(value)}')
+        frame = value.get('frame', default_frame)
+        if frame not in BODY_FRAMES:
+            raise VehicleConfigError(f'{key}.frame: must be one of {BODY_FRAMES}, '
+                                     f'got {frame!r}')
+        value = value['value']
+    return value, frame == 'flu'
+
+
+def _to_frd(matrix, flip, flu):
+    """Return ``T A T`` (FLU to FRD, ``T = diag(flip)``) if ``flu``, else ``A``."""
+    return flip[:, None] * matrix * flip[None, :] if flu else matrix
 
 
 def _thrusters_from_list(items, defaults, flu):
