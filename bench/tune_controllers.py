@@ -28,6 +28,11 @@ Search: coordinate descent on log-scaled gain groups (factors 0.5 ... 2), up to
 Run: ``python bench/tune_controllers.py [candidate ...] > tuned.jsonl`` prints the best
 gains (JSON lines); ``python bench/tune_controllers.py --table tuned.jsonl ...`` evaluates
 them on seeds 0, 1, 2 and prints the Markdown table of docs/theory.md.
+
+``--vehicle rexrov`` (first argument) tunes the RexROV instead: uuv_simulator's Gazebo
+vehicle (``rexrov_gazebo``) as the plant, its controller model (``rexrov``) as the
+nominal, the chattering budget scaled to the vehicle (``VEHICLES``), one start: the
+shipped ``config/smc_rexrov.yaml`` gains.
 """
 
 import json
@@ -68,10 +73,29 @@ CANDIDATES = {
 }
 
 
-def load_scenario():
+# vehicle -> (plant file, nominal file, chattering budget (N/step), shipped params file)
+VEHICLES = {
+    'bluerov2_heavy': ('bluerov2_heavy', 'bluerov2_heavy_wu', 3.0, None),
+    'rexrov': ('rexrov_gazebo', 'rexrov', 300.0, 'smc_rexrov'),
+}
+
+
+def load_scenario(vehicle='bluerov2_heavy'):
     """Return ``(plant_params, nominal_params)`` of the robustness scenario."""
     from uuv_smc.core.vehicle import load_vehicle
-    return load_vehicle('bluerov2_heavy'), load_vehicle('bluerov2_heavy_wu')
+    plant, nominal = VEHICLES[vehicle][:2]
+    return load_vehicle(plant), load_vehicle(nominal)
+
+
+def use_vehicle(vehicle):
+    """Tune ``vehicle``: set the chattering budget and the starts of its scenario."""
+    global BUDGET, STARTS
+    BUDGET = VEHICLES[vehicle][2]
+    shipped = VEHICLES[vehicle][3]
+    if shipped is not None:
+        from uuv_smc.core.control import load_controller_config
+        cfg = load_controller_config(shipped)
+        STARTS = [{'smc': cfg['smc'], 'pid': cfg['pid']}]
 
 
 def evaluate(ctype, gains, plant, nominal, duration=DURATION, seed=0):
@@ -152,6 +176,7 @@ def tune_from_starts(name, plant, nominal, log=print):
     from uuv_smc.core.control import GAIN_SCHEMAS
     best = None
     for start in STARTS:
+        start = start.get(schema, start)  # a start may give each schema its own gains
         start = {k: v for k, v in start.items() if k in GAIN_SCHEMAS[schema]}
         gains, info = tune(name, plant, nominal, start=start, log=log)
         if best is None or info.get('J', np.inf) + max(0.0, info.get(
@@ -161,7 +186,7 @@ def tune_from_starts(name, plant, nominal, log=print):
     return best
 
 
-def table(paths, seeds=(0, 1, 2)):
+def table(paths, seeds=(0, 1, 2), vehicle='bluerov2_heavy'):
     """
     Print a Markdown table of tuned gain sets (JSON lines written by this script).
 
@@ -169,7 +194,7 @@ def table(paths, seeds=(0, 1, 2)):
     ``seeds`` (seed 0 is the tuning seed); the shipped ``inverse_dynamics`` (the
     ``smc_sta`` gains with ``delta_a = 0``) is added as a row.
     """
-    plant, nominal = load_scenario()
+    plant, nominal = load_scenario(vehicle)
     entries = {}
     for path in paths:
         with open(path, encoding='utf-8') as stream:
@@ -203,9 +228,13 @@ def table(paths, seeds=(0, 1, 2)):
 
 def main(argv):
     """Tune the candidates named in ``argv`` (all by default) and print JSON."""
+    vehicle = 'bluerov2_heavy'
+    if argv[:1] == ['--vehicle']:
+        vehicle, argv = argv[1], argv[2:]
+        use_vehicle(vehicle)
     if argv and argv[0] == '--table':
-        return table(argv[1:])
-    plant, nominal = load_scenario()
+        return table(argv[1:], vehicle=vehicle)
+    plant, nominal = load_scenario(vehicle)
     names = argv or list(CANDIDATES)
     results = {}
     for name in names:

@@ -189,3 +189,47 @@ def test_path_and_goal():
     goal.header.frame_id = fc.world_frame
     p_goal, _ = pose_stamped_to_pose(goal, fc)
     assert_allclose(p_goal, [0.0, 2.0, 0.0], atol=1e-12)
+
+
+@pytest.mark.parametrize('convention', CONVENTIONS)
+def test_world_frame_twist_of_pose_gt(convention):
+    # uuv_simulator's pose_gt: the same motion with the twist written in the world frame
+    # (v_world = R v_body, w_world = R w_body, R from the message's own quaternion).
+    fc = FrameConfig(convention, 'world', 'rexrov/base_link')
+    p, q, nu = _random_state()
+    msg = fill_odometry(Odometry(), 5, p, q, nu, fc)
+    o, tw = msg.pose.pose.orientation, msg.twist.twist
+    R = quat_to_rotmat([o.w, o.x, o.y, o.z])
+    v_body = np.array([tw.linear.x, tw.linear.y, tw.linear.z])
+    w_body = np.array([tw.angular.x, tw.angular.y, tw.angular.z])
+    (tw.linear.x, tw.linear.y, tw.linear.z) = R @ v_body
+    (tw.angular.x, tw.angular.y, tw.angular.z) = R @ w_body
+    _, p2, q2, nu2 = odometry_to_state(msg, fc, twist_frame='world')
+    assert_allclose(nu2, nu, atol=1e-12)
+    assert_allclose(p2, p, atol=1e-12)
+    # read as nav_msgs/Odometry specifies, the same message gives another velocity
+    _, _, _, nu_child = odometry_to_state(msg, fc)
+    assert np.linalg.norm(nu_child - nu) > 0.1
+
+
+def test_namespaced_frame_ids_and_a_leading_slash():
+    fc = FrameConfig('enu_flu', 'world', 'rexrov/base_link')
+    p, q, nu = _random_state()
+    msg = fill_odometry(Odometry(), 5, p, q, nu, fc)
+    assert msg.child_frame_id == 'rexrov/base_link'
+    msg.child_frame_id = '/rexrov/base_link'  # ROS 1 tf_prefix style: the same frame
+    odometry_to_state(msg, fc)
+    msg.child_frame_id = 'base_link'  # another robot's (or no) namespace: not ours
+    with pytest.raises(MessageRejected, match='wrong_frame'):
+        odometry_to_state(msg, fc)
+
+
+@pytest.mark.parametrize('convention', CONVENTIONS)
+def test_plain_wrench_is_filled_like_the_stamped_one(convention):
+    from geometry_msgs.msg import Wrench
+
+    fc = _frames(convention)
+    tau = RNG.normal(size=6) * 10.0
+    stamped = fill_wrench(WrenchStamped(), 42, tau, fc)
+    plain = fill_wrench(Wrench(), 42, tau, fc)
+    assert plain == stamped.wrench

@@ -176,3 +176,25 @@ def test_plant_driven_forward_in_enu_moves_along_flu_x():
     assert_allclose(quat_angle(q_end, q_enu), 0.0, atol=1e-7)
     twist = frames.twist_from_frd(plant.nu, 'enu_flu')
     assert twist[0] > 0.3 and np.all(np.abs(twist[1:]) < 1e-9)
+
+
+def test_world_twist_to_body():
+    # v_world = R v_body (Fossen eq. 2.40) for both halves, single and batched, either
+    # convention (the function only needs q and the twist in the same world frame).
+    qs = np.array([quat_normalize(RNG.normal(size=4)) for _ in range(5)])
+    body = RNG.normal(size=(5, 6))
+    world = np.array([np.r_[quat_to_rotmat(q) @ b[:3], quat_to_rotmat(q) @ b[3:]]
+                      for q, b in zip(qs, body)])
+    assert_allclose(frames.world_twist_to_body(world, qs), body, atol=1e-12)
+    assert_allclose(frames.world_twist_to_body(world[2], 3.0 * qs[2]), body[2], atol=1e-12)
+    # ENU/FLU in, then to FRD, equals NED in, in NED/FRD
+    q_enu = qs[0]
+    nu_flu = frames.world_twist_to_body(world[0], q_enu)
+    q_ned = frames.quat_to_ned_frd(q_enu, 'enu_flu')
+    world_ned = np.r_[A_W @ world[0, :3], A_W @ world[0, 3:]]
+    assert_allclose(frames.twist_to_frd(nu_flu, 'enu_flu'),
+                    frames.world_twist_to_body(world_ned, q_ned), atol=1e-12)
+    with pytest.raises(FrameError, match='quaternion'):
+        frames.world_twist_to_body(world[0], np.zeros(4))
+    with pytest.raises(FrameError, match='twist'):
+        frames.world_twist_to_body(world[0, :3], qs[0])

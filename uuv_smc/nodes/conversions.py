@@ -59,7 +59,8 @@ def fill_stamp(stamp, t_ns):
 
 
 def _check_frame(what, got, want):
-    if want and got != want:
+    # A leading '/' (ROS 1 tf_prefix style, '/rexrov/base_link') names the same frame.
+    if want and got.lstrip('/') != want.lstrip('/'):
         raise MessageRejected('wrong_frame', f'{what} is {got!r}, expected {want!r}')
 
 
@@ -79,7 +80,7 @@ def _finite(what, arr):
     return arr
 
 
-def odometry_to_state(msg, frame_config):
+def odometry_to_state(msg, frame_config, twist_frame='child'):
     """
     Read an ``nav_msgs/Odometry`` into core arrays.
 
@@ -88,7 +89,12 @@ def odometry_to_state(msg, frame_config):
     msg : nav_msgs.msg.Odometry or compatible
         Pose of ``child_frame_id`` in ``header.frame_id``, twist in the body frame.
     frame_config : uuv_smc.nodes.common.FrameConfig or compatible
-        Convention and expected frame ids (an empty id accepts any).
+        Convention and expected frame ids (an empty id accepts any; a namespace prefix
+        such as ``rexrov/base_link`` is part of the id, a leading ``/`` is ignored).
+    twist_frame : str
+        ``'child'`` (nav_msgs/Odometry as specified) or ``'world'``: the twist is in
+        ``header.frame_id``, as uuv_simulator's and Plankton's ``pose_gt`` publish it; it
+        is rotated into the body frame (:func:`uuv_smc.core.frames.world_twist_to_body`).
 
     Returns
     -------
@@ -116,6 +122,8 @@ def odometry_to_state(msg, frame_config):
     p = _finite('position', np.array([pos.x, pos.y, pos.z], dtype=float))
     q = _unit_quaternion(ori.x, ori.y, ori.z, ori.w)
     nu = _finite('twist', np.array([lin.x, lin.y, lin.z, ang.x, ang.y, ang.z], dtype=float))
+    if twist_frame == 'world':
+        nu = frames.world_twist_to_body(nu, q)
     convention = frame_config.convention
     return (stamp_to_ns(msg.header.stamp), frames.world_position_to_ned(p, convention),
             frames.quat_to_ned_frd(q, convention), frames.twist_to_frd(nu, convention))
@@ -183,11 +191,18 @@ def wrench_to_array(msg, frame_config):
 
 
 def fill_wrench(msg, t_ns, tau, frame_config):
-    """Fill a ``geometry_msgs/WrenchStamped`` (in place) from an FRD body wrench."""
+    """
+    Fill a ``geometry_msgs/WrenchStamped`` (in place) from an FRD body wrench.
+
+    A plain ``geometry_msgs/Wrench`` (no header) is filled too; ``t_ns`` and the frame id
+    are then not written.
+    """
     out = frames.wrench_from_frd(tau, frame_config.convention)
-    fill_stamp(msg.header.stamp, t_ns)
-    msg.header.frame_id = frame_config.body_frame
-    w = msg.wrench
+    w = msg
+    if hasattr(msg, 'header'):
+        fill_stamp(msg.header.stamp, t_ns)
+        msg.header.frame_id = frame_config.body_frame
+        w = msg.wrench
     w.force.x, w.force.y, w.force.z = (float(v) for v in out[:3])
     w.torque.x, w.torque.y, w.torque.z = (float(v) for v in out[3:])
     return msg
