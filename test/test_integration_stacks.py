@@ -91,8 +91,10 @@ def _enu_flu_xyzw(q_ned_frd):
 
 class SimulatedStack(Node):
     """
-    The simulator and driver side of a stack: /clock, odometry as the stack writes it,
-    the command as the stack takes it; the vehicle steps once per answered odometry.
+    Play the simulator and driver side of a stack.
+
+    /clock, odometry as the stack writes it, the command as the stack takes it; the
+    vehicle steps once per answered odometry.
     """
 
     def __init__(self, stack, vehicle, x0, **kwargs):
@@ -187,7 +189,7 @@ class SimulatedStack(Node):
 
 
 def _trajectory_msg(plan, times, t0, world_frame, body_frame):
-    """The mission planner's ENU/FLU trajectory, converted with explicit matrices."""
+    """Build the mission planner's ENU/FLU trajectory, converted with explicit matrices."""
     from geometry_msgs.msg import Transform
     from geometry_msgs.msg import Twist
     from trajectory_msgs.msg import MultiDOFJointTrajectory
@@ -277,10 +279,11 @@ def test_controller_flies_the_stack_as_shipped(ros_context, executor, stack):
     assert controller.trajectories_accepted == 1 and controller.trajectories_rejected == 0
     if stack == 'uuv_simulator':
         assert sim.wrench_frames == {'rexrov/base_link'}, sim.wrench_frames
-    # every waypoint passed within 10 cm, the last one reached within 3 cm and 2 deg
+    # every waypoint passed within 5 cm, the last one reached within 3 cm and 2 deg (read
+    # as a child-frame twist, the RexROV misses the first waypoint by 15 cm)
     for w in waypoints:
         closest = float(np.min(np.linalg.norm(path - w, axis=1)))
-        assert closest < 0.10, f'waypoint {w}: closest approach {closest:.3f} m'
+        assert closest < 0.05, f'waypoint {w}: closest approach {closest:.3f} m'
     error = float(np.linalg.norm(sim.plant.p - waypoints[-1]))
     assert error < 0.03, f'final position error {error:.3f} m'
     R = quat_to_rotmat(sim.plant.q)

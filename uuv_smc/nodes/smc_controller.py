@@ -39,6 +39,11 @@ behaviour around it:
   time; a change is validated as a whole (a trial controller is built) and refused with
   the reason, or applied atomically between two control updates. Geometry is read-only.
 
+Stack conventions: ``odom_twist_frame: world`` reads the twist of the odometry in the world
+frame (uuv_simulator's and Plankton's ``pose_gt``); ``wrench_output: plain`` publishes
+``cmd_wrench`` as a ``geometry_msgs/Wrench`` (no stamp, no frame id) for stacks that take
+one. Frame ids may carry a namespace (``rexrov/base_link``).
+
 Debug topics: ``~/sliding_surface`` (s, 6 values), ``~/tracking_error`` (e, 6 values,
 body frame, core FRD convention) and ``~/control_terms`` (tau_eq then tau_robust,
 12 values, N and N m, FRD), all ``std_msgs/Float64MultiArray``.
@@ -46,6 +51,7 @@ body frame, core FRD convention) and ``~/control_terms`` (tau_eq then tau_robust
 
 import threading
 
+from geometry_msgs.msg import Wrench
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -59,6 +65,7 @@ from uuv_smc.core.control import CONTROLLER_TYPES
 from uuv_smc.core.control import GAIN_SCHEMAS
 from uuv_smc.core.control import make_controller
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.frames import TWIST_FRAMES
 from uuv_smc.core.sampled import SampledTrajectory
 from uuv_smc.core.state import continues
 from uuv_smc.core.state import DesiredState
@@ -72,6 +79,7 @@ _THROTTLE_S = 2.0
 _NS = 1_000_000_000
 ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
+WRENCH_OUTPUTS = ('stamped', 'plain')
 
 # Nominal-model values exposed as vehicle.* parameters: name -> (description, read_only).
 # Matrices are given row-major, or as their diagonal when the file's matrix is diagonal.
@@ -185,6 +193,16 @@ class SmcController(Node):
                 'QoS reliability of the odometry subscription: best_effort connects to '
                 'both reliable and best-effort (sensor-data) publishers',
                 read_only=True, additional_constraints='one of: reliable, best_effort')).value
+        self._twist_frame = self._declare_choice(
+            'odom_twist_frame', 'child', TWIST_FRAMES,
+            'frame of the odometry twist: child (child_frame_id, as nav_msgs/Odometry '
+            'specifies) or world (header.frame_id, as the pose_gt of uuv_simulator and '
+            'Plankton)')
+        wrench_output = self._declare_choice(
+            'wrench_output', 'stamped', WRENCH_OUTPUTS,
+            'message of cmd_wrench: stamped (geometry_msgs/WrenchStamped, stamp of the '
+            'odometry it answers) or plain (geometry_msgs/Wrench, as vortex-auv and '
+            'several thruster managers take)')
 
         self._vehicle = load_vehicle(vehicle_config)
         for name, value in _vehicle_to_params(self._vehicle).items():
@@ -223,8 +241,9 @@ class SmcController(Node):
         self.answered = 0
         self.saturated = 0
 
-        self._wrench_msg = WrenchStamped()
-        self._wrench_pub = self.create_publisher(WrenchStamped, 'cmd_wrench',
+        wrench_type = WrenchStamped if wrench_output == 'stamped' else Wrench
+        self._wrench_msg = wrench_type()
+        self._wrench_pub = self.create_publisher(wrench_type, 'cmd_wrench',
                                                  common.COMMAND_QOS)
         self._thrust_pub = None
         if self._allocate:
@@ -264,6 +283,15 @@ class SmcController(Node):
             self.destroy_timer(self._watchdog)
         self._watchdog = self.create_timer(
             min(1.0 / self._zero_rate, self._odom_timeout / 2.0), self._on_watchdog)
+
+    def _declare_choice(self, name, default, choices, description):
+        value = self.declare_parameter(name, default, common.descriptor(
+            description, read_only=True,
+            additional_constraints='one of: ' + ', '.join(choices))).value
+        if value not in choices:
+            raise SmcControllerError(
+                f'parameter {name}: {value!r} is not one of {", ".join(choices)}')
+        return value
 
     def _check_geometry_overrides(self):
         for name in ('r_g', 'r_b'):
@@ -380,7 +408,8 @@ class SmcController(Node):
     def _on_odom(self, msg):
         now_ns = self.get_clock().now().nanoseconds
         try:
-            t_ns, p, q, nu = conversions.odometry_to_state(msg, self._frames)
+            t_ns, p, q, nu = conversions.odometry_to_state(msg, self._frames,
+                                                           self._twist_frame)
         except conversions.MessageRejected as exc:
             self._drop(exc.reason, str(exc))
             return
