@@ -1,13 +1,17 @@
 # smc_controller parameters for the RexROV work-class ROV (ROS 2 params file):
 #   smc_controller --ros-args --params-file config/smc_rexrov.yaml
 #
-# Nominal model: config/rexrov.yaml. The SMC gains are per unit of acceleration, so the
-# structure is the BlueROV2's; the bandwidths are lower because the same odometry noise
-# on a 2.6 t (with added mass) vehicle costs ~100x the wrench. Checked in the closed-loop
-# harness (docs/theory.md, sec. 8) with a deliberately wrong nominal (diagonal added mass
-# x0.8, damping x0.6, mass x0.95), 0.3 m/s current and the odometry noise of the
-# robustness scenario: helix (r 4 m, 80 s) RMSE 3.7 mm for smc vs 9.3 mm for pid at the
-# same chattering (~250 N/step at 50 Hz); station keeping 3.6 vs 2.8 mm.
+# Nominal model: config/rexrov.yaml (uuv_simulator's controller model); the simulated
+# vehicle is config/rexrov_gazebo.yaml (uuv_simulator's Gazebo model: its damping differs
+# from the nominal's by -1 % to +34 %, roll linear damping the most). The SMC gains are per unit of acceleration, so the structure is
+# the BlueROV2's; the bandwidths are lower because the same odometry noise on a 2.6 t
+# (with added mass) vehicle costs ~100x the wrench. Tuned with the procedure of
+# docs/theory.md sec. 8 on this plant/nominal pair
+# (python bench/tune_controllers.py --vehicle rexrov smc_sta pid inverse_dynamics,
+# results in bench/tuned_gains_rexrov.jsonl): 0.3 m/s current, the robustness scenario's
+# odometry noise, chattering budget 300 N/step at 50 Hz. Mean of seeds 0-2
+# (--vehicle rexrov --table): helix RMSE 3.2 mm for smc vs 3.6 mm for pid, station
+# keeping 2.9 vs 2.2 mm, both at ~296 N/step; inverse_dynamics with the smc gains 42 mm.
 /**:
   ros__parameters:
     vehicle_config: rexrov              # nominal model used by the controller
@@ -20,8 +24,8 @@
       rho: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]             # m/s^2, rad/s^2
       boundary_layer: [0.1, 0.1, 0.1, 0.2, 0.2, 0.2]  # m/s, rad/s
       integral_limit: [4.0, 4.0, 4.0, 1.0, 1.0, 1.0]  # m s, rad s
-      sta_k1: [0.2, 0.2, 0.2, 0.2, 0.2, 0.2]
-      sta_k2: [0.3, 0.3, 0.3, 0.2, 0.2, 0.2]
+      sta_k1: [0.28, 0.28, 0.28, 0.2, 0.2, 0.2]
+      sta_k2: [0.588, 0.588, 0.588, 0.392, 0.392, 0.392]
       sta_v_limit: [1.0, 1.0, 1.0, 1.0, 1.0, 1.0]     # m/s^2, rad/s^2
       adaptive: false
       adapt_rate: 1.0
@@ -33,8 +37,8 @@
       restoring_uncertainty: 0.5
       disturbance_bound: [500.0, 500.0, 500.0, 200.0, 200.0, 200.0]  # N, N m
     pid:
-      kp: [6000.0, 6000.0, 6000.0, 4000.0, 4000.0, 4000.0]    # N/m, N m/rad
-      ki: [1500.0, 1500.0, 1500.0, 800.0, 800.0, 800.0]       # N/(m s), N m/(rad s)
-      kd: [8000.0, 8000.0, 8000.0, 2500.0, 2500.0, 2500.0]    # N s/m, N m s/rad
+      kp: [16800.0, 16800.0, 16800.0, 7840.0, 7840.0, 7840.0]  # N/m, N m/rad
+      ki: [8230.0, 8230.0, 8230.0, 4390.0, 4390.0, 4390.0]    # N/(m s), N m/(rad s)
+      kd: [8000.0, 8000.0, 8000.0, 1750.0, 1750.0, 1750.0]    # N s/m, N m s/rad
       integral_limit: [1000.0, 1000.0, 1000.0, 500.0, 500.0, 500.0]  # N, N m
       restoring_feedforward: true
