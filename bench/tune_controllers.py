@@ -73,28 +73,37 @@ CANDIDATES = {
 }
 
 
-# vehicle -> (plant file, nominal file, chattering budget (N/step), shipped params file)
+# vehicle -> (plant file, controller params file (its nominal model), chattering budget
+# (N/step), start from the file's gains)
 VEHICLES = {
-    'bluerov2_heavy': ('bluerov2_heavy', 'bluerov2_heavy_wu', 3.0, None),
-    'rexrov': ('rexrov_gazebo', 'rexrov', 300.0, 'smc_rexrov'),
+    'bluerov2_heavy': ('bluerov2_heavy', 'smc_bluerov2_heavy', 3.0, False),
+    'rexrov': ('rexrov_gazebo', 'smc_rexrov', 300.0, True),
 }
 
 
 def load_scenario(vehicle='bluerov2_heavy'):
-    """Return ``(plant_params, nominal_params)`` of the robustness scenario."""
+    """
+    Return ``(plant_params, nominal_params)`` of the robustness scenario.
+
+    The nominal vehicle is the one the shipped controller file of ``vehicle`` gives the
+    node (``vehicle_config`` with its ``vehicle.*`` overrides).
+    """
+    from uuv_smc.core.builder import nominal_vehicle
+    from uuv_smc.core.config import read_ros_params
+    from uuv_smc.core.config import resolve_config
     from uuv_smc.core.vehicle import load_vehicle
-    plant, nominal = VEHICLES[vehicle][:2]
-    return load_vehicle(plant), load_vehicle(nominal)
+    plant, params_file = VEHICLES[vehicle][:2]
+    nominal = nominal_vehicle(read_ros_params(resolve_config(params_file)))
+    return load_vehicle(plant), nominal
 
 
 def use_vehicle(vehicle):
     """Tune ``vehicle``: set the chattering budget and the starts of its scenario."""
     global BUDGET, STARTS
-    BUDGET = VEHICLES[vehicle][2]
-    shipped = VEHICLES[vehicle][3]
-    if shipped is not None:
-        from uuv_smc.core.control import load_controller_config
-        cfg = load_controller_config(shipped)
+    _, params_file, BUDGET, from_file = VEHICLES[vehicle]
+    if from_file:
+        from uuv_smc.core.builder import load_controller_config
+        cfg = load_controller_config(params_file)
         STARTS = [{'smc': cfg['smc'], 'pid': cfg['pid']}]
 
 

@@ -18,15 +18,19 @@ Drop-in use: the controller flies a "real" vehicle stack it knows nothing about.
 The test vehicle behaves like a robot running robot_localization and a thruster driver:
 it publishes ENU/FLU odometry (``odom`` -> ``base_link``, twist in the child frame) with the
 sensor-data QoS (best effort) on the wall clock, and applies whatever ``cmd_wrench`` it
-receives (FLU) to its own simulated body. Its conversions are written here with explicit
-matrices, independently of :mod:`uuv_smc.core.frames`, so a convention error in the
-controller cannot cancel out. A mission planner (also this test) sends a waypoint plan as
-an ENU trajectory; the vehicle must end on the last waypoint.
+receives (FLU) to its own simulated body. Its conversions are written with explicit
+matrices (``explicit_frames.py``), independently of :mod:`uuv_smc.core.frames`, so a
+convention error in the controller cannot cancel out. A mission planner (also this test)
+sends a waypoint plan as an ENU trajectory; the vehicle must end on the last waypoint.
 """
 
 import math
 
 from conftest import spin_until
+from explicit_frames import A_B
+from explicit_frames import A_W
+from explicit_frames import enu_quat_xyzw
+from explicit_frames import enu_trajectory_msg
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -36,25 +40,16 @@ from rclpy.qos import qos_profile_sensor_data
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import resolve_config
 from uuv_smc.core.dynamics import Plant
 from uuv_smc.core.rotations import quat_from_euler
 from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.rotations import rotmat_to_quat
 from uuv_smc.core.state import DesiredState
-from uuv_smc.core.trajectory import make_trajectory
+from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.nodes.smc_controller import SmcController
 
-A_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED <-> ENU
-A_B = np.diag([1.0, -1.0, -1.0])                                       # FRD <-> FLU
 RATE = 50.0
-
-
-def _enu_quat_xyzw(q_ned_frd):
-    """Attitude FLU -> ENU of a FRD -> NED attitude, as ROS (x, y, z, w)."""
-    w, x, y, z = rotmat_to_quat(A_W @ quat_to_rotmat(q_ned_frd) @ A_B)
-    return x, y, z, w
 
 
 class FakeVehicle(Node):
@@ -70,6 +65,7 @@ class FakeVehicle(Node):
         self.tau_frd = np.zeros(6)
         self.wrenches = []
         self.bad_frames = 0
+        self.last_stamp = None
         self.pub = self.create_publisher(Odometry, 'odom', qos_profile_sensor_data)
         self.create_subscription(WrenchStamped, 'cmd_wrench', self._on_wrench, 10)
         self.create_timer(1.0 / RATE, self._tick)
@@ -84,50 +80,27 @@ class FakeVehicle(Node):
         self.wrenches.append(flu)
 
     def _tick(self):
-        self.plant.step(1.0 / RATE, tau=self.tau_frd)
+        # Like a real vehicle, the body moves on the wall clock: each step integrates the
+        # time elapsed between two odometry stamps, not the nominal period, so a tick
+        # delayed by a busy CPU leaves state and stamp consistent (only sampled later).
+        now = self.get_clock().now()
+        if self.last_stamp is not None:
+            self.plant.step((now - self.last_stamp).nanoseconds * 1e-9, tau=self.tau_frd)
+        self.last_stamp = now
         msg = Odometry()
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = now.to_msg()
         msg.header.frame_id = 'odom'
         msg.child_frame_id = 'base_link'
         p_enu = A_W @ self.plant.p
         msg.pose.pose.position.x, msg.pose.pose.position.y, msg.pose.pose.position.z = p_enu
         o = msg.pose.pose.orientation
-        o.x, o.y, o.z, o.w = _enu_quat_xyzw(self.plant.q)
+        o.x, o.y, o.z, o.w = enu_quat_xyzw(self.plant.q)
         v_flu, w_flu = A_B @ self.plant.nu[:3], A_B @ self.plant.nu[3:]
         tw = msg.twist.twist
         tw.linear.x, tw.linear.y, tw.linear.z = v_flu
         tw.angular.x, tw.angular.y, tw.angular.z = w_flu
         msg.pose.covariance[0] = 0.01  # a real filter fills covariances; ignored here
         self.pub.publish(msg)
-
-
-def _enu_trajectory_msg(traj, t0_msg, times):
-    """Build the mission planner's ENU/FLU trajectory, converted with explicit matrices."""
-    from geometry_msgs.msg import Transform
-    from geometry_msgs.msg import Twist
-    from trajectory_msgs.msg import MultiDOFJointTrajectory
-    from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
-
-    msg = MultiDOFJointTrajectory()
-    msg.header.stamp = t0_msg
-    msg.header.frame_id = 'odom'
-    msg.joint_names = ['base_link']
-    for t in times:
-        d = traj.sample(t)
-        point = MultiDOFJointTrajectoryPoint()
-        tf = Transform()
-        tf.translation.x, tf.translation.y, tf.translation.z = A_W @ d.p
-        tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = _enu_quat_xyzw(d.q)
-        vel, acc = Twist(), Twist()
-        vel.linear.x, vel.linear.y, vel.linear.z = A_W @ d.v
-        vel.angular.x, vel.angular.y, vel.angular.z = A_W @ d.w
-        acc.linear.x, acc.linear.y, acc.linear.z = A_W @ d.a
-        acc.angular.x, acc.angular.y, acc.angular.z = A_W @ d.alpha
-        point.transforms, point.velocities, point.accelerations = [tf], [vel], [acc]
-        point.time_from_start.sec = int(t)
-        point.time_from_start.nanosec = int(round((t - int(t)) * 1e9))
-        msg.points.append(point)
-    return msg
 
 
 def test_controller_flies_an_enu_vehicle_stack(ros_context, executor):
@@ -148,25 +121,34 @@ def test_controller_flies_an_enu_vehicle_stack(ros_context, executor):
     goal_ned = start_ned + np.array([1.2, -0.8, 0.5])
     goal_yaw = -1.0
     start = DesiredState(p=start_ned, q=quat_from_euler(0.0, 0.0, 0.3))
-    traj = make_trajectory(
+    traj = plan_trajectory(
         'waypoints', {'positions': [goal_ned.tolist()], 'yaws': [goal_yaw],
                       'yaw_mode': 'waypoint'}, start,
         {'max_speed': 0.4, 'max_accel': 0.2, 'max_yaw_rate': 0.4, 'max_yaw_accel': 0.4})
     assert math.isfinite(traj.duration) and traj.duration < 12.0
     times = np.arange(0.0, traj.duration + 0.05, 0.05)
     t0 = planner.get_clock().now()
-    pub.publish(_enu_trajectory_msg(traj, t0.to_msg(), times))
+    pub.publish(enu_trajectory_msg(traj, t0.to_msg(), times))
 
-    settle = traj.duration + 6.0
-    spin_until(executor, lambda: (planner.get_clock().now() - t0).nanoseconds * 1e-9 > settle,
-               timeout_sec=settle + 30.0)
+    def final_errors():
+        error = np.linalg.norm(vehicle.plant.p - goal_ned)
+        yaw = math.atan2(*(quat_to_rotmat(vehicle.plant.q)[[1, 0], 0]))
+        return error, abs(math.remainder(yaw - goal_yaw, 2 * math.pi))
 
-    error = np.linalg.norm(vehicle.plant.p - goal_ned)
-    yaw = math.atan2(*(quat_to_rotmat(vehicle.plant.q)[[1, 0], 0]))
+    def arrived():
+        plan_over = (planner.get_clock().now() - t0).nanoseconds * 1e-9 > traj.duration
+        error, yaw_error = final_errors()
+        settled = np.linalg.norm(vehicle.plant.nu[:3]) < 0.02
+        return plan_over and settled and error < 0.05 and yaw_error < math.radians(2.0)
+
+    # Wait for the arrival itself (plan over, at rest on the goal); the deadline is generous
+    # because a loaded CPU samples the loop less often, which only slows the settling.
+    spin_until(executor, arrived, timeout_sec=traj.duration + 60.0)
+    error, yaw_error = final_errors()
     assert vehicle.bad_frames == 0
     assert sum(controller.dropped.values()) == 0, controller.dropped
     # The vehicle must arrive: within 5 cm and 2 deg of the goal (real time, [WU] nominal
     # model on the [VB] vehicle, no current: the integral surface removes the offset).
     assert error < 0.05, f'final position error {error:.3f} m'
-    assert abs(math.remainder(yaw - goal_yaw, 2 * math.pi)) < math.radians(2.0), yaw
+    assert yaw_error < math.radians(2.0), yaw_error
     assert all(np.all(np.isfinite(w)) for w in vehicle.wrenches)

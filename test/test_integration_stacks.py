@@ -15,9 +15,9 @@
 """
 The controller flies two real stacks as shipped, with only their parameter file and remaps.
 
-Each test plays one stack's role with that stack's conventions, written here with explicit
-matrices, independently of :mod:`uuv_smc.core.frames` (as ``test_integration_dropin.py``
-does for REP-103):
+Each test plays one stack's role with that stack's conventions, written with explicit
+matrices (here and in ``explicit_frames.py``), independently of :mod:`uuv_smc.core.frames`
+(as ``test_integration_dropin.py`` does for REP-103):
 
 * **uuv_simulator / Plankton RexROV** (Gazebo): ``/rexrov/pose_gt`` (nav_msgs/Odometry
   from PoseGTROSPlugin: ``header.frame_id`` ``world`` (ENU), ``child_frame_id``
@@ -41,30 +41,32 @@ the last one.
 import math
 
 from conftest import spin_until
+from explicit_frames import A_B
+from explicit_frames import A_W
+from explicit_frames import enu_quat_xyzw
+from explicit_frames import enu_trajectory_msg
 from geometry_msgs.msg import Wrench
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 import pytest
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy
 from rclpy.qos import qos_profile_sensor_data
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
+from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import resolve_config
 from uuv_smc.core.dynamics import Plant
 from uuv_smc.core.rotations import quat_from_euler
 from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.rotations import rotmat_to_quat
 from uuv_smc.core.state import DesiredState
-from uuv_smc.core.trajectory import make_trajectory
+from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.nodes.common import LATCHED_QOS
 from uuv_smc.nodes.smc_controller import SmcController
 
-A_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED <-> ENU
-A_B = np.diag([1.0, -1.0, -1.0])                                       # FRD <-> FLU
 DT = 0.02
 T0 = 1000.0  # the stacks' simulated clock starts here (s)
 RESEND_AFTER_S = 1.0
@@ -81,12 +83,6 @@ def _stamp(msg_stamp, t):
 
 def _t(msg_stamp):
     return msg_stamp.sec + msg_stamp.nanosec * 1e-9
-
-
-def _enu_flu_xyzw(q_ned_frd):
-    """Attitude of the FLU body in ENU for a FRD -> NED attitude, as ROS (x, y, z, w)."""
-    w, x, y, z = rotmat_to_quat(A_W @ quat_to_rotmat(q_ned_frd) @ A_B)
-    return x, y, z, w
 
 
 class SimulatedStack(Node):
@@ -139,7 +135,7 @@ class SimulatedStack(Node):
         pos = msg.pose.pose.position
         pos.x, pos.y, pos.z = A_W @ p
         o = msg.pose.pose.orientation
-        o.x, o.y, o.z, o.w = _enu_flu_xyzw(q)
+        o.x, o.y, o.z, o.w = enu_quat_xyzw(q)
         tw = msg.twist.twist
         if self.stack == 'uuv_simulator':
             # PoseGTROSPlugin: WorldLinearVel / WorldAngularVel of the link, ENU world
@@ -188,34 +184,6 @@ class SimulatedStack(Node):
             self._step()
 
 
-def _trajectory_msg(plan, times, t0, world_frame, body_frame):
-    """Build the mission planner's ENU/FLU trajectory, converted with explicit matrices."""
-    from geometry_msgs.msg import Transform
-    from geometry_msgs.msg import Twist
-    from trajectory_msgs.msg import MultiDOFJointTrajectory
-    from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
-
-    msg = MultiDOFJointTrajectory()
-    _stamp(msg.header.stamp, t0)
-    msg.header.frame_id = world_frame
-    msg.joint_names = [body_frame]
-    for t in times:
-        d = plan.sample(t)
-        point = MultiDOFJointTrajectoryPoint()
-        tf = Transform()
-        tf.translation.x, tf.translation.y, tf.translation.z = A_W @ d.p
-        tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = _enu_flu_xyzw(d.q)
-        vel, acc = Twist(), Twist()
-        vel.linear.x, vel.linear.y, vel.linear.z = A_W @ d.v
-        vel.angular.x, vel.angular.y, vel.angular.z = A_W @ d.w
-        acc.linear.x, acc.linear.y, acc.linear.z = A_W @ d.a
-        acc.angular.x, acc.angular.y, acc.angular.z = A_W @ d.alpha
-        point.transforms, point.velocities, point.accelerations = [tf], [vel], [acc]
-        _stamp(point.time_from_start, t)
-        msg.points.append(point)
-    return msg
-
-
 # stack -> (vehicle, controller files, remaps, world/body frame, start NED, start yaw,
 #           waypoints NED offsets, yaws, limits)
 STACKS = {
@@ -251,10 +219,7 @@ def test_controller_flies_the_stack_as_shipped(ros_context, executor, stack):
     planner = Node('mission_planner', context=ros_context)
     for node in (sim, controller, planner):
         executor.add_node(node)
-    from trajectory_msgs.msg import MultiDOFJointTrajectory
-    latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                         durability=DurabilityPolicy.TRANSIENT_LOCAL)
-    pub = planner.create_publisher(MultiDOFJointTrajectory, 'trajectory', latched)
+    pub = planner.create_publisher(MultiDOFJointTrajectory, 'trajectory', LATCHED_QOS)
 
     # The simulator's clock starts; the controller, on sim time, sees no odometry yet.
     assert spin_until(executor, lambda: (sim.publish_clock(), controller.timed_out)[1],
@@ -264,13 +229,15 @@ def test_controller_flies_the_stack_as_shipped(ros_context, executor, stack):
     assert spin_until(executor, lambda: sim.t >= T0 + 1.0, timeout_sec=60.0)
     waypoints = [np.array(start_ned) + np.array(o) for o in offsets]
     start = DesiredState(p=np.array(start_ned), q=quat_from_euler(0.0, 0.0, start_yaw))
-    plan = make_trajectory('waypoints', {'positions': [w.tolist() for w in waypoints],
+    plan = plan_trajectory('waypoints', {'positions': [w.tolist() for w in waypoints],
                                          'yaws': yaws, 'yaw_mode': 'waypoint'},
                            start, limits)
     assert math.isfinite(plan.duration) and plan.duration < 60.0
     t_plan = sim.t + 0.5
-    pub.publish(_trajectory_msg(plan, np.arange(0.0, plan.duration + 0.05, 0.05), t_plan,
-                                world_frame, body_frame))
+    stamp = Clock().clock
+    _stamp(stamp, t_plan)
+    pub.publish(enu_trajectory_msg(plan, stamp, np.arange(0.0, plan.duration + 0.05, 0.05),
+                                   world_frame, body_frame))
     t_end = t_plan + plan.duration + 8.0
     assert spin_until(executor, lambda: sim.t >= t_end, timeout_sec=300.0), sim.t
 

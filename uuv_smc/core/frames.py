@@ -36,6 +36,8 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import FrameError
+from uuv_smc.core.rotations import quat_conjugate_many
+from uuv_smc.core.rotations import quat_rotate_many
 
 __all__ = [
     'CONVENTIONS', 'DEFAULT_CONVENTION', 'check_convention',
@@ -351,12 +353,6 @@ def world_twist_to_body(twist, q):
     norm = np.linalg.norm(quat, axis=-1, keepdims=True)
     if np.any(~(norm > 0.0)):
         raise FrameError('quaternion must be non-zero and finite')
-    quat = quat / norm
-    # R(q)^T x = R(q*) x, with x' = x + 2 w (e x x) + 2 e x (e x x) for q* = [w, -e]
-    w, e = quat[..., :1], -quat[..., 1:]
-    out = np.empty(np.broadcast_shapes(tw.shape, quat.shape[:-1] + (6,)))
-    for half in (slice(0, 3), slice(3, 6)):
-        x = tw[..., half]
-        t = 2.0 * np.cross(e, x)
-        out[..., half] = x + w * t + np.cross(e, t)
-    return out
+    inverse = quat_conjugate_many(quat / norm)  # R(q)^T = R(q*)
+    return np.concatenate([quat_rotate_many(inverse, tw[..., :3]),
+                           quat_rotate_many(inverse, tw[..., 3:])], axis=-1)

@@ -31,12 +31,13 @@ from dataclasses import field
 import math
 import os
 import signal
-import sys
 import time
 
-from uuv_smc.config import read_ros_params
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import read_ros_params
+from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.rotations import quat_yaw
+from uuv_smc.progress import ProgressBar
 
 
 class ScenarioError(UuvSmcError):
@@ -99,7 +100,7 @@ def node_arguments(config=None, overrides=None):
     Parameters
     ----------
     config : str, optional
-        A name in ``config/`` or a path; resolved with :func:`uuv_smc.config.resolve_config`.
+        A name in ``config/`` or a path; resolved with :func:`uuv_smc.core.config.resolve_config`.
     overrides : dict, optional
         Parameters set after the file.
 
@@ -115,6 +116,28 @@ def node_arguments(config=None, overrides=None):
     for name, value in (overrides or {}).items():
         args += ['-p', f'{name}:={_param_text(value)}']
     return args
+
+
+def subscriber_counts(nodes):
+    """
+    Return the plant's ``lockstep.wait_for_subscribers`` entries for the given nodes.
+
+    Parameters
+    ----------
+    nodes : iterable of rclpy.node.Node
+        The nodes whose subscriptions the simulator must see before its first step.
+
+    Returns
+    -------
+    list of str
+        ``topic:count`` per subscribed topic (absolute names, sorted).
+
+    """
+    counts = {}
+    for node in nodes:
+        for sub in node.subscriptions:
+            counts[sub.topic_name] = counts.get(sub.topic_name, 0) + 1
+    return [f'{topic}:{n}' for topic, n in sorted(counts.items())]
 
 
 def plant_start(plant_config, plant_overrides=None):
@@ -142,37 +165,16 @@ def plant_start(plant_config, plant_overrides=None):
     ori = [float(v) for v in params.get('initial.orientation', (0.0, 0.0, 0.0))]
     if len(ori) == 4:
         x, y, z, w = ori
-        yaw = math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        yaw = quat_yaw((w, x, y, z))
     else:
         yaw = ori[2]
     return {'start.position': position, 'start.yaw': yaw}
 
 
-class _Progress:
-    """A one-line progress report on stderr, at most every ``period`` wall seconds."""
-
-    def __init__(self, label, total, enabled, period=1.0):
-        self.label = label
-        self.total = total
-        self.enabled = enabled and total > 0
-        self.period = period
-        self.start = time.monotonic()
-        self.last = -math.inf
-
-    def update(self, sim_time, force=False):
-        now = time.monotonic()
-        if not self.enabled or (not force and now - self.last < self.period):
-            return
-        self.last = now
-        frac = min(max(sim_time / self.total, 0.0), 1.0)
-        wall = now - self.start
-        rtf = sim_time / wall if wall > 0 else 0.0
-        bar = '#' * int(30 * frac)
-        sys.stderr.write(f'\r[{self.label}] |{bar:<30}| {sim_time:6.1f}/{self.total:.0f} s '
-                         f'simulated, {rtf:5.1f}x real time')
-        if force:
-            sys.stderr.write('\n')
-        sys.stderr.flush()
+def _simulated(done, total, elapsed):
+    """Progress detail of a scenario: simulated seconds and the real-time factor."""
+    rtf = done / elapsed if elapsed > 0 else 0.0
+    return f'{done:6.1f}/{total:.0f} s simulated, {rtf:5.1f}x real time'
 
 
 EXECUTORS = ('single_threaded', 'events')
@@ -289,11 +291,15 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
             if time.monotonic() - start > 30.0:
                 raise ScenarioError('the controller received no trajectory within 30 s')
             executor.spin_once(timeout_sec=0.05)
+        # Lockstep starts only once every subscription of the other nodes is matched (the
+        # recorder's included), so the bag holds the run from its first step.
+        plant_overrides.setdefault('lockstep.wait_for_subscribers', subscriber_counts(nodes))
         plant = PlantSimulator(cli_args=node_arguments(scenario.plant_config, plant_overrides),
                                **common)
         nodes.append(plant)
         executor.add_node(plant)
-        bar = _Progress(label, scenario.duration, progress)
+        bar = ProgressBar(label, scenario.duration, detail=_simulated, period=1.0,
+                          enabled=progress)
         start = time.monotonic()
         while clock['t'] < scenario.duration and stop['signal'] is None:
             if time.monotonic() - start > wall_timeout:
