@@ -222,6 +222,16 @@ def test_namespaced_frame_ids_and_a_leading_slash():
     msg.child_frame_id = 'base_link'  # another robot's (or no) namespace: not ours
     with pytest.raises(MessageRejected, match='wrong_frame'):
         odometry_to_state(msg, fc)
+    # the trajectory's joint name follows the same rule
+    zeros = np.zeros((2, 3))
+    traj = make_trajectory_msg(0, [0.0, 1.0], zeros, np.tile([1.0, 0, 0, 0], (2, 1)),
+                               zeros, zeros, zeros, zeros, fc)
+    assert list(traj.joint_names) == ['rexrov/base_link']
+    traj.joint_names = ['/rexrov/base_link']
+    trajectory_to_arrays(traj, fc)
+    traj.joint_names = ['base_link']
+    with pytest.raises(MessageRejected, match='joint_names'):
+        trajectory_to_arrays(traj, fc)
 
 
 @pytest.mark.parametrize('convention', CONVENTIONS)

@@ -233,10 +233,8 @@ def trajectory_to_arrays(msg, frame_config):
     """
     _check_frame('header.frame_id', msg.header.frame_id, frame_config.world_frame)
     names = list(msg.joint_names)
-    if names and frame_config.body_frame and names[0] != frame_config.body_frame:
-        raise MessageRejected(
-            'wrong_frame', f'joint_names[0] is {names[0]!r}, expected '
-            f'{frame_config.body_frame!r}')
+    if names:
+        _check_frame('joint_names[0]', names[0], frame_config.body_frame)
     points = msg.points
     n = len(points)
     if n == 0:
