@@ -447,6 +447,7 @@ class Plant:
             self._f_min = self.allocator.f_min.tolist()
             self._f_max = self.allocator.f_max.tolist()
         self._lag = [j for j, t in enumerate(params.thrusters) if t.time_constant > 0.0]
+        self._failed = ()
         if current is None or isinstance(current, OceanCurrent):
             self.current = current
             self._vc_const = None
@@ -597,6 +598,48 @@ class Plant:
         self._t += dt
         if self.current is not None:
             self.current.step(dt)
+
+    @property
+    def failed_thrusters(self):
+        """Return the indices of the thrusters failed by :meth:`set_failed_thrusters`."""
+        return self._failed
+
+    def set_failed_thrusters(self, indices):
+        """
+        Inject a thruster failure: the given thrusters deliver zero thrust from now on.
+
+        The failed thrusters' limits become zero (so their saturated command is zero)
+        and their lagged thrust drops to zero at once; the plant's own allocation of a
+        commanded wrench does not know about the failure, as on a real vehicle. An empty
+        list repairs every thruster. The failure persists across :meth:`reset`.
+
+        Parameters
+        ----------
+        indices : sequence of int
+            Thruster indices (0-based, the vehicle's order).
+
+        Raises
+        ------
+        PlantError
+            With ideal actuators (no thrusters are simulated) or an invalid index.
+
+        """
+        from uuv_smc.core.thrusters import disabled_indices
+
+        if self.ideal_actuators:
+            raise PlantError('thruster failures need ideal_actuators=False')
+        try:
+            failed = disabled_indices(indices, self.n_thrusters)
+        except ValueError as exc:
+            raise PlantError(str(exc)) from None
+        self._failed = failed
+        self._f_min = self.allocator.f_min.tolist()
+        self._f_max = self.allocator.f_max.tolist()
+        for i in failed:
+            self._f_min[i] = self._f_max[i] = 0.0
+            self._cmd[i] = 0.0
+            if i in self._lag:
+                self._x[13 + self._lag.index(i)] = 0.0
 
     def _integrate(self, x, u, vc, h, n):
         rhs = self._rhs

@@ -42,3 +42,7 @@ class FrameError(UuvSmcError):
 
 class BagError(UuvSmcError):
     """A rosbag2 cannot be read or evaluated (missing topics, corrupted storage, ...)."""
+
+
+class ThrusterFailureError(UuvSmcError):
+    """A set of disabled thrusters is invalid or leaves a commanded DOF uncontrollable."""

@@ -20,15 +20,26 @@ wrench ``tau = T @ f``; its column i is ``[d_i; r_i x d_i]`` for a thruster at `
 pushing along the unit vector ``d_i``. The allocator inverts it with the Moore-Penrose
 pseudo-inverse (minimum-norm thrusts) and, when a thrust would exceed its limit, scales
 the whole thrust vector down so that the delivered wrench keeps the commanded direction.
+
+Thruster failures: :func:`check_controllable` tells whether the thrusters left after
+removing some can still produce every commanded DOF (with the reason when not), and
+:func:`allocator_without` gives the allocator (and hence the wrench limits) that
+allocates over the rest only (Fossen 2021, §11.2.2: the pseudo-inverse of the allocation
+matrix with the failed columns removed).
 """
 
 import math
 
 import numpy as np
 
+from uuv_smc.core.errors import ThrusterFailureError
 from uuv_smc.core.errors import VehicleConfigError
 
-__all__ = ['allocation_matrix', 'ThrusterAllocator', 'ThrusterBank']
+__all__ = ['allocation_matrix', 'allocator_without', 'check_controllable',
+           'disabled_indices', 'ThrusterAllocator', 'ThrusterBank']
+
+#: Names of the six body DOFs (wrench components), in order.
+DOF_NAMES = ('X', 'Y', 'Z', 'K', 'M', 'N')
 
 
 def _as_thrusters(thrusters):
@@ -92,6 +103,11 @@ class ThrusterAllocator:
     ----------
     thrusters : sequence of Thruster or VehicleParams
         Thruster layout; the allocation matrix must have rank 6.
+    disabled : sequence of int, optional
+        Indices of failed thrusters: they get zero thrust and the others deliver the
+        wrench (their columns are removed before the pseudo-inverse). The allocator
+        still returns one thrust per thruster, in the vehicle's order. The remaining
+        thrusters must control every DOF (:func:`check_controllable`).
 
     Attributes
     ----------
@@ -100,11 +116,13 @@ class ThrusterAllocator:
     T_pinv : ndarray, shape (n, 6)
         Moore-Penrose pseudo-inverse (computed once).
     f_min, f_max : ndarray, shape (n,)
-        Thrust limits (N).
+        Thrust limits (N); zero for disabled thrusters.
+    disabled : tuple of int
+        The disabled thrusters (sorted).
 
     """
 
-    def __init__(self, thrusters):
+    def __init__(self, thrusters, disabled=()):
         thrusters = _as_thrusters(thrusters)
         self.thrusters = thrusters
         self.T = allocation_matrix(thrusters)
@@ -112,8 +130,18 @@ class ThrusterAllocator:
         if rank < 6:
             raise VehicleConfigError(
                 f'thrusters: allocation matrix has rank {rank} < 6')
-        self.T_pinv = np.linalg.pinv(self.T)
+        self.disabled = disabled_indices(disabled, len(thrusters))
         self.f_min, self.f_max = thrust_limits(thrusters)
+        if self.disabled:
+            check_controllable(thrusters, self.disabled)
+            T = self.T.copy()
+            T[:, list(self.disabled)] = 0.0  # pinv of a zero column is a zero row
+            self.f_min[list(self.disabled)] = 0.0
+            self.f_max[list(self.disabled)] = 0.0
+            self.T_pinv = np.linalg.pinv(T)
+            self.T_pinv[list(self.disabled), :] = 0.0  # exactly, not round-off
+        else:
+            self.T_pinv = np.linalg.pinv(self.T)
         self._f_min = self.f_min.tolist()
         self._f_max = self.f_max.tolist()
         self._limits = None
@@ -201,6 +229,138 @@ class ThrusterAllocator:
             elif c < -1e-12:
                 a = min(a, lo / c)
         return a
+
+
+def disabled_indices(disabled, n):
+    """
+    Return validated thruster indices as a sorted tuple without repeats.
+
+    Parameters
+    ----------
+    disabled : sequence of int
+        Indices into the vehicle's thruster list (0-based).
+    n : int
+        Number of thrusters.
+
+    Returns
+    -------
+    tuple of int
+        The sorted, unique indices.
+
+    Raises
+    ------
+    ThrusterFailureError
+        If an index is not an integer in ``[0, n)``.
+
+    """
+    out = set()
+    for i in disabled:
+        if isinstance(i, bool) or not float(i).is_integer():
+            raise ThrusterFailureError(
+                f'thrusters.disabled: {i!r} is not a thruster index (integer)')
+        i = int(i)
+        if not 0 <= i < n:
+            raise ThrusterFailureError(
+                f'thrusters.disabled: index {i} is out of range, the vehicle has {n} '
+                f'thrusters (0 .. {n - 1})')
+        out.add(i)
+    return tuple(sorted(out))
+
+
+def check_controllable(thrusters, disabled, dofs=range(6), tol=1e-9):
+    """
+    Check that the thrusters left after removing ``disabled`` control every DOF in ``dofs``.
+
+    The remaining thrusters control a set of DOFs when the rows ``dofs`` of the
+    allocation matrix restricted to their columns have full row rank (every wrench on
+    those DOFs is a combination of their thrusts, Fossen 2021, §11.2.2) and when each of
+    those DOFs can be pushed both ways within the thrust limits by the pseudo-inverse
+    allocation (reverse thrust may be zero on a one-way thruster).
+
+    Parameters
+    ----------
+    thrusters : sequence of Thruster or VehicleParams
+        Thruster layout.
+    disabled : sequence of int
+        Failed thrusters (indices).
+    dofs : sequence of int
+        Commanded DOFs, indices into ``[X, Y, Z, K, M, N]`` (default all six).
+    tol : float
+        Relative singular-value tolerance of the rank test.
+
+    Returns
+    -------
+    tuple of int
+        The remaining (healthy) thruster indices.
+
+    Raises
+    ------
+    ThrusterFailureError
+        If the rest cannot control a commanded DOF; the message names the DOFs lost.
+
+    """
+    thrusters = _as_thrusters(thrusters)
+    n = len(thrusters)
+    disabled = disabled_indices(disabled, n)
+    dofs = [int(j) for j in dofs]
+    rest = [i for i in range(n) if i not in disabled]
+    label = f'thrusters.disabled {list(disabled)}'
+    if not rest:
+        raise ThrusterFailureError(f'{label}: no thruster left')
+    B = allocation_matrix(thrusters)[np.ix_(dofs, rest)]
+    sv = np.linalg.svd(B, compute_uv=False)
+    rank = int(np.sum(sv > tol * max(1.0, float(sv[0]))))
+    if rank < len(dofs):
+        # A DOF is lost when its unit wrench is not in the range of the rest.
+        q, _ = np.linalg.qr(B)
+        basis = q[:, :rank] if rank else np.zeros((len(dofs), 0))
+        lost = [DOF_NAMES[j] for k, j in enumerate(dofs)
+                if np.linalg.norm(basis[k, :]) < 1.0 - 1e-6]
+        raise ThrusterFailureError(
+            f'{label}: the remaining thrusters {rest} cannot produce a pure '
+            f'{", ".join(lost)} wrench (allocation rank {rank} < {len(dofs)} commanded '
+            f'DOFs)')
+    f_min, f_max = thrust_limits(thrusters)
+    pinv = np.linalg.pinv(B)
+    for k, j in enumerate(dofs):
+        col = pinv[:, k]
+        for sign, word in ((1.0, '+'), (-1.0, '-')):
+            c = sign * col
+            blocked = any((ci > 1e-12 and f_max[i] <= 0.0) or (ci < -1e-12 and f_min[i] >= 0.0)
+                          for ci, i in zip(c.tolist(), rest))
+            if blocked:
+                raise ThrusterFailureError(
+                    f'{label}: the remaining thrusters {rest} cannot push {word}'
+                    f'{DOF_NAMES[j]} within their thrust limits')
+    return tuple(rest)
+
+
+def allocator_without(thrusters, disabled):
+    """
+    Return the allocator over the thrusters left after removing ``disabled``.
+
+    Its :attr:`ThrusterAllocator.wrench_limits` are the limits of the degraded vehicle
+    (the controller's saturation after a failure).
+
+    Parameters
+    ----------
+    thrusters : sequence of Thruster or VehicleParams
+        Thruster layout.
+    disabled : sequence of int
+        Failed thrusters (indices); empty gives the intact allocator.
+
+    Returns
+    -------
+    ThrusterAllocator
+        Gives zero thrust to the disabled thrusters.
+
+    Raises
+    ------
+    ThrusterFailureError
+        If an index is invalid or the rest cannot control every DOF.
+
+    """
+    return ThrusterAllocator(thrusters, disabled=disabled)
 
 
 class ThrusterBank:
