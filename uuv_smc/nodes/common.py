@@ -197,13 +197,33 @@ class _StopFlag:
         self.signum = signum
 
 
-def run_node(node_class, args=None, spin_period_sec=0.05):
+EXECUTORS = ('single_threaded', 'events')
+
+
+def make_executor(kind='single_threaded', context=None):
+    """
+    Return an rclpy executor: ``'single_threaded'`` or ``'events'``.
+
+    ``'events'`` is rclpy's (experimental, C++) ``EventsExecutor``: it waits on the
+    middleware's event queue instead of rebuilding a wait set on every spin, which
+    costs about 10x less per message here (``bench/bench_load.py``: at 1 kHz odometry
+    the controller keeps up on it and falls behind on the ``SingleThreadedExecutor``).
+    """
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind != 'single_threaded':
+        raise UuvSmcError(f'executor must be one of {EXECUTORS}, got {kind!r}')
+    return SingleThreadedExecutor(context=context)
+
+
+def run_node(node_class, args=None, spin_period_sec=0.05, executor='single_threaded'):
     """
     Run one node until SIGINT/SIGTERM, then let it publish its last words and exit.
 
     rclpy's own signal handler shuts the context down, after which nothing can be
     published. This helper initialises rclpy with :attr:`SignalHandlerOptions.NO`,
-    installs its own handlers, spins a :class:`SingleThreadedExecutor` with ``spin_once``
+    installs its own handlers, spins an executor (:func:`make_executor`) with ``spin_once``
     until a signal arrives, calls ``node.on_shutdown()`` if the node has one (the
     controller publishes its zero wrench there, the recorder closes its bag), and only
     then destroys the node and shuts rclpy down.
@@ -216,6 +236,8 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
         Command-line arguments for ``rclpy.init`` (``--ros-args ...``).
     spin_period_sec : float
         Longest wait of one ``spin_once``: bounds the reaction time to a signal.
+    executor : str
+        ``'single_threaded'`` or ``'events'`` (:func:`make_executor`).
 
     Returns
     -------
@@ -224,11 +246,11 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
         (invalid parameters or configuration; the reason is printed on one line).
 
     """
+    kind, executor = executor, None
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _StopFlag()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
-    executor = None
     try:
         try:
             node = node_class()
@@ -236,7 +258,7 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
             name = getattr(node_class, 'DEFAULT_NAME', getattr(node_class, '__name__', 'node'))
             print(f'[{name}] cannot start: {exc}', file=sys.stderr)
             return 2
-        executor = SingleThreadedExecutor()
+        executor = make_executor(kind)
         executor.add_node(node)
         while not stop.requested and rclpy.ok():
             executor.spin_once(timeout_sec=spin_period_sec)

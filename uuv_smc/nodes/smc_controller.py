@@ -548,7 +548,8 @@ class SmcController(Node):
 
 def main(args=None):
     """Run the smc_controller node (console script ``smc_controller``)."""
-    return common.run_node(SmcController, args=args)
+    # The events executor: the odometry-driven loop holds 1 kHz (docs/reliability.md).
+    return common.run_node(SmcController, args=args, executor='events')
 
 
 if __name__ == '__main__':
