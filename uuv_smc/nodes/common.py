@@ -198,6 +198,48 @@ class _StopFlag:
 
 
 EXECUTORS = ('single_threaded', 'events')
+DDS_PROFILE = 'fastdds_profile.xml'
+_PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
+def use_default_dds_profile(environ=None):
+    """
+    Point Fast DDS at ``config/fastdds_profile.xml`` unless the user configured it.
+
+    The profile makes every participant announce itself every 0.25 s instead of 3 s,
+    so that a restarted node is matched within a fraction of a second
+    (``bench/bench_restart.py``, docs/reliability.md). Nothing changes when
+    ``FASTRTPS_DEFAULT_PROFILES_FILE`` or ``FASTDDS_DEFAULT_PROFILES_FILE`` is set
+    (also to an empty value), when another RMW is selected, or when the file is missing.
+    Call before ``rclpy.init``.
+
+    Parameters
+    ----------
+    environ : dict, optional
+        The environment to change (default ``os.environ``).
+
+    Returns
+    -------
+    str or None
+        The profile path set, or None.
+
+    """
+    import os
+
+    environ = os.environ if environ is None else environ
+    if any(name in environ for name in _PROFILE_VARIABLES):
+        return None
+    if environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') not in ('', 'rmw_fastrtps_cpp'):
+        return None
+    from uuv_smc.config import config_dir
+    try:
+        path = config_dir() / DDS_PROFILE
+    except ValueError:
+        return None
+    if not path.is_file():
+        return None
+    environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(path)
+    return str(path)
 
 
 def make_executor(kind='single_threaded', context=None):
@@ -222,7 +264,8 @@ def run_node(node_class, args=None, spin_period_sec=0.05, executor='single_threa
     Run one node until SIGINT/SIGTERM, then let it publish its last words and exit.
 
     rclpy's own signal handler shuts the context down, after which nothing can be
-    published. This helper initialises rclpy with :attr:`SignalHandlerOptions.NO`,
+    published. This helper loads the package's Fast DDS profile
+    (:func:`use_default_dds_profile`), initialises rclpy with :attr:`SignalHandlerOptions.NO`,
     installs its own handlers, spins an executor (:func:`make_executor`) with ``spin_once``
     until a signal arrives, calls ``node.on_shutdown()`` if the node has one (the
     controller publishes its zero wrench there, the recorder closes its bag), and only
@@ -247,6 +290,7 @@ def run_node(node_class, args=None, spin_period_sec=0.05, executor='single_threa
 
     """
     kind, executor = executor, None
+    use_default_dds_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _StopFlag()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
