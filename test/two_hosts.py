@@ -29,8 +29,10 @@ also when the body raised; :func:`remove_stale` deletes namespaces a killed run 
 
 Run as a script (``python test/two_hosts.py probe OUT.json``) it is the probe node of
 the tests and the benchmark: it records the monotonic arrival time and stamp of every
-``odom`` and ``cmd_wrench`` on its host until SIGINT/SIGTERM, then writes them as JSON.
-Needs root (``ip netns``).
+``odom`` and ``cmd_wrench`` on its host until SIGINT/SIGTERM, then writes them as JSON
+(and, while running, their counts to ``OUT.json.status``). :func:`link_cut` runs the
+whole experiment (plant and probe on host a, controller on host b, the link cut and
+restored) and returns its measurements. Needs root (``ip netns``).
 """
 
 import json
@@ -199,14 +201,145 @@ def probe(out_path):
         depth=100, reliability=ReliabilityPolicy.RELIABLE))
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    with open(out_path + '.ready', 'w'):
-        pass
+    next_status = 0.0
     while not stop:
         executor.spin_once(timeout_sec=0.05)
+        if time.monotonic() >= next_status:  # counts for the waiting side
+            next_status = time.monotonic() + 0.1
+            tmp = out_path + '.status.tmp'
+            with open(tmp, 'w') as f:
+                json.dump({k: len(v) for k, v in record.items()}, f)
+            os.replace(tmp, out_path + '.status')
     node.destroy_node()
     rclpy.try_shutdown()
     with open(out_path, 'w') as f:
         json.dump(record, f)
+
+
+def _read_json(path):
+    try:
+        with open(path) as f:
+            return json.load(f)
+    except (OSError, ValueError):
+        return None
+
+
+def _wait(cond, timeout, what, procs=()):
+    deadline = time.monotonic() + timeout
+    while not cond():
+        for proc in procs:
+            if proc.poll() is not None:
+                raise RuntimeError(f'{what}: a node exited with {proc.returncode}')
+        if time.monotonic() > deadline:
+            raise RuntimeError(f'{what}: not within {timeout:g} s')
+        time.sleep(0.05)
+
+
+def _log_times(path, pattern):
+    """Return the ROS log stamps (s, wall clock) of the lines of ``path`` with ``pattern``."""
+    out = []
+    with open(path, errors='replace') as f:
+        for line in f:
+            if pattern in line:
+                try:
+                    out.append(float(line.split('] [')[1].split(']')[0]))
+                except (IndexError, ValueError):
+                    pass
+    return out
+
+
+def link_cut(env, workdir, cut_seconds=2.0, plant_args=(), controller_args=(),
+             timeout=60.0):
+    """
+    Run plant + probe on host a and the controller on host b; cut the link; restore it.
+
+    Parameters
+    ----------
+    env : dict
+        Base environment (ROS_DOMAIN_ID, ROS_LOG_DIR ...).
+    workdir : str or os.PathLike
+        Folder for the probe's record and the node logs.
+    cut_seconds : float
+        How long the link stays down (s).
+    plant_args, controller_args : sequence of str
+        Extra ``--ros-args`` arguments of the nodes (``-p name:=value`` ...).
+    timeout : float
+        Deadline of each wait for a condition (s).
+
+    Returns
+    -------
+    dict
+        ``cut``, ``restore`` (wall clock, s); ``answers_before``; ``first_answer_after``
+        (s from the restore to the first answer to fresh odometry, arriving at host a);
+        ``stale_after`` (commands arriving after the restore stamped older than the
+        newest odometry: answers queued during the cut and the controller's zero
+        wrenches, and their largest age ``stale_max_age`` in s);
+        ``controller_timeout_after_cut`` (s from the cut to the controller's zero-wrench
+        warning); ``controller_back_after_restore``; ``plant_timeout_after_cut`` (s to
+        the plant's command-timeout warning, None if it logged none); the log paths
+        ``logs`` and the (deleted) ``namespaces``.
+
+    """
+    workdir = os.fspath(workdir)
+    out = os.path.join(workdir, 'probe.json')
+    logs = {name: os.path.join(workdir, name + '.log') for name in ('plant', 'controller')}
+    bindir = os.path.dirname(sys.executable)
+    with TwoHosts(env) as hosts:
+        with open(logs['plant'], 'w') as plant_log, \
+                open(logs['controller'], 'w') as controller_log:
+            procs = [
+                hosts.popen('a', [os.path.join(bindir, 'plant_simulator'), '--ros-args',
+                                  *plant_args], stdout=plant_log, stderr=subprocess.STDOUT),
+                hosts.popen('b', [os.path.join(bindir, 'smc_controller'), '--ros-args',
+                                  *controller_args], stdout=controller_log,
+                            stderr=subprocess.STDOUT),
+                hosts.popen('a', [sys.executable, os.path.abspath(__file__), 'probe', out]),
+            ]
+
+            def answers():
+                status = _read_json(out + '.status')
+                return status['cmd_wrench'] if status else 0
+
+            _wait(lambda: answers() > 50, timeout, 'answers over the link', procs)
+            before = answers()
+            hosts.cut()
+            t_cut = time.time()
+            time.sleep(cut_seconds)  # the fault itself, not a wait for a condition
+            t_restore = time.time()
+            m_restore = hosts.restore()
+            _wait(lambda: answers() > before + 100, timeout, 'answers after the restore',
+                  procs)
+            hosts.stop(procs[2])
+            _wait(lambda: os.path.exists(out), timeout, 'probe record')
+    record = _read_json(out)
+    odom = record['odom']
+    result = {'cut': t_cut, 'restore': t_restore, 'answers_before': before, 'logs': logs,
+              'namespaces': sorted(hosts.names.values())}
+    odom_stamps = {round(s, 6) for _, s in odom}
+    fresh, stale = [], []
+    k = 0
+    for t, s in record['cmd_wrench']:
+        if t <= m_restore:
+            continue
+        while k + 1 < len(odom) and odom[k + 1][0] <= t:
+            k += 1
+        age = odom[k][1] - s
+        if age > 0.025:     # older than the newest odometry by more than a period
+            stale.append((t, age))
+        elif round(s, 6) in odom_stamps:
+            fresh.append((t, age))
+    result['first_answer_after'] = fresh[0][0] - m_restore if fresh else None
+    result['stale_after'] = len(stale)
+    result['stale_max_age'] = max((age for _, age in stale), default=0.0)
+    late = [t - t_cut for t in _log_times(logs['controller'], 'no valid odometry')
+            if t > t_cut]
+    result['controller_timeout_after_cut'] = late[0] if late else None
+    back = [t - t_restore for t in _log_times(logs['controller'], 'odometry is back')
+            if t > t_restore]
+    result['controller_back_after_restore'] = back[0] if back else None
+    plant = [t - t_cut for t in _log_times(logs['plant'], 'cmd_timeout') if t > t_cut]
+    result['plant_timeout_after_cut'] = plant[0] if plant else None
+    return result
 
 
 if __name__ == '__main__':
