@@ -125,8 +125,17 @@ def test_plant_failure_injection_zeroes_the_thrust_and_can_be_repaired(heavy):
         Plant(heavy, ideal_actuators=True).set_failed_thrusters([0])
 
 
-def _helix_with_failure(failed, reallocate, t_fail=20.0, duration=40.0, rate=50.0):
-    """Track the analytic helix in calm water; fail ``failed`` at ``t_fail``."""
+def _helix_with_failure(failed, reallocate, t_fail=20.0, duration=40.0, rate=50.0,
+                        current=None, seed=0):
+    """
+    Track the analytic helix ([VB] plant, [WU] nominal); fail ``failed`` at ``t_fail``.
+
+    The controller allocates its wrench to thrusters itself (the plant takes thrusts);
+    with ``reallocate`` it learns of the failure at once (``thrusters.disabled``: the
+    allocator over the rest and its wrench limits). ``current``: a
+    :data:`uuv_smc.core.closed_loop.ROBUSTNESS_CURRENT`-like dict. Returns the position
+    error RMS from 5 s to the failure, RMS after it and the largest error after it (m).
+    """
     cfg = load_controller_config('smc_bluerov2_heavy')
     nominal = load_vehicle(cfg['vehicle_config'])
     ref = cl.AnalyticHelix()
@@ -135,7 +144,8 @@ def _helix_with_failure(failed, reallocate, t_fail=20.0, duration=40.0, rate=50.
     d0 = ref.sample(0.0)
     rt = quat_to_rotmat(d0.q).T
     plant = Plant(load_vehicle('bluerov2_heavy'),
-                  x0=np.concatenate((d0.p, d0.q, rt @ d0.v, rt @ d0.w)))
+                  x0=np.concatenate((d0.p, d0.q, rt @ d0.v, rt @ d0.w)),
+                  current=None if current is None else cl._build_current(current, seed))
     dt = 1.0 / rate
     n = int(round(duration * rate))
     k_fail = int(round(t_fail * rate))
