@@ -125,6 +125,7 @@ class TwoHosts:
         env['ROS_STATIC_PEERS'] = self.addresses[other]
         env['FASTDDS_BUILTIN_TRANSPORTS'] = 'UDPv4'
         env['PYTHONUNBUFFERED'] = '1'
+        env['RCUTILS_LOGGING_BUFFERED_STREAM'] = '0'  # the logs are read while running
         return env
 
     def popen(self, host, argv, **kwargs):
