@@ -27,8 +27,9 @@ each restart is timed from the spawn to
 
 ``--dds-profile PATH`` runs every process with ``FASTRTPS_DEFAULT_PROFILES_FILE=PATH``
 (``--dds-profile none`` disables the profile that the uuv_smc nodes load by default,
-``config/fastdds_profile.xml``; the probe uses the same profile as the nodes). All processes use Fast DDS over UDPv4 only, so a
-SIGKILLed node leaves no shared-memory files behind.
+``config/fastdds_profile.xml``; the probe uses the same profile as the nodes). All
+processes use Fast DDS over UDPv4 only, so a SIGKILLed node leaves no shared-memory
+files behind.
 
 Usage: ``.venv/bin/python bench/bench_restart.py [--restarts 6] [--signal kill|int]``.
 """
