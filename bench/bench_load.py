@@ -47,6 +47,7 @@ from bench_node_latency import _spin_until
 from bench_node_latency import Driver
 from benchlib import bench_env
 from benchlib import run_on_domain
+from benchlib import stop_processes
 import numpy as np
 
 HERE = os.path.abspath(__file__)
@@ -220,13 +221,7 @@ def run(args):
         print(f'  load average during the run: {os.getloadavg()[0]:.1f} '
               f'({os.cpu_count()} cores)')
     finally:
-        for p in procs.values():
-            p.send_signal(2)
-        for p in procs.values():
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs.values())
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

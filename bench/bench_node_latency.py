@@ -38,6 +38,7 @@ import time
 
 from benchlib import bench_env
 from benchlib import run_on_domain
+from benchlib import stop_processes
 import numpy as np
 
 HERE = os.path.abspath(__file__)
@@ -191,13 +192,7 @@ def run(args):
                   f'(missed {n - answered}); latency median {np.median(lat):.3f} ms, '
                   f'p99 {np.percentile(lat, 99):.3f} ms')
     finally:
-        for p in procs:
-            p.send_signal(2)
-        for p in procs:
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs)
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

@@ -45,6 +45,7 @@ import time
 from bench_node_latency import _spin_until
 from benchlib import bench_env
 from benchlib import run_on_domain
+from benchlib import stop_processes
 import numpy as np
 
 BIN = os.path.dirname(sys.executable)
@@ -136,11 +137,7 @@ def run(args):
               f'{np.median(f - c):.3f} s, max {(f - c).max():.3f} s (n = {f.size}); load '
               f'average {os.getloadavg()[0]:.1f}')
     finally:
-        plant.send_signal(signal.SIGINT)
-        try:
-            plant.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            plant.kill()
+        stop_processes([plant])
         node.destroy_node()
         rclpy.try_shutdown()
     return 0

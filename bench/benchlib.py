@@ -20,6 +20,8 @@ so a benchmark never shares a domain with a test run or another benchmark on the
 """
 
 import os
+import signal
+import subprocess
 import sys
 import tempfile
 
@@ -45,3 +47,15 @@ def run_on_domain(run, args):
     with reserve_domain_id() as domain:
         args.domain = domain
         return run(args)
+
+
+def stop_processes(procs, timeout=10.0):
+    """SIGINT every process, wait up to ``timeout`` s each, SIGKILL those still running."""
+    for proc in procs:
+        proc.send_signal(signal.SIGINT)
+    for proc in procs:
+        try:
+            proc.wait(timeout=timeout)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.wait()
