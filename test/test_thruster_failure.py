@@ -18,7 +18,8 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core import closed_loop as cl
-from uuv_smc.core.control import load_controller_config
+from uuv_smc.core.builder import load_controller_config
+from uuv_smc.core.builder import wrench_limits
 from uuv_smc.core.control import make_controller
 from uuv_smc.core.dynamics import Plant
 from uuv_smc.core.dynamics import PlantError
@@ -154,9 +155,9 @@ def _helix_with_failure(failed, reallocate, t_fail=20.0, duration=40.0, rate=50.
         t = k * dt
         if k == k_fail:
             plant.set_failed_thrusters(failed)
-            if reallocate:
-                alloc = allocator_without(nominal, failed)
-                ctrl.set_wrench_limits(alloc.wrench_limits)
+            if reallocate:  # as smc_controller does on thrusters.disabled
+                alloc, limits = wrench_limits(nominal, failed)
+                ctrl.set_wrench_limits(limits)
         out = ctrl.update(t, plant.p, plant.q, plant.nu, ref.sample(t), dt)
         plant.step(dt, thrust=alloc.allocate(out.tau))
         err[k] = np.linalg.norm(plant.p - ref.sample(t + dt).p)

@@ -28,11 +28,15 @@ def test_ip_netns_works_here():
 
 
 def test_link_cut_times_out_both_sides_and_control_resumes(ros_env, tmp_path):
-    result = two_hosts.link_cut(ros_env, tmp_path, cut_seconds=2.0)
+    result = two_hosts.link_cut(ros_env, tmp_path, cut_seconds=2.0,
+                                plant_args=['-p', 'cmd_timeout:=0.5'])
     controller_log = open(result['logs']['controller']).read()
     assert result['answers_before'] > 50, controller_log
-    # during the cut: the controller's odom_timeout fired (zero wrench) ...
+    plant_log = open(result['logs']['plant']).read()
+    # during the cut: the controller's odom_timeout fired (zero wrench), the plant's
+    # cmd_timeout too (zero input: it does not hold the last wrench) ...
     assert result['controller_timeout_after_cut'] is not None, controller_log
+    assert result['plant_timeout_after_cut'] is not None, plant_log
     # ... and after the restore control resumed on fresh odometry
     assert result['controller_back_after_restore'] is not None, controller_log
     assert result['first_answer_after'] is not None

@@ -31,6 +31,7 @@ from uuv_smc.core.control import GAIN_SCHEMAS
 from uuv_smc.core.control import make_controller
 from uuv_smc.core.control import validate_gains
 from uuv_smc.core.errors import ControllerConfigError
+from uuv_smc.core.errors import ThrusterFailureError
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.vehicle import apply_vehicle_parameters
 from uuv_smc.core.vehicle import load_vehicle
@@ -103,7 +104,7 @@ def split_parameters(params):
     return gains, vehicle, other
 
 
-def wrench_limits(vehicle):
+def wrench_limits(vehicle, disabled=()):
     """
     Return the thruster allocator and wrench limits of a vehicle.
 
@@ -111,6 +112,9 @@ def wrench_limits(vehicle):
     ----------
     vehicle : uuv_smc.core.vehicle.VehicleParams
         The vehicle.
+    disabled : sequence of int
+        Failed thrusters (``thrusters.disabled``): the allocator leaves them out and the
+        limits are those of the rest (:func:`uuv_smc.core.thrusters.allocator_without`).
 
     Returns
     -------
@@ -119,11 +123,21 @@ def wrench_limits(vehicle):
         and its ``wrench_limits`` (6,) as floats, or ``(None, None)`` for a vehicle
         without thrusters.
 
+    Raises
+    ------
+    uuv_smc.core.errors.ThrusterFailureError
+        If ``disabled`` names an invalid index, is given for a vehicle without
+        thrusters, or leaves a DOF uncontrollable.
+
     """
+    disabled = list(disabled or ())
     if not getattr(vehicle, 'thrusters', None):
+        if disabled:
+            raise ThrusterFailureError(
+                f'thrusters.disabled: vehicle {vehicle.name!r} has no thrusters')
         return None, None
-    from uuv_smc.core.thrusters import ThrusterAllocator
-    allocator = ThrusterAllocator(vehicle.thrusters)
+    from uuv_smc.core.thrusters import allocator_without
+    allocator = allocator_without(vehicle.thrusters, disabled)
     return allocator, np.asarray(allocator.wrench_limits, dtype=float)
 
 
@@ -162,8 +176,9 @@ def build_controller(params, controller_type=None):
         ``vehicle_config``, ``controller_type`` (default
         :data:`DEFAULT_CONTROLLER_TYPE`), the gains ``smc.*`` (also used by
         ``inverse_dynamics``) or ``pid.*`` (missing ones take the defaults) and the
-        ``vehicle.*`` overrides of the nominal model (:func:`nominal_vehicle`). Other
-        names are ignored.
+        ``vehicle.*`` overrides of the nominal model (:func:`nominal_vehicle`) and the
+        failed thrusters ``thrusters.disabled`` (:func:`wrench_limits`). Other names are
+        ignored.
     controller_type : str, optional
         Overrides ``params['controller_type']`` (as ``-p controller_type:=pid``).
 
@@ -177,6 +192,8 @@ def build_controller(params, controller_type=None):
         Unknown controller type or an invalid gain (the message names it).
     uuv_smc.core.errors.VehicleConfigError
         An invalid vehicle file or ``vehicle.*`` value.
+    uuv_smc.core.errors.ThrusterFailureError
+        Invalid ``thrusters.disabled``.
 
     """
     ctype = str(controller_type or params.get('controller_type', DEFAULT_CONTROLLER_TYPE))
@@ -185,7 +202,7 @@ def build_controller(params, controller_type=None):
             f'parameter controller_type: {ctype!r} is not one of {", ".join(CONTROLLER_TYPES)}')
     gains = split_parameters(params)[0]['pid' if ctype == 'pid' else 'smc']
     vehicle = nominal_vehicle(params)
-    allocator, limits = wrench_limits(vehicle)
+    allocator, limits = wrench_limits(vehicle, params.get('thrusters.disabled') or ())
     controller = make_controller(ctype, vehicle, gains, limits)
     return ControllerBuild(controller, ctype, vehicle, limits, allocator)
 

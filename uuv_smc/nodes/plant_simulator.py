@@ -37,6 +37,14 @@ Two modes:
     listed in ``lockstep.wait_for_subscribers`` -- a bag recorder's, say -- is seen) and
     the timeout, so the node never busy-spins. With a fixed ``seed`` a lockstep run is
     bit-for-bit reproducible.
+
+Faults: a command older than ``cmd_timeout`` (node clock in realtime, simulated time in
+lockstep; the age of a ``cmd_wrench`` is taken from its stamp, which is the stamp of the
+odometry it answers) counts as zero input, so a dead or disconnected controller leaves
+the vehicle unpowered instead of holding its last wrench; in realtime a ``cmd_wrench``
+already older on arrival (the backlog a reliable link delivers after an outage) is
+ignored. ``thruster_failure.indices`` fail (zero thrust) at ``thruster_failure.time``
+of plant time, without telling anybody: the way to test a controller's reaction.
 """
 
 from geometry_msgs.msg import WrenchStamped
@@ -57,6 +65,7 @@ from uuv_smc.core.dynamics import DEFAULT_SUBSTEP
 from uuv_smc.core.dynamics import Plant
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.sensors import OdometryNoise
+from uuv_smc.core.thrusters import disabled_indices
 from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
@@ -128,12 +137,17 @@ class PlantSimulator(Node):
         self._plant = Plant(self._vehicle, substep=cfg['substep'],
                             ideal_actuators=cfg['ideal_actuators'], current=current,
                             x0=self._initial_state(cfg))
+        self._failure = self._thruster_failure(cfg)
+        self._cmd_timeout_ns = int(round(cfg['cmd_timeout'] * conversions.NS_PER_S))
+        self._cmd_stamp_ns = None   # stamp (wrench) or arrival (thrusters) of the input
+        self._cmd_timed_out = False
         self._covariance = self._odometry_covariance(cfg)
 
         # Latest valid input (zero until the first valid message).
         self._tau = np.zeros(6)
         self._thrust = np.zeros(self._n_thrusters)
         self._rejected = 0
+        self._stale = 0
 
         self._odom_msg = Odometry()
         self._odom_pub = self.create_publisher(Odometry, 'odom', common.state_qos())
@@ -235,6 +249,20 @@ class PlantSimulator(Node):
                 float_range=(0.0, 10.0))
         declare('seed', 0, 'random seed of the current and the odometry noise',
                 int_range=(0, 2**31 - 1))
+        declare('cmd_timeout', 1.0,
+                'a command older than this (s; node clock in realtime, simulated time in '
+                'lockstep) counts as zero input, and a cmd_wrench stamped older is ignored '
+                'on arrival (stale); 0 = hold the last command forever',
+                float_range=(0.0, 3600.0), read_only=False)
+        declare('thruster_failure.time', -1.0,
+                'plant time (s since the simulation started) at which the thrusters of '
+                'thruster_failure.indices fail (deliver zero thrust); negative = never',
+                float_range=(-1.0, 1e9))
+        cfg['thruster_failure.indices'] = self.declare_parameter(
+            'thruster_failure.indices', None, common.descriptor(
+                'thrusters that fail at thruster_failure.time (indices into the vehicle '
+                "file's thruster list, 0-based; integer array, optional)", read_only=True,
+                dynamic_typing=True)).value
         declare('publish_ground_truth', False,
                 'also publish the noise-free state on ~/ground_truth (nav_msgs/Odometry, same '
                 'stamp and frames as odom)')
@@ -311,6 +339,27 @@ class PlantSimulator(Node):
             twist[7 * (i + 3)] = cfg['noise.angular_velocity_sigma'] ** 2
         return pose, twist
 
+    def _thruster_failure(self, cfg):
+        """Return ``(time, indices)`` of the failure to inject, or None."""
+        indices = cfg['thruster_failure.indices']
+        if indices is None or cfg['thruster_failure.time'] < 0.0:
+            return None
+        if isinstance(indices, int) and not isinstance(indices, bool):
+            indices = [indices]
+        if not isinstance(indices, (list, tuple)) and not hasattr(indices, 'tolist'):
+            raise PlantSimulatorError(
+                f'parameter thruster_failure.indices: expected thruster indices, got '
+                f'{indices!r}')
+        if self._plant.ideal_actuators:
+            raise PlantSimulatorError(
+                'parameter thruster_failure.indices: needs ideal_actuators false (no '
+                'thrusters are simulated with ideal actuators)')
+        try:
+            indices = disabled_indices(list(indices), self._n_thrusters)
+        except ValueError as exc:
+            raise PlantSimulatorError(f'parameter {exc}') from None
+        return cfg['thruster_failure.time'], indices
+
     def _validate_parameters(self, params):
         for param in params:
             if param.name == 'lockstep_timeout':
@@ -318,12 +367,19 @@ class PlantSimulator(Node):
                     return SetParametersResult(
                         successful=False,
                         reason='lockstep_timeout must be a positive number of seconds')
+            if param.name == 'cmd_timeout':
+                if param.type_ != Parameter.Type.DOUBLE or not param.value >= 0.0:
+                    return SetParametersResult(
+                        successful=False,
+                        reason='cmd_timeout must be a non-negative number of seconds')
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params):
         for param in params:
             if param.name == 'lockstep_timeout':
                 self._lockstep_timeout = float(param.value)
+            if param.name == 'cmd_timeout':
+                self._cmd_timeout_ns = int(round(param.value * conversions.NS_PER_S))
 
     # ------------------------------------------------------------------ input
     def _on_wrench(self, msg):
@@ -339,9 +395,19 @@ class PlantSimulator(Node):
             if not (self._waiting and t_ns == self._t_ns):
                 return
             self._tau = tau
+            self._cmd_stamp_ns = t_ns
             self._advance()
         else:
+            now_ns = self.get_clock().now().nanoseconds
+            if self._cmd_timeout_ns and now_ns - t_ns > self._cmd_timeout_ns:
+                # Stale: e.g. the backlog a reliable link delivers after an outage.
+                self._stale += 1
+                self._reject(f'cmd_wrench stamped {(now_ns - t_ns) * 1e-9:.3f} s ago ignored '
+                             f'(older than cmd_timeout {self._cmd_timeout_ns * 1e-9:g} s; '
+                             f'{self._stale} stale so far)')
+                return
             self._tau = tau
+            self._cmd_stamp_ns = t_ns
 
     def _on_thrust(self, msg):
         thrust = np.asarray(msg.data, dtype=float)
@@ -353,8 +419,12 @@ class PlantSimulator(Node):
             self._reject('non-finite thruster_cmd ignored; the last valid command holds')
             return
         self._thrust = thrust
-        if self._mode == 'lockstep' and self._waiting:
-            self._advance()
+        if self._mode == 'lockstep':
+            self._cmd_stamp_ns = self._t_ns
+            if self._waiting:
+                self._advance()
+        else:
+            self._cmd_stamp_ns = self.get_clock().now().nanoseconds
 
     def _reject(self, text):
         self._rejected += 1
@@ -372,16 +442,49 @@ class PlantSimulator(Node):
         return self._tau
 
     @property
+    def stale_count(self):
+        """Return the number of cmd_wrench ignored for being older than ``cmd_timeout``."""
+        return self._stale
+
+    @property
+    def command_timed_out(self):
+        """Return True while the input is zero because no command is younger than it."""
+        return self._cmd_timed_out
+
+    @property
     def plant(self):
         """Return the simulated :class:`uuv_smc.core.dynamics.Plant`."""
         return self._plant
 
     # ------------------------------------------------------------------ integration
-    def _step(self, dt):
+    def _command_fresh(self, now_ns):
+        """Tell whether the held command is younger than ``cmd_timeout`` (say changes)."""
+        if not self._cmd_timeout_ns or self._cmd_stamp_ns is None:
+            return True  # no timeout, or no command yet (the input is zero anyway)
+        age_ns = now_ns - self._cmd_stamp_ns
+        fresh = age_ns <= self._cmd_timeout_ns
+        if fresh == self._cmd_timed_out:
+            self._cmd_timed_out = not fresh
+            if fresh:
+                self.get_logger().info('commands are back: applying them again')
+            else:
+                self.get_logger().warning(
+                    f'no command for {age_ns * 1e-9:.2f} s (cmd_timeout '
+                    f'{self._cmd_timeout_ns * 1e-9:g} s): zero input until one arrives')
+        return fresh
+
+    def _step(self, dt, now_ns):
+        if self._failure is not None and self._plant.t >= self._failure[0] - 1e-12:
+            self._plant.set_failed_thrusters(self._failure[1])
+            self.get_logger().warning(
+                f'thruster_failure: thrusters {list(self._failure[1])} failed at plant time '
+                f'{self._plant.t:.3f} s (zero thrust from now on)')
+            self._failure = None
+        fresh = self._command_fresh(now_ns)
         if self._input == 'wrench':
-            self._plant.step(dt, tau=self._tau)
+            self._plant.step(dt, tau=self._tau if fresh else None)
         else:
-            self._plant.step(dt, thrust=self._thrust)
+            self._plant.step(dt, thrust=self._thrust if fresh else None)
 
     def _publish_odometry(self, stamp_ns):
         msg = self._odom_msg
@@ -409,7 +512,7 @@ class PlantSimulator(Node):
                 f'node clock jumped by {dt:.3f} s; integrating only '
                 f'{_MAX_REALTIME_PERIODS} periods', throttle_duration_sec=common.THROTTLE_S)
             dt = _MAX_REALTIME_PERIODS * self._period
-        self._step(dt)
+        self._step(dt, now_ns)
         self._publish_odometry(now_ns)
 
     # ------------------------------------------------------------------ lockstep
@@ -444,7 +547,7 @@ class PlantSimulator(Node):
 
     def _advance(self):
         self._waiting = False
-        self._step(self._period_ns * 1e-9)  # exactly the stamp increment
+        self._step(self._period_ns * 1e-9, self._t_ns)  # exactly the stamp increment
         self._t_ns += self._period_ns
         self._publish_current()
 

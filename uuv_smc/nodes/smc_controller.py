@@ -30,8 +30,21 @@ behaviour around it:
   previous one) is dropped and counted (:attr:`SmcController.dropped`) with a throttled
   warning. The published wrench is always finite and saturated to the wrench limits of
   the vehicle's thrusters.
-* No valid odometry for ``odom_timeout`` seconds of node clock: a zero wrench is
-  published at ``zero_wrench_rate`` until odometry returns (said once each way).
+* No valid odometry for ``odom_timeout`` seconds of node clock, or of the steady
+  (monotonic wall) clock: a zero wrench is published at ``zero_wrench_rate`` until
+  odometry returns (said once each way). The steady-clock watchdog runs beside the ROS
+  clock one so that a stopped simulator, whose ``/clock`` stops with it under
+  ``use_sim_time``, or a system clock stepped back, still leads to a zero wrench within
+  ``odom_timeout`` plus one watchdog period (armed from the first odometry on; a zero
+  wrench only the steady clock called for carries the stamp of the last odometry
+  answered, so that a lockstep simulator never takes it for the answer it awaits). The
+  integral states are reset when odometry
+  returns with a stamp gap longer than ``odom_timeout`` (or restarted stamps); a pause in
+  wall time only (a lockstep simulator that stalled) keeps them.
+* ``thrusters.disabled`` (thruster indices, settable at run time): the wrench is
+  allocated over the other thrusters and the wrench limits are those of the rest
+  (:func:`uuv_smc.core.thrusters.allocator_without`); refused with the reason when the
+  rest cannot control every DOF.
 * ``~/enable`` (``std_srvs/SetBool``) arms and disarms; disarmed answers odometry with a
   zero wrench. On SIGINT/SIGTERM :meth:`SmcController.on_shutdown` publishes a zero wrench.
 * Gains (``smc.*``, ``pid.*``, declared from :data:`uuv_smc.core.control.GAIN_SCHEMAS`)
@@ -46,10 +59,13 @@ body frame, core FRD convention) and ``~/control_terms`` (tau_eq then tau_robust
 
 import threading
 
+from builtin_interfaces.msg import Time
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from rcl_interfaces.msg import SetParametersResult
+from rclpy.clock import Clock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
@@ -59,6 +75,7 @@ from uuv_smc.core.builder import build_controller
 from uuv_smc.core.builder import DEFAULT_CONTROLLER_TYPE
 from uuv_smc.core.builder import DEFAULT_VEHICLE
 from uuv_smc.core.builder import split_parameters
+from uuv_smc.core.builder import wrench_limits
 from uuv_smc.core.control import CONTROLLER_TYPES
 from uuv_smc.core.control import GAIN_SCHEMAS
 from uuv_smc.core.control import make_controller
@@ -158,7 +175,9 @@ class SmcController(Node):
                      for n in VEHICLE_PARAMETERS})
         flat.update({f'{prefix}.{n}': v for prefix, gains in self._gains.items()
                      for n, v in gains.items()})
+        flat['thrusters.disabled'] = self._declare_disabled()
         built = build_controller(flat)
+        self._disabled = built.allocator.disabled if built.allocator is not None else ()
         self._vehicle = built.vehicle
         self._allocator = built.allocator
         self._limits = built.wrench_limits  # a vehicle file without thrusters: None
@@ -204,8 +223,11 @@ class SmcController(Node):
         self.create_service(SetBool, '~/enable', self._on_enable)
 
         self._last_odom_ns = self.get_clock().now().nanoseconds  # grace period at start
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._last_odom_steady_ns = self._steady.now().nanoseconds
         self._zero_period_ns = int(conversions.NS_PER_S / self._zero_rate)
         self._watchdog = None
+        self._steady_watchdog = None
         self._start_watchdog()
 
         self.add_on_set_parameters_callback(self._validate_parameters)
@@ -218,10 +240,33 @@ class SmcController(Node):
 
     # ------------------------------------------------------------------ parameters
     def _start_watchdog(self):
-        if self._watchdog is not None:
-            self.destroy_timer(self._watchdog)
-        self._watchdog = self.create_timer(
-            min(1.0 / self._zero_rate, self._odom_timeout / 2.0), self._on_watchdog)
+        for timer in (self._watchdog, self._steady_watchdog):
+            if timer is not None:
+                self.destroy_timer(timer)
+        period = min(1.0 / self._zero_rate, self._odom_timeout / 2.0)
+        self._watchdog = self.create_timer(period, self._on_watchdog)
+        self._steady_watchdog = self.create_timer(period, self._on_steady_watchdog,
+                                                  clock=self._steady)
+
+    def _declare_disabled(self):
+        """Declare ``thrusters.disabled``; return the indices at start (list of int)."""
+        value = self.declare_parameter('thrusters.disabled', None, common.descriptor(
+            "failed thrusters (indices into the vehicle file's thruster list, 0-based): the "
+            'wrench is allocated over the others and saturated to their limits; refused '
+            'when the rest cannot control every DOF (integer array, optional)',
+            dynamic_typing=True)).value
+        return self._disabled_list(value)
+
+    @staticmethod
+    def _disabled_list(value):
+        if value is None:
+            return []
+        if isinstance(value, int) and not isinstance(value, bool):
+            return [value]
+        if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
+            return list(value)
+        raise SmcControllerError(
+            f'parameter thrusters.disabled: expected thruster indices, got {value!r}')
 
     def _declare_gains(self, prefix):
         gains = {}
@@ -275,6 +320,16 @@ class SmcController(Node):
         vehicle = self._vehicle
         if vehicle_values:
             vehicle = apply_vehicle_parameters(vehicle, vehicle_values)
+        allocation = None
+        limits = self._limits
+        if 'thrusters.disabled' in other:
+            if self._allocator is None:
+                raise SmcControllerError(
+                    f'parameter thrusters.disabled: vehicle {self._vehicle.name!r} has no '
+                    f'thrusters')
+            allocation = wrench_limits(vehicle, self._disabled_list(
+                other['thrusters.disabled']))
+            limits = allocation[1]
         odom_timeout = self._odom_timeout
         if 'odom_timeout' in other:
             odom_timeout = other['odom_timeout']
@@ -282,12 +337,12 @@ class SmcController(Node):
                 raise SmcControllerError('odom_timeout must be a positive number (s)')
         # A trial controller validates every gain and the nominal model together.
         make_controller(self._controller_type, vehicle,
-                        new_gains[_schema_prefix(self._controller_type)], self._limits)
+                        new_gains[_schema_prefix(self._controller_type)], limits)
         for prefix in GAIN_SCHEMAS:
             if prefix != _schema_prefix(self._controller_type) and gains[prefix]:
                 make_controller('pid' if prefix == 'pid' else 'smc', vehicle,
-                                new_gains[prefix], self._limits)
-        return new_gains, (vehicle if vehicle_values else None), odom_timeout
+                                new_gains[prefix], limits)
+        return new_gains, (vehicle if vehicle_values else None), odom_timeout, allocation
 
     def _validate_parameters(self, params):
         try:
@@ -297,9 +352,17 @@ class SmcController(Node):
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params):
-        new_gains, vehicle, odom_timeout = self._candidate(params)
+        new_gains, vehicle, odom_timeout, allocation = self._candidate(params)
         prefix = _schema_prefix(self._controller_type)
         with self._lock:
+            if allocation is not None:
+                self._allocator, self._limits = allocation
+                self._disabled = self._allocator.disabled
+                self._controller.set_wrench_limits(self._limits)
+                self.get_logger().warning(
+                    f'thrusters.disabled {list(self._disabled)}: allocating over the other '
+                    f'{self._allocator.n - len(self._disabled)} thrusters, wrench limits '
+                    f'{np.array2string(self._limits, precision=1)}')
             if vehicle is not None:
                 self._controller.set_nominal(vehicle)
                 self._vehicle = vehicle
@@ -335,11 +398,17 @@ class SmcController(Node):
             self.get_logger().info('odometry stamps restarted after the timeout')
         if self._timed_out:
             self._timed_out = False
-            self._controller.reset()
-            self._last_t = None
-            self.get_logger().info('odometry is back: control resumes')
+            gap = None if self._last_stamp_ns is None else (t_ns - self._last_stamp_ns) * 1e-9
+            if gap is None or gap <= 0.0 or gap > self._odom_timeout:
+                self._controller.reset()
+                self._last_t = None
+                self.get_logger().info('odometry is back: control resumes')
+            else:  # a pause in wall time only: the stamps continue, so do the states
+                self.get_logger().info(
+                    f'odometry is back: control resumes (stamp gap {gap:.3f} s, states kept)')
         self._last_stamp_ns = t_ns
         self._last_odom_ns = now_ns
+        self._last_odom_steady_ns = self._steady.now().nanoseconds
         t = t_ns * 1e-9
         if not self._enabled:
             self._publish_wrench(msg.header.stamp, None)
@@ -442,8 +511,17 @@ class SmcController(Node):
         self._publish_wrench(self.get_clock().now().to_msg(), None, answer=False)
 
     def _on_watchdog(self):
-        now_ns = self.get_clock().now().nanoseconds
-        age = (now_ns - self._last_odom_ns) * 1e-9
+        age = (self.get_clock().now().nanoseconds - self._last_odom_ns) * 1e-9
+        self._check_timeout(age, 'node clock')
+
+    def _on_steady_watchdog(self):
+        if self._last_stamp_ns is None:
+            return  # before the first odometry the node-clock watchdog decides alone
+        age = (self._steady.now().nanoseconds - self._last_odom_steady_ns) * 1e-9
+        self._check_timeout(age, 'steady clock')
+
+    def _check_timeout(self, age, clock):
+        """Enter the timeout (zero wrench) if ``age`` of the last odometry exceeds it."""
         if age <= self._odom_timeout:
             return
         if not self._timed_out:
@@ -451,13 +529,24 @@ class SmcController(Node):
             what = ('no odometry received yet' if self._last_stamp_ns is None
                     else f'no valid odometry for {age:.2f} s')
             self.get_logger().warning(
-                f'{what} (odom_timeout {self._odom_timeout:g} s): publishing a zero wrench '
-                f'at {self._zero_rate:g} Hz until odometry arrives')
+                f'{what} ({clock}, odom_timeout {self._odom_timeout:g} s): publishing a zero '
+                f'wrench at {self._zero_rate:g} Hz until odometry arrives')
             self._last_zero_ns = None
+        now_ns = self._steady.now().nanoseconds  # both watchdogs share one pace
         if self._last_zero_ns is None or now_ns - self._last_zero_ns >= \
                 self._zero_period_ns * 0.999:
             self._last_zero_ns = now_ns
-            self._publish_zero()
+            stamp = self.get_clock().now()
+            if self._last_stamp_ns is not None and \
+                    (stamp.nanoseconds - self._last_odom_ns) * 1e-9 <= self._odom_timeout:
+                # Only the steady clock saw the timeout: the node clock stands still (a
+                # stopped or stalled simulator). Stamped like the last odometry answered,
+                # the zero wrench cannot pass for the answer a lockstep simulator awaits.
+                stamp = Time()
+                conversions.fill_stamp(stamp, self._last_stamp_ns)
+            else:
+                stamp = stamp.to_msg()
+            self._publish_wrench(stamp, None, answer=False)
 
     def on_shutdown(self):
         """Publish a zero wrench (and zero thrusts) and wait until it is delivered."""
@@ -480,6 +569,16 @@ class SmcController(Node):
     def enabled(self):
         """Return True while armed."""
         return self._enabled
+
+    @property
+    def disabled_thrusters(self):
+        """Return the thrusters the allocation leaves out (``thrusters.disabled``)."""
+        return self._disabled
+
+    @property
+    def wrench_limits(self):
+        """Return the wrench limits in force (6,), or None without thrusters."""
+        return self._limits
 
     @property
     def timed_out(self):
