@@ -254,3 +254,78 @@ def test_steady_watchdog_zero_wrench_when_sim_time_stops(ros_context, executor):
     assert spin_until(executor, lambda: _stamp_ns(probe.wrenches[-1]) == NS + 20_000_000,
                       5.0)
     assert not node.timed_out and probe.wrenches[-1].wrench.force.x != 0.0
+
+
+# ---------------------------------------------------------------- start-up helpers
+def test_default_dds_profile_only_where_the_user_set_none():
+    from uuv_smc.nodes.common import use_default_dds_profile
+
+    env = {}
+    path = use_default_dds_profile(env)
+    assert path is not None and env['FASTRTPS_DEFAULT_PROFILES_FILE'] == path
+    with open(path) as f:
+        assert '<leaseAnnouncement>' in f.read()
+    for user in ({'FASTRTPS_DEFAULT_PROFILES_FILE': ''},
+                 {'FASTDDS_DEFAULT_PROFILES_FILE': '/elsewhere.xml'},
+                 {'RMW_IMPLEMENTATION': 'rmw_cyclonedds_cpp'}):
+        env = dict(user)
+        assert use_default_dds_profile(env) is None and env == user
+
+
+@pytest.mark.parametrize('kind', ['single_threaded', 'events'])
+def test_make_executor_kinds(ros_context, kind):
+    from uuv_smc.nodes.common import make_executor
+
+    executor = make_executor(kind, context=ros_context)
+    try:
+        assert type(executor).__name__ == {'single_threaded': 'SingleThreadedExecutor',
+                                           'events': 'EventsExecutor'}[kind]
+    finally:
+        executor.shutdown()
+
+
+def test_make_executor_refuses_an_unknown_kind():
+    from uuv_smc.core.errors import UuvSmcError
+    from uuv_smc.nodes.common import make_executor
+
+    with pytest.raises(UuvSmcError, match='executor must be one of'):
+        make_executor('multi_threaded')
+
+
+def test_a_burst_leaves_at_most_the_queue_depth_of_late_answers(ros_context, executor):
+    from rclpy.executors import SingleThreadedExecutor
+
+    from uuv_smc.nodes.smc_controller import ODOM_QUEUE_DEPTH
+
+    node = SmcController(context=ros_context, parameter_overrides=_params(odom_timeout=30.0))
+    probe = Probe(ros_context)
+    witness = []   # a second reader of the burst, spun while the controller is not
+    probe.create_subscription(Odometry, 'odom', lambda m: witness.append(_stamp_ns(m)),
+                              QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE))
+    controller_executor = SingleThreadedExecutor(context=ros_context)
+    controller_executor.add_node(node)
+    executor.add_node(probe)
+    try:
+        assert spin_until(controller_executor, lambda: spin_until(
+            executor, lambda: probe.odom_pub.get_subscription_count() >= 2 and
+            node.count_subscribers('cmd_wrench') > 0, 0.05), 10.0)
+        burst = [NS + k * 100_000 for k in range(200)]   # 10 kHz worth of stamps
+        for t_ns in burst:
+            probe.odom_pub.publish(_odom(t_ns))
+        # the controller does not spin: its queue keeps the newest ODOM_QUEUE_DEPTH
+        assert spin_until(executor, lambda: len(witness) == len(burst), 10.0)
+        fresh = burst[-1] + 1_000_000
+        probe.odom_pub.publish(_odom(fresh))
+        assert spin_until(controller_executor, lambda: spin_until(
+            executor, lambda: any(_stamp_ns(w) == fresh for w in probe.wrenches), 0.01),
+            10.0)
+        answered = [_stamp_ns(w) for w in probe.wrenches if _stamp_ns(w) in set(burst)]
+        # at most the queue depth of burst messages is answered late, the newest ones,
+        # in order, and the fresh message right after them
+        assert len(answered) <= ODOM_QUEUE_DEPTH
+        assert answered == sorted(answered)
+        assert set(answered) <= set(burst[-ODOM_QUEUE_DEPTH - 1:])
+    finally:
+        controller_executor.remove_node(node)
+        controller_executor.shutdown()
+        node.destroy_node()
