@@ -39,20 +39,17 @@ cost). Usage: ``.venv/bin/python bench/bench_load.py [--rate 1000] [--seconds 60
 
 import argparse
 import os
-import subprocess
 import sys
 import time
 
 from bench_node_latency import _spin_until
-from bench_node_latency import Driver
+from bench_node_latency import connect
+from bench_node_latency import start_nodes
 from benchlib import bench_env
 from benchlib import run_on_domain
 from benchlib import stop_processes
 import numpy as np
 
-HERE = os.path.abspath(__file__)
-ECHO = os.path.join(os.path.dirname(HERE), 'echo_node.py')
-BIN = os.path.dirname(sys.executable)
 PERCENTILES = (50, 90, 99, 99.9)
 
 
@@ -180,13 +177,7 @@ def run(args):
     """Run the benchmark on ``args.domain``."""
     env = bench_env(args.domain)
     os.environ.update(env)
-    procs = {
-        'echo': subprocess.Popen([sys.executable, ECHO, '--depth', '10', '--ros-args',
-                                  '-r', '__ns:=/echo'], env=env),
-        'smc_controller': subprocess.Popen(
-            [os.path.join(BIN, 'smc_controller'), '--ros-args', '-r', '__ns:=/ctrl',
-             '-p', 'odom_timeout:=60.0', '--log-level', 'warn'], env=env),
-    }
+    procs = start_nodes(env)
     import rclpy
     from rclpy.node import Node
 
@@ -196,13 +187,10 @@ def run(args):
     node = Node('bench_load_driver')
     executor = make_executor('events')
     executor.add_node(node)
-    drivers = {'echo': Driver(node, 'echo'), 'smc_controller': Driver(node, 'ctrl')}
     try:
-        if not _spin_until(executor, lambda: all(d.matched() for d in drivers.values()),
-                           30.0):
-            print('nodes did not connect', file=sys.stderr)
+        drivers = connect(executor, node)
+        if drivers is None:
             return 1
-        _spin_until(executor, lambda: False, 0.5)
         print(f'sustained odometry at {args.rate:g} Hz (controller {args.seconds:g} s, echo '
               f'{args.baseline_seconds:g} s), then a burst at {args.burst_factor:g}x for '
               f'{args.burst_seconds:g} s')

@@ -95,6 +95,27 @@ def _spin_until(executor, cond, timeout):
     return cond()
 
 
+def start_nodes(env):
+    """Start the echo node in ``/echo`` and smc_controller in ``/ctrl``; return the Popens."""
+    return {
+        'echo': subprocess.Popen([sys.executable, ECHO, '--depth', '10', '--ros-args',
+                                  '-r', '__ns:=/echo'], env=env),
+        'smc_controller': subprocess.Popen(
+            [os.path.join(BIN, 'smc_controller'), '--ros-args', '-r', '__ns:=/ctrl',
+             '-p', 'odom_timeout:=60.0', '--log-level', 'warn'], env=env),
+    }
+
+
+def connect(executor, node):
+    """Return a :class:`Driver` per node of :func:`start_nodes` once matched, else None."""
+    drivers = {'echo': Driver(node, 'echo'), 'smc_controller': Driver(node, 'ctrl')}
+    if not _spin_until(executor, lambda: all(d.matched() for d in drivers.values()), 30.0):
+        print('nodes did not connect', file=sys.stderr)
+        return None
+    _spin_until(executor, lambda: False, 0.5)  # let the first samples settle
+    return drivers
+
+
 def ping_pong(executor, driver, samples, t0_ns):
     for i in range(samples):
         t_ns = t0_ns + i * 2_000_000
@@ -143,14 +164,7 @@ def run(args):
     """Run the benchmark on ``args.domain``."""
     env = bench_env(args.domain)
     os.environ.update(env)
-    procs = [
-        subprocess.Popen([sys.executable, ECHO, '--depth', '10',
-                          '--ros-args', '-r', '__ns:=/echo'],
-                         env=env),
-        subprocess.Popen([os.path.join(BIN, 'smc_controller'), '--ros-args', '-r',
-                          '__ns:=/ctrl', '-p', 'odom_timeout:=60.0',
-                          '--log-level', 'warn'], env=env),
-    ]
+    procs = start_nodes(env)
     import rclpy
     from rclpy.executors import SingleThreadedExecutor
     from rclpy.node import Node
@@ -159,13 +173,10 @@ def run(args):
     node = Node('bench_driver')
     executor = SingleThreadedExecutor()
     executor.add_node(node)
-    drivers = {'echo': Driver(node, 'echo'), 'smc_controller': Driver(node, 'ctrl')}
     try:
-        if not _spin_until(executor, lambda: all(d.matched() for d in drivers.values()),
-                           30.0):
-            print('nodes did not connect', file=sys.stderr)
+        drivers = connect(executor, node)
+        if drivers is None:
             return 1
-        _spin_until(executor, lambda: False, 0.5)
         print(f'odom -> cmd_wrench round trip through DDS, {args.samples} ping-pong '
               f'samples each (ms)')
         results = {}
@@ -192,7 +203,7 @@ def run(args):
                   f'(missed {n - answered}); latency median {np.median(lat):.3f} ms, '
                   f'p99 {np.percentile(lat, 99):.3f} ms')
     finally:
-        stop_processes(procs)
+        stop_processes(procs.values())
         node.destroy_node()
         rclpy.try_shutdown()
     return 0
