@@ -329,3 +329,64 @@ def test_a_burst_leaves_at_most_the_queue_depth_of_late_answers(ros_context, exe
         controller_executor.remove_node(node)
         controller_executor.shutdown()
         node.destroy_node()
+
+
+def _helix_through_the_nodes(ros_context, executor, reallocate, t_fail=8.0, t_end=16.0):
+    """
+    Fly the shipped helix in lockstep with the plant allocating nothing (thrusters in).
+
+    Thruster t5 (index 4, vertical) fails in the plant at ``t_fail``; one step later a
+    "fault detector" sets ``thrusters.disabled`` on the controller if ``reallocate``.
+    Returns the position error norms (m) of ``~/tracking_error`` before and after.
+    """
+    from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator
+    from uuv_smc.tools.scenario import node_arguments
+
+    sim = {'use_sim_time': True}
+    common = {'context': ros_context, 'start_parameter_services': False}
+    plant = PlantSimulator(cli_args=node_arguments('plant_bluerov2_heavy', {
+        'mode': 'lockstep', 'input': 'thrusters', 'thruster_failure.indices': [4],
+        'thruster_failure.time': t_fail}), **common)
+    controller = SmcController(cli_args=node_arguments('smc_bluerov2_heavy', dict(
+        sim, odom_reliability='reliable', thruster_allocation=True)), **common)
+    generator = TrajectoryGenerator(cli_args=node_arguments('trajectory_helix', dict(
+        sim, start_time=0.0)), **common)
+    monitor = Node('monitor', context=ros_context)
+    errors = {'before': [], 'after': []}
+
+    def on_error(msg):
+        t = plant.sim_time
+        if t >= 3.0:
+            errors['before' if t <= t_fail else 'after'].append(np.linalg.norm(msg.data[:3]))
+        if reallocate and t > t_fail and not controller.disabled_thrusters:
+            result = controller.set_parameters([Parameter('thrusters.disabled', value=[4])])
+            assert result[0].successful, result[0].reason
+
+    monitor.create_subscription(Float64MultiArray, 'smc_controller/tracking_error', on_error,
+                                RELIABLE)
+    nodes = (plant, controller, generator, monitor)
+    for node in nodes:
+        executor.add_node(node)
+    try:
+        assert spin_until(executor, lambda: plant.sim_time >= t_end, 120.0)
+        assert plant.plant.failed_thrusters == (4,)
+        assert controller.disabled_thrusters == ((4,) if reallocate else ())
+    finally:
+        for node in nodes:
+            executor.remove_node(node)
+            node.destroy_node()
+    return np.array(errors['before']), np.array(errors['after'])
+
+
+def test_heavy_loses_a_vertical_thruster_mid_helix_through_the_nodes(ros_context, executor):
+    before, after = _helix_through_the_nodes(ros_context, executor, reallocate=True)
+    _, unaware = _helix_through_the_nodes(ros_context, executor, reallocate=False)
+    rms = [float(np.sqrt(np.mean(e ** 2))) for e in (before, after, unaware)]
+    print(f'helix through the nodes, t5 fails at 8 s: position error RMS before '
+          f'{rms[0] * 1e3:.2f} mm, after {rms[1] * 1e3:.2f} mm (max {after.max() * 1e3:.2f} '
+          f'mm); controller unaware: {rms[2] * 1e3:.2f} mm (max {unaware.max() * 1e3:.2f} mm)')
+    assert before.size > 100 and after.size > 300
+    # measured 6.9 mm before (the start of the helix), 1.8 mm after, 3.3 mm at most;
+    # unaware 42 mm (84 mm at most): the reallocation is what keeps it tracking
+    assert rms[1] < rms[0] + 1e-3 and after.max() < 0.01
+    assert rms[2] > 5.0 * rms[1]
