@@ -28,6 +28,11 @@ Search: coordinate descent on log-scaled gain groups (factors 0.5 ... 2), up to
 Run: ``python bench/tune_controllers.py [candidate ...] > tuned.jsonl`` prints the best
 gains (JSON lines); ``python bench/tune_controllers.py --table tuned.jsonl ...`` evaluates
 them on seeds 0, 1, 2 and prints the Markdown table of docs/theory.md.
+
+``--vehicle rexrov`` (first argument) tunes the RexROV instead: uuv_simulator's Gazebo
+vehicle (``rexrov_gazebo``) as the plant, its controller model (``rexrov``) as the
+nominal, the chattering budget scaled to the vehicle (``VEHICLES``), one start: the
+shipped ``config/smc_rexrov.yaml`` gains.
 """
 
 import json
@@ -68,19 +73,38 @@ CANDIDATES = {
 }
 
 
-def load_scenario():
+# vehicle -> (plant file, controller params file (its nominal model), chattering budget
+# (N/step), start from the file's gains)
+VEHICLES = {
+    'bluerov2_heavy': ('bluerov2_heavy', 'smc_bluerov2_heavy', 3.0, False),
+    'rexrov': ('rexrov_gazebo', 'smc_rexrov', 300.0, True),
+}
+
+
+def load_scenario(vehicle='bluerov2_heavy'):
     """
     Return ``(plant_params, nominal_params)`` of the robustness scenario.
 
-    The nominal vehicle is the one the shipped ``smc_bluerov2_heavy`` controller file
-    gives the node (``vehicle_config`` with its ``vehicle.*`` overrides).
+    The nominal vehicle is the one the shipped controller file of ``vehicle`` gives the
+    node (``vehicle_config`` with its ``vehicle.*`` overrides).
     """
     from uuv_smc.core.builder import nominal_vehicle
     from uuv_smc.core.config import read_ros_params
     from uuv_smc.core.config import resolve_config
     from uuv_smc.core.vehicle import load_vehicle
-    nominal = nominal_vehicle(read_ros_params(resolve_config('smc_bluerov2_heavy')))
-    return load_vehicle('bluerov2_heavy'), nominal
+    plant, params_file = VEHICLES[vehicle][:2]
+    nominal = nominal_vehicle(read_ros_params(resolve_config(params_file)))
+    return load_vehicle(plant), nominal
+
+
+def use_vehicle(vehicle):
+    """Tune ``vehicle``: set the chattering budget and the starts of its scenario."""
+    global BUDGET, STARTS
+    _, params_file, BUDGET, from_file = VEHICLES[vehicle]
+    if from_file:
+        from uuv_smc.core.builder import load_controller_config
+        cfg = load_controller_config(params_file)
+        STARTS = [{'smc': cfg['smc'], 'pid': cfg['pid']}]
 
 
 def evaluate(ctype, gains, plant, nominal, duration=DURATION, seed=0):
@@ -161,6 +185,7 @@ def tune_from_starts(name, plant, nominal, log=print):
     from uuv_smc.core.control import GAIN_SCHEMAS
     best = None
     for start in STARTS:
+        start = start.get(schema, start)  # a start may give each schema its own gains
         start = {k: v for k, v in start.items() if k in GAIN_SCHEMAS[schema]}
         gains, info = tune(name, plant, nominal, start=start, log=log)
         if best is None or info.get('J', np.inf) + max(0.0, info.get(
@@ -170,7 +195,7 @@ def tune_from_starts(name, plant, nominal, log=print):
     return best
 
 
-def table(paths, seeds=(0, 1, 2)):
+def table(paths, seeds=(0, 1, 2), vehicle='bluerov2_heavy'):
     """
     Print a Markdown table of tuned gain sets (JSON lines written by this script).
 
@@ -178,7 +203,7 @@ def table(paths, seeds=(0, 1, 2)):
     ``seeds`` (seed 0 is the tuning seed); the shipped ``inverse_dynamics`` (the
     ``smc_sta`` gains with ``delta_a = 0``) is added as a row.
     """
-    plant, nominal = load_scenario()
+    plant, nominal = load_scenario(vehicle)
     entries = {}
     for path in paths:
         with open(path, encoding='utf-8') as stream:
@@ -212,9 +237,13 @@ def table(paths, seeds=(0, 1, 2)):
 
 def main(argv):
     """Tune the candidates named in ``argv`` (all by default) and print JSON."""
+    vehicle = 'bluerov2_heavy'
+    if argv[:1] == ['--vehicle']:
+        vehicle, argv = argv[1], argv[2:]
+        use_vehicle(vehicle)
     if argv and argv[0] == '--table':
-        return table(argv[1:])
-    plant, nominal = load_scenario()
+        return table(argv[1:], vehicle=vehicle)
+    plant, nominal = load_scenario(vehicle)
     names = argv or list(CANDIDATES)
     results = {}
     for name in names:
