@@ -18,15 +18,19 @@ Drop-in use: the controller flies a "real" vehicle stack it knows nothing about.
 The test vehicle behaves like a robot running robot_localization and a thruster driver:
 it publishes ENU/FLU odometry (``odom`` -> ``base_link``, twist in the child frame) with the
 sensor-data QoS (best effort) on the wall clock, and applies whatever ``cmd_wrench`` it
-receives (FLU) to its own simulated body. Its conversions are written here with explicit
-matrices, independently of :mod:`uuv_smc.core.frames`, so a convention error in the
-controller cannot cancel out. A mission planner (also this test) sends a waypoint plan as
-an ENU trajectory; the vehicle must end on the last waypoint.
+receives (FLU) to its own simulated body. Its conversions are written with explicit
+matrices (``explicit_frames.py``), independently of :mod:`uuv_smc.core.frames`, so a
+convention error in the controller cannot cancel out. A mission planner (also this test)
+sends a waypoint plan as an ENU trajectory; the vehicle must end on the last waypoint.
 """
 
 import math
 
 from conftest import spin_until
+from explicit_frames import A_B
+from explicit_frames import A_W
+from explicit_frames import enu_quat_xyzw
+from explicit_frames import enu_trajectory_msg
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -40,21 +44,12 @@ from uuv_smc.core.config import resolve_config
 from uuv_smc.core.dynamics import Plant
 from uuv_smc.core.rotations import quat_from_euler
 from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.rotations import rotmat_to_quat
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.nodes.smc_controller import SmcController
 
-A_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED <-> ENU
-A_B = np.diag([1.0, -1.0, -1.0])                                       # FRD <-> FLU
 RATE = 50.0
-
-
-def _enu_quat_xyzw(q_ned_frd):
-    """Attitude FLU -> ENU of a FRD -> NED attitude, as ROS (x, y, z, w)."""
-    w, x, y, z = rotmat_to_quat(A_W @ quat_to_rotmat(q_ned_frd) @ A_B)
-    return x, y, z, w
 
 
 class FakeVehicle(Node):
@@ -99,42 +94,13 @@ class FakeVehicle(Node):
         p_enu = A_W @ self.plant.p
         msg.pose.pose.position.x, msg.pose.pose.position.y, msg.pose.pose.position.z = p_enu
         o = msg.pose.pose.orientation
-        o.x, o.y, o.z, o.w = _enu_quat_xyzw(self.plant.q)
+        o.x, o.y, o.z, o.w = enu_quat_xyzw(self.plant.q)
         v_flu, w_flu = A_B @ self.plant.nu[:3], A_B @ self.plant.nu[3:]
         tw = msg.twist.twist
         tw.linear.x, tw.linear.y, tw.linear.z = v_flu
         tw.angular.x, tw.angular.y, tw.angular.z = w_flu
         msg.pose.covariance[0] = 0.01  # a real filter fills covariances; ignored here
         self.pub.publish(msg)
-
-
-def _enu_trajectory_msg(traj, t0_msg, times):
-    """Build the mission planner's ENU/FLU trajectory, converted with explicit matrices."""
-    from geometry_msgs.msg import Transform
-    from geometry_msgs.msg import Twist
-    from trajectory_msgs.msg import MultiDOFJointTrajectory
-    from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
-
-    msg = MultiDOFJointTrajectory()
-    msg.header.stamp = t0_msg
-    msg.header.frame_id = 'odom'
-    msg.joint_names = ['base_link']
-    for t in times:
-        d = traj.sample(t)
-        point = MultiDOFJointTrajectoryPoint()
-        tf = Transform()
-        tf.translation.x, tf.translation.y, tf.translation.z = A_W @ d.p
-        tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = _enu_quat_xyzw(d.q)
-        vel, acc = Twist(), Twist()
-        vel.linear.x, vel.linear.y, vel.linear.z = A_W @ d.v
-        vel.angular.x, vel.angular.y, vel.angular.z = A_W @ d.w
-        acc.linear.x, acc.linear.y, acc.linear.z = A_W @ d.a
-        acc.angular.x, acc.angular.y, acc.angular.z = A_W @ d.alpha
-        point.transforms, point.velocities, point.accelerations = [tf], [vel], [acc]
-        point.time_from_start.sec = int(t)
-        point.time_from_start.nanosec = int(round((t - int(t)) * 1e9))
-        msg.points.append(point)
-    return msg
 
 
 def test_controller_flies_an_enu_vehicle_stack(ros_context, executor):
@@ -162,7 +128,7 @@ def test_controller_flies_an_enu_vehicle_stack(ros_context, executor):
     assert math.isfinite(traj.duration) and traj.duration < 12.0
     times = np.arange(0.0, traj.duration + 0.05, 0.05)
     t0 = planner.get_clock().now()
-    pub.publish(_enu_trajectory_msg(traj, t0.to_msg(), times))
+    pub.publish(enu_trajectory_msg(traj, t0.to_msg(), times))
 
     def final_errors():
         error = np.linalg.norm(vehicle.plant.p - goal_ned)
