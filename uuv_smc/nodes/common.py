@@ -218,18 +218,81 @@ class _StopFlag:
         self.signum = signum
 
 
-def run_node(node_class, args=None, spin_period_sec=0.05):
+EXECUTORS = ('single_threaded', 'events')
+DDS_PROFILE = 'fastdds_profile.xml'
+_PROFILE_VARIABLES = ('FASTRTPS_DEFAULT_PROFILES_FILE', 'FASTDDS_DEFAULT_PROFILES_FILE')
+
+
+def use_default_dds_profile(environ=None):
+    """
+    Point Fast DDS at ``config/fastdds_profile.xml`` unless the user configured it.
+
+    The profile makes every participant announce itself every 0.25 s instead of 3 s,
+    so that a restarted node is matched within a fraction of a second
+    (``bench/bench_restart.py``, docs/reliability.md). Nothing changes when
+    ``FASTRTPS_DEFAULT_PROFILES_FILE`` or ``FASTDDS_DEFAULT_PROFILES_FILE`` is set
+    (also to an empty value), when another RMW is selected, or when the file is missing.
+    Call before ``rclpy.init``.
+
+    Parameters
+    ----------
+    environ : dict, optional
+        The environment to change (default ``os.environ``).
+
+    Returns
+    -------
+    str or None
+        The profile path set, or None.
+
+    """
+    import os
+
+    environ = os.environ if environ is None else environ
+    if any(name in environ for name in _PROFILE_VARIABLES):
+        return None
+    if environ.get('RMW_IMPLEMENTATION', 'rmw_fastrtps_cpp') not in ('', 'rmw_fastrtps_cpp'):
+        return None
+    from uuv_smc.core.config import config_dir
+    try:
+        path = config_dir() / DDS_PROFILE
+    except ValueError:
+        return None
+    if not path.is_file():
+        return None
+    environ['FASTRTPS_DEFAULT_PROFILES_FILE'] = str(path)
+    return str(path)
+
+
+def make_executor(kind='single_threaded', context=None):
+    """
+    Return an rclpy executor: ``'single_threaded'`` or ``'events'``.
+
+    ``'events'`` is rclpy's (experimental, C++) ``EventsExecutor``: it waits on the
+    middleware's event queue instead of rebuilding a wait set on every spin, which
+    costs about 10x less per message here (``bench/bench_load.py``: at 1 kHz odometry
+    the controller keeps up on it and falls behind on the ``SingleThreadedExecutor``).
+    """
+    if kind == 'events':
+        from rclpy.experimental import EventsExecutor
+        return EventsExecutor(context=context)
+    if kind != 'single_threaded':
+        raise UuvSmcError(f'executor must be one of {EXECUTORS}, got {kind!r}')
+    return SingleThreadedExecutor(context=context)
+
+
+def run_node(node_class, args=None, spin_period_sec=0.05, executor='single_threaded'):
     """
     Run one node until SIGINT/SIGTERM, then let it publish its last words and exit.
 
     rclpy's own signal handler shuts the context down, after which nothing can be
-    published. This helper initialises rclpy with :attr:`SignalHandlerOptions.NO`,
-    installs its own handlers, spins a :class:`SingleThreadedExecutor` with ``spin_once``
-    until a signal arrives, runs the callbacks already ready if the node sets
-    ``DRAIN_ON_SHUTDOWN`` (the recorder keeps the messages received before the signal),
-    calls ``node.on_shutdown()`` if the node has one (the controller publishes its zero
-    wrench there, the recorder closes its bag), and only then destroys the node and shuts
-    rclpy down.
+    published. This helper loads the package's Fast DDS profile
+    (:func:`use_default_dds_profile`), initialises rclpy with
+    :attr:`SignalHandlerOptions.NO`, installs its own handlers, spins an executor
+    (:func:`make_executor`) with ``spin_once`` until a signal arrives, runs the callbacks
+    already ready if the node sets ``DRAIN_ON_SHUTDOWN`` (the recorder keeps the messages
+    received before the signal), calls ``node.on_shutdown()`` if the node has one (the
+    controller publishes its zero wrench there, the recorder closes its bag), and only
+    then destroys the node and shuts rclpy down.
 
     Parameters
     ----------
@@ -239,6 +302,8 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
         Command-line arguments for ``rclpy.init`` (``--ros-args ...``).
     spin_period_sec : float
         Longest wait of one ``spin_once``: bounds the reaction time to a signal.
+    executor : str
+        ``'single_threaded'`` or ``'events'`` (:func:`make_executor`).
 
     Returns
     -------
@@ -247,11 +312,12 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
         (invalid parameters or configuration; the reason is printed on one line).
 
     """
+    kind, executor = executor, None
+    use_default_dds_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     stop = _StopFlag()
     previous = {sig: signal.signal(sig, stop) for sig in (signal.SIGINT, signal.SIGTERM)}
     node = None
-    executor = None
     try:
         try:
             node = node_class()
@@ -259,7 +325,7 @@ def run_node(node_class, args=None, spin_period_sec=0.05):
             name = getattr(node_class, 'DEFAULT_NAME', getattr(node_class, '__name__', 'node'))
             print(f'[{name}] cannot start: {exc}', file=sys.stderr)
             return 2
-        executor = SingleThreadedExecutor()
+        executor = make_executor(kind)
         executor.add_node(node)
         while not stop.requested and rclpy.ok():
             executor.spin_once(timeout_sec=spin_period_sec)
