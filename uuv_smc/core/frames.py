@@ -44,10 +44,14 @@ __all__ = [
     'body_vector_to_frd', 'body_vector_from_frd',
     'twist_to_frd', 'twist_from_frd', 'wrench_to_frd', 'wrench_from_frd',
     'quat_to_ned_frd', 'quat_from_ned_frd', 'pose_to_ned_frd', 'pose_from_ned_frd',
+    'TWIST_FRAMES', 'world_twist_to_body',
 ]
 
 CONVENTIONS = ('enu_flu', 'ned_frd')
 DEFAULT_CONVENTION = 'enu_flu'
+#: Frame of an odometry twist: ``child`` (nav_msgs/Odometry as specified: the body frame)
+#: or ``world`` (``header.frame_id``, as uuv_simulator's and Plankton's ``pose_gt``).
+TWIST_FRAMES = ('child', 'world')
 
 _S = 1.0 / math.sqrt(2.0)
 
@@ -311,3 +315,48 @@ def pose_to_ned_frd(p, q, convention):
 def pose_from_ned_frd(p, q, convention):
     """Convert an NED/FRD pose to ``convention`` (inverse of pose_to_ned_frd)."""
     return world_position_from_ned(p, convention), quat_from_ned_frd(q, convention)
+
+
+def world_twist_to_body(twist, q):
+    """
+    Express a world-frame twist in the body frame: ``nu = [R^T v_w; R^T omega_w]``.
+
+    uuv_simulator's and Plankton's ground-truth odometry (``pose_gt``, their
+    PoseGTROSPlugin) fills ``twist`` with the world-frame linear velocity of the body
+    origin and the world-frame angular velocity, where nav_msgs/Odometry specifies the
+    ``child_frame_id`` frame. Both conventions work: ``q`` and ``twist`` only have to share
+    the world frame (Fossen eq. 2.40, ``v_world = R(q) v_body``).
+
+    Parameters
+    ----------
+    twist : array_like, shape (..., 6)
+        Linear (m/s) and angular (rad/s) velocity, world axes.
+    q : array_like, shape (..., 4)
+        Attitude quaternion(s) ``[w, x, y, z]`` rotating body vectors into that world
+        frame (normalised here).
+
+    Returns
+    -------
+    ndarray, shape (..., 6)
+        The body twist ``[u, v, w, p, q, r]`` in the body axes of ``q``.
+
+    Raises
+    ------
+    FrameError
+        On wrong shapes or a zero quaternion.
+
+    """
+    tw = _array(twist, 6, 'twist')
+    quat = _array(q, 4, 'quaternion')
+    norm = np.linalg.norm(quat, axis=-1, keepdims=True)
+    if np.any(~(norm > 0.0)):
+        raise FrameError('quaternion must be non-zero and finite')
+    quat = quat / norm
+    # R(q)^T x = R(q*) x, with x' = x + 2 w (e x x) + 2 e x (e x x) for q* = [w, -e]
+    w, e = quat[..., :1], -quat[..., 1:]
+    out = np.empty(np.broadcast_shapes(tw.shape, quat.shape[:-1] + (6,)))
+    for half in (slice(0, 3), slice(3, 6)):
+        x = tw[..., half]
+        t = 2.0 * np.cross(e, x)
+        out[..., half] = x + w * t + np.cross(e, t)
+    return out
