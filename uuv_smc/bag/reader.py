@@ -15,11 +15,18 @@
 """
 Read rosbag2 directories with ``rosbags`` (no ROS install needed).
 
-:func:`read_bag` finds the contract's topics by basename (``/bluerov2/odom`` matches
-``odom``), deserializes only those, and returns typed numpy arrays in the frame convention
-of the messages (conversion to NED/FRD is the evaluator's job). Odometry, wrench and
+:func:`read_bag` finds each stream by the topic the caller names (exact full name
+first, then as a suffix: ``odometry/filtered`` matches ``/bluerov2/odometry/filtered``)
+or, unnamed, by the contract's basename (``/bluerov2/odom`` matches ``odom``),
+deserializes only those, and returns typed numpy arrays in the frame convention of the
+messages (conversion to NED/FRD is the evaluator's job). The measured state may be
+``nav_msgs/Odometry``, ``geometry_msgs/PoseStamped`` or ``PoseWithCovarianceStamped``
+(the twist then from a smoothed derivative of the poses); the reference any type of
+:data:`uuv_smc.bag.topics.STREAM_TYPES`. Odometry, poses, wrench and
 ``Float64MultiArray`` messages are decoded straight from their CDR bytes with numpy (the
-fast path, checked against rosbags' deserializer in the tests).
+fast path, checked against rosbags' deserializer in the tests); everything else with the
+ROS 2 Jazzy type store, so bags without stored message definitions (sqlite3 bags of
+Humble, any distribution's standard types) read the same.
 """
 
 from dataclasses import dataclass
@@ -31,12 +38,17 @@ import numpy as np
 
 from uuv_smc.bag.topics import FLOAT_ARRAY
 from uuv_smc.bag.topics import ODOMETRY
+from uuv_smc.bag.topics import POSE_COVARIANCE
+from uuv_smc.bag.topics import POSE_STAMPED
+from uuv_smc.bag.topics import STREAM_TYPES
 from uuv_smc.bag.topics import topic_basename
-from uuv_smc.bag.topics import TOPIC_TYPES
 from uuv_smc.bag.topics import TRAJECTORY
 from uuv_smc.bag.topics import typestore
 from uuv_smc.bag.topics import WRENCH
 from uuv_smc.core.errors import BagError
+from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.smoothing import DEFAULT_WINDOW
+from uuv_smc.core.smoothing import pose_velocities
 
 
 @dataclass
@@ -51,6 +63,10 @@ class OdometrySeries:
     frame_id: str = ''
     child_frame_id: str = ''
     frame_ids: list = field(default_factory=list)  #: (frame_id, child) pairs, first first
+    msgtype: str = ODOMETRY  #: message type of the topic
+    #: where ``nu`` comes from: ``'message'`` (the odometry twist, as recorded) or a
+    #: description of the smoothed pose derivative (pose messages)
+    twist_source: str = 'message'
 
 
 @dataclass
@@ -94,27 +110,79 @@ class BagData:
     wrench: WrenchSeries = None
     sliding_surface: ArraySeries = None
     tracking_error: ArraySeries = None
+    thruster_cmd: ArraySeries = None              #: ``thrust_topic`` (when asked for)
+    #: message type of the reference topic; :data:`TRAJECTORY`, ``Path`` and
+    #: ``PoseStamped`` messages are in ``trajectories``, an ``Odometry`` reference (a
+    #: reference vehicle) in ``reference_odom``
+    reference_type: str = TRAJECTORY
+    reference_odom: OdometrySeries = None
 
 
-def _pick_topic(connections, role, namespace, required, path, basename=None):
-    expected = TOPIC_TYPES[role]
-    prefix = '/' + namespace.strip('/') + '/' if namespace.strip('/') else ''
-    basename = basename or role
-    found = [c for c in connections if topic_basename(c.topic) == basename
-             and c.topic.startswith(prefix)]
-    names = sorted({c.topic for c in found})
+#: Command-line flag naming each stream (for the messages of :func:`_pick_topic`).
+FLAGS = {'odom': '--odom-topic', 'trajectory': '--trajectory-topic',
+         'cmd_wrench': '--wrench-topic', 'thruster_cmd': '--thrust-topic'}
+
+
+def _absolute(name):
+    return '/' + str(name).strip().strip('/')
+
+
+def _matches(connections, spec, namespace):
+    """
+    Return the topic names ``spec`` selects: ``(exact, by_suffix)``.
+
+    ``exact``: the topic whose full name is ``spec`` (a relative ``spec`` also under
+    ``namespace``); ``by_suffix``: topics under ``namespace`` whose name ends with the
+    components of ``spec`` (a basename for a one-component ``spec``).
+    """
+    names = sorted({c.topic for c in connections})
+    ns = _absolute(namespace) if namespace.strip('/') else ''
+    wanted = {_absolute(spec)}
+    if ns and not str(spec).startswith('/'):
+        wanted.add(ns + _absolute(spec))
+    exact = [n for n in names if _absolute(n) in wanted]
+    tail = _absolute(spec)
+    suffix = [n for n in names if (_absolute(n) == tail or _absolute(n).endswith(tail))
+              and (not ns or _absolute(n).startswith(ns + '/'))]
+    return exact, suffix
+
+
+def _pick_topic(connections, role, namespace, required, path, spec=None):
+    """
+    Select the topic of one stream; return ``(name, connections)`` or ``(None, [])``.
+
+    A named topic (``spec``) is matched exactly first, then as a suffix; an unnamed one
+    by the contract's basename ``role``. Several candidates of an accepted type are an
+    error naming them and the flag that selects one.
+    """
+    accepted = STREAM_TYPES[role]
+    what = ' or '.join(accepted)
+    flag = FLAGS.get(role, '--namespace')
+    named = spec is not None and str(spec).strip('/ ') != ''
+    key = str(spec).strip() if named else role
+    exact, suffix = _matches(connections, key, namespace)
+    names = exact if named and len(exact) == 1 else suffix
     if not names:
         if required:
             have = ', '.join(sorted({c.topic for c in connections})) or 'none'
-            raise BagError(f'{path}: no {basename!r} topic ({expected}) in the bag '
-                           f'(topics: {have})')
+            raise BagError(f'{path}: no {key!r} topic ({what}) in the bag (topics: {have}); '
+                           f'name one with {flag}')
         return None, []
     if len(names) > 1:
-        raise BagError(f'{path}: several {basename!r} topics {names}; select one with '
-                       '--namespace')
-    wrong = [c.msgtype for c in found if c.msgtype != expected]
-    if wrong:
-        raise BagError(f'{path}: topic {names[0]!r} has type {wrong[0]}, expected {expected}')
+        typed = [n for n in names
+                 if all(c.msgtype in accepted for c in connections if c.topic == n)]
+        if len(typed) > 1:
+            raise BagError(f'{path}: several topics match {key!r}: {", ".join(typed)}; name '
+                           f'one with {flag} (e.g. {flag} {typed[0]})'
+                           + (' or select a vehicle with --namespace'
+                              if flag != '--namespace' else ''))
+        names = typed or names[:1]
+    found = [c for c in connections if c.topic == names[0]]
+    types = sorted({c.msgtype for c in found})
+    wrong = [t for t in types if t not in accepted]
+    if wrong or len(types) > 1:
+        raise BagError(f'{path}: topic {names[0]!r} has type {", ".join(types)}, expected '
+                       f'{what}')
     return names[0], found
 
 
@@ -287,10 +355,94 @@ def _read_wrench(raws):
         return _read_wrench_slow(raws)
 
 
-def _read_trajectory(raw, log_t):
-    m = typestore().deserialize_cdr(raw, TRAJECTORY)
+def _header_frame(raw, length, tail):
+    """Return ``header.frame_id`` of a stamped message whose last ``tail`` bytes are data."""
+    (n1,) = struct.unpack_from('<I', raw, 12)
+    if n1 < 1 or 16 + n1 > length - tail:
+        raise ValueError('malformed message (frame id overruns the data)')
+    return bytes(raw[16:16 + n1 - 1]).decode()
+
+
+#: Doubles that end a serialized pose message: the pose (position, orientation xyzw),
+#: then for PoseWithCovarianceStamped its 36 covariance values.
+_POSE_DOUBLES = {POSE_STAMPED: 7, POSE_COVARIANCE: 43}
+
+
+def _read_pose_fast(raws, msgtype):
+    """
+    Decode ``PoseStamped`` / ``PoseWithCovarianceStamped`` messages with numpy.
+
+    Layout: stamp, frame_id, then the doubles of :data:`_POSE_DOUBLES` (aligned 8), which
+    end the message. Returns ``(stamps, p, q [w, x, y, z], frames)``, ``frames`` a dict of
+    the ``(frame_id, '')`` pairs seen.
+    """
+    tail = 8 * _POSE_DOUBLES[msgtype]
+    buf, starts, lengths, stride = _concat(raws)
+    if np.any(lengths < 16 + tail):
+        raise ValueError('truncated pose message')
+    if np.any(buf[starts + 1] != 1):
+        raise _BigEndian('pose is not little-endian CDR')
+    frames = {}
+    last = None
+    for raw, length in zip(raws, lengths.tolist()):
+        head = bytes(raw[12:length - tail])
+        if head != last:
+            frames.setdefault((_header_frame(raw, length, tail), ''))
+            last = head
+    pose = _gather(buf, starts + lengths - tail, '<f8', 7, stride)
+    return _stamps(buf, starts, stride), pose[:, 0:3], pose[:, [6, 3, 4, 5]], frames
+
+
+def _read_pose_slow(raws, msgtype):
+    ts = typestore()
+    rows = np.empty((len(raws), 8))
+    frames = {}
+    for i, raw in enumerate(raws):
+        m = ts.deserialize_cdr(raw, msgtype)
+        pose = m.pose.pose if msgtype == POSE_COVARIANCE else m.pose
+        pp, o = pose.position, pose.orientation
+        rows[i] = (_stamp(m.header.stamp), pp.x, pp.y, pp.z, o.w, o.x, o.y, o.z)
+        frames.setdefault((m.header.frame_id, ''))
+    return rows[:, 0], rows[:, 1:4], rows[:, 4:8], frames
+
+
+def _pose_decoder(msgtype):
+    """Return a decoder of pose messages giving the odometry decoders' tuple (nu NaN)."""
+    def decode(raws):
+        try:
+            t, p, q, frames = _read_pose_fast(raws, msgtype)
+        except _BigEndian:
+            t, p, q, frames = _read_pose_slow(raws, msgtype)
+        return t, p, q, np.full((t.size, 6), np.nan), frames
+    return decode
+
+
+def _twist_from_poses(odom, window, path):
+    """Fill ``odom.nu`` with the smoothed derivative of the poses (see core.smoothing)."""
+    good = (np.isfinite(odom.t) & np.all(np.isfinite(odom.p), axis=1)
+            & np.all(np.isfinite(odom.q), axis=1) & (np.linalg.norm(odom.q, axis=1) > 1e-6))
+    idx = np.flatnonzero(good)
+    # the derivative uses the valid poses in stamp order, each stamp once
+    idx = idx[np.argsort(odom.t[idx], kind='stable')]
+    keep = np.concatenate([[True], np.diff(odom.t[idx]) > 0.0]) if idx.size else idx
+    idx = idx[keep.astype(bool)]
+    if idx.size < 2:
+        raise BagError(f'{path}: {odom.msgtype} state needs at least 2 valid poses for a '
+                       f'velocity, got {idx.size}')
+    try:
+        odom.nu[idx] = pose_velocities(odom.t[idx], odom.p[idx], odom.q[idx], window)
+    except UuvSmcError as exc:
+        raise BagError(f'{path}: velocity from the poses: {exc}') from None
+    odom.twist_source = (f'smoothed derivative of the {odom.msgtype.rsplit("/", 1)[-1]} '
+                         f'poses (local quadratic fit over {window:g} s)')
+
+
+def _read_trajectory(raw, log_t, msgtype=TRAJECTORY):
+    """Deserialize one reference message (MultiDOFJointTrajectory, Path or PoseStamped)."""
+    m = typestore().deserialize_cdr(raw, msgtype)
+    points = m.points if msgtype == TRAJECTORY else getattr(m, 'poses', [m.pose])
     return TrajectoryMessage(log_t=log_t, t0=_stamp(m.header.stamp),
-                             frame_id=m.header.frame_id, points=len(m.points), msg=m)
+                             frame_id=m.header.frame_id, points=len(points), msg=m)
 
 
 def _read_arrays_fast(raws):
@@ -325,37 +477,59 @@ def _read_arrays(raws):
     return values
 
 
-def read_bag(path, namespace='', progress=None, odom_topic='odom'):
+def read_bag(path, namespace='', progress=None, odom_topic=None, trajectory_topic=None,
+             wrench_topic=None, thrust_topic=None, require=('odom', 'trajectory'),
+             velocity_window=DEFAULT_WINDOW):
     """
     Read the topics needed for an evaluation from a rosbag2 directory.
 
     Parameters
     ----------
     path : str or os.PathLike
-        Bag directory (holding ``metadata.yaml``) or a single ``.mcap``/``.db3`` file
-        inside one.
+        Bag directory (holding ``metadata.yaml``, one or several storage files) or a
+        single ``.mcap``/``.db3`` file inside one.
     namespace : str
         Only consider topics whose full name starts with this prefix (``'/bluerov2'``);
-        empty for any.
+        empty for any. A topic named with a leading ``/`` is absolute.
     progress : callable, optional
         ``progress(done, total)`` called about every 1 % of the selected messages.
-    odom_topic : str
-        Basename of the ``nav_msgs/Odometry`` topic to evaluate: ``'odom'`` (what the
-        controller saw) or e.g. ``'ground_truth'`` (the simulator's noise-free state).
+    odom_topic : str, optional
+        Topic of the measured state (``nav_msgs/Odometry``, ``geometry_msgs/PoseStamped``
+        or ``PoseWithCovarianceStamped``): a full name (``'/odometry/filtered'``), a
+        suffix of one or a basename (``'ground_truth'``). An exact full name wins over
+        suffix matches. Default: the basename ``odom``.
+    trajectory_topic : str, optional
+        Topic of the reference (``MultiDOFJointTrajectory``, ``nav_msgs/Path``,
+        ``PoseStamped`` setpoints or another ``Odometry``), matched as ``odom_topic``.
+        Default: the basename ``trajectory``.
+    wrench_topic : str, optional
+        Commanded ``WrenchStamped``; default the basename ``cmd_wrench`` (optional).
+    thrust_topic : str, optional
+        ``Float64MultiArray`` thruster commands to read into ``thruster_cmd``; not read
+        when None.
+    require : tuple of str
+        Streams that must be present and hold messages (``'odom'``, ``'trajectory'``).
+    velocity_window : float
+        Fit window (s) of the velocity derived from pose messages.
 
     Returns
     -------
     BagData
-        Arrays of ``odom`` and ``cmd_wrench``, the list of ``trajectory`` messages and
-        the debug topics ``sliding_surface`` and ``tracking_error`` when present.
+        Arrays of the state and ``cmd_wrench``, the reference messages and the debug
+        topics ``sliding_surface`` and ``tracking_error`` when present.
 
     Raises
     ------
     BagError
-        If the bag cannot be opened or decoded, or ``odom`` or ``trajectory`` is missing;
-        the message says which and why.
+        If the bag cannot be opened or decoded, a required stream is missing or empty,
+        or a name matches several topics; the message says which and why.
 
     """
+    streams = {'odom': odom_topic, 'trajectory': trajectory_topic,
+               'cmd_wrench': wrench_topic, 'sliding_surface': None, 'tracking_error': None}
+    if thrust_topic is not None:
+        streams['thruster_cmd'] = thrust_topic
+    options = {'streams': streams, 'require': tuple(require), 'window': velocity_window}
     from rosbags.rosbag2 import Reader
     path = Path(path)
     if path.is_file() and path.suffix in ('.mcap', '.db3'):
@@ -370,7 +544,7 @@ def read_bag(path, namespace='', progress=None, odom_topic='odom'):
     except Exception as exc:  # rosbags raises several types for damaged bags
         raise BagError(f'{path}: cannot open bag: {_reason(exc)}') from None
     try:
-        return _read_open(reader, path, namespace, progress, odom_topic)
+        return _read_open(reader, path, namespace, progress, options)
     except BagError:
         raise
     except Exception as exc:
@@ -442,22 +616,44 @@ def _merge_arrays(parts):
                       for p in parts])
 
 
-def _read_open(reader, path, namespace, progress, odom_topic='odom'):
+def _decoders(types):
+    """Return the decoder of each stream's messages, by the type of its topic."""
+    out = {'cmd_wrench': _read_wrench, 'sliding_surface': _read_arrays,
+           'tracking_error': _read_arrays, 'thruster_cmd': _read_arrays}
+    for role in ('odom', 'trajectory'):
+        if types.get(role) in _POSE_DOUBLES and role == 'odom':
+            out[role] = _pose_decoder(types[role])
+        elif types.get(role) == ODOMETRY:
+            out[role] = _odometry
+    return out
+
+
+def _odometry_series(chunk, log_t, msgtype):
+    parts = chunk.parts
+    frames = _merge_frames(parts, 4)
+    return OdometrySeries(
+        t=np.concatenate([x[0] for x in parts]), log_t=log_t,
+        p=np.vstack([x[1] for x in parts]), q=np.vstack([x[2] for x in parts]),
+        nu=np.vstack([x[3] for x in parts]), frame_id=frames[0][0],
+        child_frame_id=frames[0][1], frame_ids=frames, msgtype=msgtype)
+
+
+def _read_open(reader, path, namespace, progress, options):
     connections = list(reader.connections)
     topics = {}
+    types = {}
     selected = {}
-    for role, required in (('odom', True), ('trajectory', True), ('cmd_wrench', False),
-                           ('sliding_surface', False), ('tracking_error', False)):
-        name, conns = _pick_topic(connections, role, namespace, required, path,
-                                  odom_topic if role == 'odom' else None)
+    for role, spec in options['streams'].items():
+        name, conns = _pick_topic(connections, role, namespace,
+                                  role in options['require'], path, spec)
         if name is not None:
             topics[role] = name
+            types[role] = conns[0].msgtype
             for c in conns:
                 selected[c.id] = role
     conns = [c for c in connections if c.id in selected]
     total = sum(c.msgcount for c in conns)
-    decoders = {'odom': _odometry, 'cmd_wrench': _read_wrench,
-                'sliding_surface': _read_arrays, 'tracking_error': _read_arrays}
+    decoders = _decoders(types)
     chunks = {role: _Chunks(role, decoders[role], path) for role in topics
               if role in decoders}
     trajectories = []
@@ -469,43 +665,44 @@ def _read_open(reader, path, namespace, progress, odom_topic='odom'):
     for conn, t_ns, raw in reader.messages(connections=conns):
         role = selected[conn.id]
         logs[role].append(t_ns)
-        if role == 'trajectory':
+        if role in chunks:
+            chunks[role].add(raw)
+        else:
             try:
-                trajectories.append(_read_trajectory(raw, t_ns * 1e-9))
+                trajectories.append(_read_trajectory(raw, t_ns * 1e-9, types[role]))
             except Exception as exc:  # noqa: B902 - rosbags raises several types
                 raise BagError(f'{path}: cannot decode trajectory message '
                                f'{len(trajectories)}: {_reason(exc)}') from None
-        else:
-            chunks[role].add(raw)
         done += 1
         if progress is not None and done >= next_tick:
             next_tick = done + step
             progress(done, total)
     if progress is not None:
         progress(done, total)
-    if not chunks['odom'].count:
-        raise BagError(f'{path}: topic {topics["odom"]!r} holds no messages')
-    if not trajectories:
-        raise BagError(f'{path}: topic {topics["trajectory"]!r} holds no messages')
+    for role in options['require']:
+        if role in topics and not logs[role]:
+            raise BagError(f'{path}: topic {topics[role]!r} holds no messages')
     for chunk in chunks.values():
         chunk.flush()
 
     log = {role: np.asarray(v, dtype=np.int64) * 1e-9 for role, v in logs.items()}
-    parts = chunks['odom'].parts
-    frames = _merge_frames(parts, 4)
-    odom = OdometrySeries(
-        t=np.concatenate([x[0] for x in parts]), log_t=log['odom'],
-        p=np.vstack([x[1] for x in parts]), q=np.vstack([x[2] for x in parts]),
-        nu=np.vstack([x[3] for x in parts]), frame_id=frames[0][0],
-        child_frame_id=frames[0][1], frame_ids=frames)
+    odom = None
+    if 'odom' in chunks and chunks['odom'].parts:
+        odom = _odometry_series(chunks['odom'], log['odom'], types['odom'])
+        if types['odom'] != ODOMETRY:
+            _twist_from_poses(odom, options['window'], path)
     data = BagData(path=path, topics=topics, message_count=reader.message_count, odom=odom,
-                   trajectories=trajectories)
+                   trajectories=trajectories,
+                   reference_type=types.get('trajectory', TRAJECTORY))
+    if 'trajectory' in chunks and chunks['trajectory'].parts:
+        data.reference_odom = _odometry_series(chunks['trajectory'], log['trajectory'],
+                                               ODOMETRY)
     if 'cmd_wrench' in chunks and chunks['cmd_wrench'].parts:
         parts = chunks['cmd_wrench'].parts
         data.wrench = WrenchSeries(
             t=np.concatenate([x[0] for x in parts]), log_t=log['cmd_wrench'],
             tau=np.vstack([x[1] for x in parts]), frame_id=_merge_frames(parts, 2)[0])
-    for role in ('sliding_surface', 'tracking_error'):
+    for role in ('sliding_surface', 'tracking_error', 'thruster_cmd'):
         if role in chunks and chunks[role].parts:
             setattr(data, role, ArraySeries(log_t=log[role],
                                             values=_merge_arrays(chunks[role].parts)))

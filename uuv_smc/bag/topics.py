@@ -25,6 +25,7 @@ WRENCH = 'geometry_msgs/msg/WrenchStamped'
 FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
 PATH = 'nav_msgs/msg/Path'
 POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
+POSE_COVARIANCE = 'geometry_msgs/msg/PoseWithCovarianceStamped'
 CLOCK = 'rosgraph_msgs/msg/Clock'
 
 #: Message type of each contract topic, by basename.
@@ -39,6 +40,17 @@ TOPIC_TYPES = {
     'sliding_surface': FLOAT_ARRAY,
     'tracking_error': FLOAT_ARRAY,
     'control_terms': FLOAT_ARRAY,
+}
+
+#: Message types :func:`uuv_smc.bag.reader.read_bag` accepts for each stream it reads
+#: (first: the contract's): the measured state, the reference, the commands.
+STREAM_TYPES = {
+    'odom': (ODOMETRY, POSE_STAMPED, POSE_COVARIANCE),
+    'trajectory': (TRAJECTORY, PATH, POSE_STAMPED, ODOMETRY),
+    'cmd_wrench': (WRENCH,),
+    'thruster_cmd': (FLOAT_ARRAY,),
+    'sliding_surface': (FLOAT_ARRAY,),
+    'tracking_error': (FLOAT_ARRAY,),
 }
 
 #: Topics recorded by default (relative names, so a node namespace applies).

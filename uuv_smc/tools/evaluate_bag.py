@@ -39,6 +39,7 @@ Semantics (the controller's, see the contract):
 import argparse
 from dataclasses import dataclass
 from dataclasses import field
+from dataclasses import replace
 import json
 import math
 import os
@@ -48,19 +49,32 @@ import sys
 import numpy as np
 
 from uuv_smc.bag.reader import read_bag
+from uuv_smc.bag.topics import ODOMETRY
+from uuv_smc.bag.topics import PATH
+from uuv_smc.bag.topics import POSE_STAMPED
+from uuv_smc.bag.topics import TRAJECTORY
 from uuv_smc.core import frames
 from uuv_smc.core import metrics
+from uuv_smc.core import smoothing
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.rotations import quat_rotate_many
+from uuv_smc.core.sampled import SampledTrajectory
 from uuv_smc.progress import ProgressBar
 
 PROGRESS_MIN_MESSAGES = 20000
 
 EPILOG = """\
-A bag needs odom (nav_msgs/Odometry) and trajectory (MultiDOFJointTrajectory) topics,
-matched by basename (/bluerov2/odom works); cmd_wrench and the controller's
-sliding_surface are used when present. The reference at each odometry message is the
-latest trajectory received, sampled at the odometry stamp as the controller does.
+A bag needs a measured state (default: the odom topic, nav_msgs/Odometry; or any topic
+named with --odom-topic, also PoseStamped / PoseWithCovarianceStamped, velocity then
+from a smoothed derivative) and a reference (default: the trajectory topic,
+MultiDOFJointTrajectory; or --trajectory-topic: nav_msgs/Path with stamped poses,
+PoseStamped setpoints held until the next, another Odometry). Unnamed topics match by
+basename (/bluerov2/odom works); a named full topic wins. cmd_wrench and the
+controller's sliding_surface are used when present. The reference at each odometry
+message is the one received last, sampled at the odometry stamp as the controller does.
+MCAP and sqlite3 bags of any rosbag2 version (Foxy to Jazzy metadata, split into
+several files, with or without stored message definitions) are read.
 Errors are in world NED (x north, y east, z down), attitude error = rotation angle.
 chattering = sum_k ||tau_k - tau_(k-1)|| over the 6-vector; IAE/ITAE integrate ||e_p||;
 settling time: from the reference's last change until the error stays in a 2 % band
@@ -118,6 +132,15 @@ def infer_convention(frame_id, child_frame_id):
     return 'enu_flu', f'default: frame ids {ids} not recognised, assuming REP-103'
 
 
+#: How each reference type is sampled at the odometry stamps (said in the report).
+REFERENCE_SAMPLING = {
+    TRAJECTORY: 'latest message in force, interpolated at the odometry stamp',
+    PATH: 'latest path in force, interpolated between its pose stamps',
+    POSE_STAMPED: 'latest setpoint held until the next',
+    ODOMETRY: 'reference vehicle interpolated at the odometry stamp',
+}
+
+
 class _FrameIds:
     """The frame parameters a controller on this bag's vehicle would have."""
 
@@ -127,15 +150,29 @@ class _FrameIds:
         self.body_frame = body_frame
 
 
-def sampled_trajectories(data, convention):
+def sampled_trajectories(data, convention, twist_frame='child'):
     """
-    Decode the trajectory messages exactly as the controller node does.
+    Decode the reference messages into the trajectories in force, as the controller would.
 
-    Each message goes through :func:`uuv_smc.nodes.conversions.trajectory_to_arrays`
-    (frame ids checked against the odometry's, as the controller checks them against
-    its ``world_frame``/``body_frame``) and becomes a
-    :class:`~uuv_smc.core.sampled.SampledTrajectory`; a message the controller would
-    reject is skipped, so the previous plan stays in force.
+    By the type of the reference topic (``data.reference_type``):
+
+    * ``MultiDOFJointTrajectory`` (the contract's): each message through
+      :func:`uuv_smc.nodes.conversions.trajectory_to_arrays` (frame ids checked against
+      the odometry's, as the controller checks them against its ``world_frame``/
+      ``body_frame``);
+    * ``PoseStamped`` setpoints (``goal_pose``-like): each message a one-point
+      trajectory, i.e. the pose held (zero velocity) until the next message;
+    * ``nav_msgs/Path``: each message a trajectory through its poses at their
+      ``header.stamp`` (velocities and accelerations from a smoothed derivative,
+      :mod:`uuv_smc.core.smoothing`); a path whose pose stamps do not increase is
+      rejected (it has no timing to sample at the odometry stamps);
+    * ``Odometry`` (a reference vehicle): the whole stream one trajectory through its
+      poses at their stamps, with its twist (rotated to the world frame per
+      ``twist_frame``) and accelerations from a smoothed derivative; its
+      ``header.frame_id`` must be the measured state's.
+
+    A message the controller would reject is skipped, so the previous one stays in force.
+    Each result is a :class:`~uuv_smc.core.sampled.SampledTrajectory` (world NED).
 
     Parameters
     ----------
@@ -143,6 +180,8 @@ def sampled_trajectories(data, convention):
         The bag content.
     convention : str
         Frame convention of the bag.
+    twist_frame : str
+        Frame of an ``Odometry`` reference's twist: ``'child'`` or ``'world'``.
 
     Returns
     -------
@@ -151,20 +190,83 @@ def sampled_trajectories(data, convention):
         and a list of ``'#i: reason'`` strings.
 
     """
-    from uuv_smc.core.sampled import SampledTrajectory
-    from uuv_smc.nodes import conversions
     ids = _FrameIds(convention, data.odom.frame_id, data.odom.child_frame_id)
+    if data.reference_type == ODOMETRY:
+        return _odometry_reference(data.reference_odom, ids, twist_frame)
+    decode = {TRAJECTORY: _trajectory_points, PATH: _path_points,
+              POSE_STAMPED: _setpoint_points}[data.reference_type]
     valid, rejected = [], []
     for i, m in enumerate(data.trajectories):
         try:
-            arr = conversions.trajectory_to_arrays(m.msg, ids)
-            traj = SampledTrajectory(arr['t'], arr['p'], arr['q'], arr['v'], arr['w'],
-                                     arr['a'], arr['alpha'])
+            valid.append((m.log_t, SampledTrajectory(**decode(m.msg, ids))))
         except UuvSmcError as exc:
             rejected.append(f'#{i}: {exc}')
-            continue
-        valid.append((m.log_t, traj))
     return valid, rejected
+
+
+def _trajectory_points(msg, ids):
+    from uuv_smc.nodes import conversions
+    arr = conversions.trajectory_to_arrays(msg, ids)
+    return {k: arr[k] for k in ('t', 'p', 'q', 'v', 'w', 'a', 'alpha')}
+
+
+def _setpoint_points(msg, ids):
+    from uuv_smc.nodes import conversions
+    p, q = conversions.pose_stamped_to_pose(msg, ids)
+    return {'t': [msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec], 'p': p, 'q': q}
+
+
+def _with_derivatives(t, p, q, v=None, w=None):
+    """Trajectory points with world velocities (given or derived) and accelerations."""
+    if t.size < 2:
+        return {'t': t, 'p': p, 'q': q}
+    if v is None:
+        vel = smoothing.pose_velocities(t, p, q, window=0.0, body=False)
+        v, w = vel[:, :3], vel[:, 3:]
+    _, a = smoothing.smoothed_derivative(t, v, window=0.0)
+    _, alpha = smoothing.smoothed_derivative(t, w, window=0.0)
+    return {'t': t, 'p': p, 'q': q, 'v': v, 'w': w, 'a': a, 'alpha': alpha}
+
+
+def _path_points(msg, ids):
+    from uuv_smc.nodes import conversions
+    p, q = conversions.path_to_poses(msg, ids)
+    t = np.array([x.header.stamp.sec + 1e-9 * x.header.stamp.nanosec for x in msg.poses])
+    if t.size > 1 and not np.all(np.diff(t) > 0.0):
+        raise UuvSmcError('path pose stamps do not increase: an untimed path cannot be '
+                          'sampled at the odometry stamps (record the trajectory planned '
+                          'from it, or stamp the poses)')
+    return _with_derivatives(t, p, smoothing.continuous_quaternions(q))
+
+
+def _odometry_reference(ref, ids, twist_frame):
+    """The reference vehicle's odometry as one trajectory, logged with its first message."""
+    rejected = []
+    if ref.frame_id != ids.world_frame:
+        return [], [f'#0: reference header.frame_id is {ref.frame_id!r}, expected '
+                    f'{ids.world_frame!r} (the measured state\'s)']
+    qn = np.linalg.norm(ref.q, axis=1)
+    ok = (np.all(np.isfinite(ref.p), axis=1) & np.all(np.isfinite(ref.nu), axis=1)
+          & np.isfinite(qn) & (qn >= 1e-6) & np.isfinite(ref.t))
+    newest = np.maximum.accumulate(np.where(ok, ref.t, -np.inf))
+    ok[1:] &= ref.t[1:] > newest[:-1]
+    if np.count_nonzero(~ok):
+        rejected.append(f'{int(np.count_nonzero(~ok))} reference odometry message(s) '
+                        'invalid or out of order')
+    if not np.any(ok):
+        return [], rejected or ['#0: no valid reference odometry']
+    c = ids.convention
+    q_msg = ref.q[ok] / qn[ok, None]
+    nu = ref.nu[ok]
+    if twist_frame == 'world':
+        nu = frames.world_twist_to_body(nu, q_msg)
+    p = frames.world_position_to_ned(ref.p[ok], c)
+    q = smoothing.continuous_quaternions(frames.quat_to_ned_frd(q_msg, c))
+    nu = frames.twist_to_frd(nu, c)
+    v = quat_rotate_many(q, nu[:, :3])
+    w = quat_rotate_many(q, nu[:, 3:])
+    traj = SampledTrajectory(**_with_derivatives(ref.t[ok], p, q, v, w))
+    return [(float(ref.log_t[ok][0]), traj)], rejected
 
 
 def reference_at(trajectories, t, log_t):
@@ -465,8 +567,51 @@ def add_replay(ev, replay, odom, run, convention, trajectories):
     ev.metrics.update(_replay_metrics(ev, tau_r))
 
 
+def body_twist(odom, twist_frame='child'):
+    """
+    Return the odometry with its twist in the body (child) frame, and a note.
+
+    Parameters
+    ----------
+    odom : uuv_smc.bag.reader.OdometrySeries
+        The measured state.
+    twist_frame : str
+        ``'child'`` (nav_msgs/Odometry as specified) or ``'world'`` (uuv_simulator's and
+        Plankton's ``pose_gt``: the twist in ``header.frame_id`` axes), converted by
+        :func:`uuv_smc.core.frames.world_twist_to_body`.
+
+    Returns
+    -------
+    tuple
+        ``(odom, note)``: the same series or a copy with the converted twist; ``note`` a
+        string or None.
+
+    Raises
+    ------
+    FrameError
+        If ``twist_frame`` is not one of :data:`uuv_smc.core.frames.TWIST_FRAMES`.
+
+    """
+    if twist_frame not in frames.TWIST_FRAMES:
+        raise frames.FrameError(f'twist frame must be one of {frames.TWIST_FRAMES}, got '
+                                f'{twist_frame!r}')
+    if odom.twist_source != 'message':
+        note = f'velocity: {odom.twist_source}'
+        if twist_frame == 'world':
+            note += ' (--twist-frame world does not apply: no recorded twist)'
+        return odom, note
+    if twist_frame == 'child':
+        return odom, None
+    qn = np.linalg.norm(odom.q, axis=1)
+    usable = np.isfinite(qn) & (qn >= 1e-6)
+    nu = odom.nu.copy()
+    nu[usable] = frames.world_twist_to_body(odom.nu[usable], odom.q[usable])
+    return (replace(odom, nu=nu),
+            'twist read in the world frame (--twist-frame world) and rotated into the body')
+
+
 def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=None,
-             label=None):
+             label=None, twist_frame='child'):
     """
     Evaluate one bag.
 
@@ -486,6 +631,9 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
         while station keeping); see :class:`Replay`.
     label : str, optional
         Column name in the table; the bag directory name by default.
+    twist_frame : str
+        Frame of the recorded odometry twist, ``'child'`` or ``'world'``
+        (:func:`body_twist`).
 
     Returns
     -------
@@ -500,12 +648,17 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
 
     """
     path = str(data.path)
-    odom = data.odom
+    odom, note = body_twist(data.odom, twist_frame)
+    data = replace(data, odom=odom)
     convention, source = frame_convention(odom, convention)
-    notes = []
+    notes = [f'state: {data.topics.get("odom", "?")} ({odom.msgtype}); reference: '
+             f'{data.topics.get("trajectory", "?")} ({data.reference_type}, '
+             f'{REFERENCE_SAMPLING.get(data.reference_type, "?")})']
+    if note:
+        notes.append(note)
     if len(odom.frame_ids) > 1:
         notes.append(f'odometry uses several frame id pairs: {sorted(odom.frame_ids)}')
-    trajectories, rejected = sampled_trajectories(data, convention)
+    trajectories, rejected = sampled_trajectories(data, convention, twist_frame)
     if rejected:
         notes.append(f'{len(rejected)} trajectory message(s) rejected as the controller '
                      f'would: {"; ".join(rejected[:3])}')
@@ -514,6 +667,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     run = answered_odometry(path, odom, trajectories, settle_time)
     ev = tracking_evaluation(data, run, convention, source, settle_time, rejected,
                              label or Path(path).name, notes)
+    ev.metrics.update({'state_type': odom.msgtype, 'twist_source': odom.twist_source,
+                       'reference_type': data.reference_type, 'twist_frame': twist_frame})
     add_wrench(ev, data.wrench, convention, odom.t[run.window], wrench_limits)
     add_sliding(ev, data.sliding_surface, odom.log_t[run.window])
     if replay is not None:
@@ -760,10 +915,24 @@ def _parser():
     parser.add_argument('--namespace', default='',
                         help="only use topics under this prefix (e.g. '/bluerov2') when "
                              'a bag holds several vehicles')
-    parser.add_argument('--odom-topic', default='odom', metavar='NAME',
-                        help="basename of the odometry topic to evaluate: 'odom' (what the "
-                             "controller saw) or 'ground_truth' (the simulator's "
-                             'noise-free state, publish_ground_truth:=true)')
+    parser.add_argument('--odom-topic', metavar='TOPIC',
+                        help='measured state: nav_msgs/Odometry, geometry_msgs/PoseStamped '
+                             'or PoseWithCovarianceStamped; a full name '
+                             "('/odometry/filtered', wins over basename matches), a suffix "
+                             "or a basename ('ground_truth'); default: basename 'odom'")
+    parser.add_argument('--trajectory-topic', metavar='TOPIC',
+                        help='reference: MultiDOFJointTrajectory, nav_msgs/Path, PoseStamped '
+                             "setpoints or another Odometry; default: basename 'trajectory'")
+    parser.add_argument('--wrench-topic', metavar='TOPIC',
+                        help="commanded WrenchStamped; default: basename 'cmd_wrench'")
+    parser.add_argument('--twist-frame', choices=frames.TWIST_FRAMES, default='child',
+                        help='frame of the odometry twist: child (nav_msgs/Odometry as '
+                             "specified, default) or world (uuv_simulator's and Plankton's "
+                             'pose_gt)')
+    parser.add_argument('--velocity-window', type=float, default=smoothing.DEFAULT_WINDOW,
+                        metavar='S',
+                        help='fit window (s) of the velocity derived from pose messages '
+                             '(PoseStamped state; default %(default)s)')
     parser.add_argument('--replay', metavar='PARAMS.yaml',
                         help='replay the controller of this ROS parameters file over the '
                              'recorded odometry and compare its wrench with the recorded one')
@@ -830,10 +999,13 @@ def _evaluate_bags(args, replay, limits):
                     else ProgressBar(label, min_total=PROGRESS_MIN_MESSAGES))
         try:
             data = read_bag(bag, namespace=args.namespace, progress=progress,
-                            odom_topic=args.odom_topic)
+                            odom_topic=args.odom_topic, trajectory_topic=args.trajectory_topic,
+                            wrench_topic=args.wrench_topic,
+                            velocity_window=args.velocity_window)
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
-                wrench_limits=limits, replay=replay, label=label))
+                wrench_limits=limits, replay=replay, label=label,
+                twist_frame=args.twist_frame))
         except UuvSmcError as exc:
             text = str(exc)
             _error(text if text.startswith(str(bag)) else f'{bag}: {text}')
