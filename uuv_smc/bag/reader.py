@@ -38,6 +38,7 @@ import numpy as np
 
 from uuv_smc.bag.topics import FLOAT_ARRAY
 from uuv_smc.bag.topics import ODOMETRY
+from uuv_smc.bag.topics import PATH
 from uuv_smc.bag.topics import POSE_COVARIANCE
 from uuv_smc.bag.topics import POSE_STAMPED
 from uuv_smc.bag.topics import STREAM_TYPES
@@ -440,9 +441,10 @@ def _twist_from_poses(odom, window, path):
 def _read_trajectory(raw, log_t, msgtype=TRAJECTORY):
     """Deserialize one reference message (MultiDOFJointTrajectory, Path or PoseStamped)."""
     m = typestore().deserialize_cdr(raw, msgtype)
-    points = m.points if msgtype == TRAJECTORY else getattr(m, 'poses', [m.pose])
+    points = {TRAJECTORY: 'points', PATH: 'poses'}.get(msgtype)
     return TrajectoryMessage(log_t=log_t, t0=_stamp(m.header.stamp),
-                             frame_id=m.header.frame_id, points=len(points), msg=m)
+                             frame_id=m.header.frame_id,
+                             points=len(getattr(m, points)) if points else 1, msg=m)
 
 
 def _read_arrays_fast(raws):
