@@ -59,7 +59,7 @@ NO_HASH = 'RIHS01_' + '0' * 64
 
 
 def _motion(t):
-    """Reference pose and world twist at times ``t`` (ENU world, FLU body)."""
+    """Return the reference pose at times ``t`` (ENU world, FLU body)."""
     p = t[:, None] * V_REF
     q = np.array([quat_from_axis_angle([0.0, 0.0, 1.0], YAW_RATE * x) for x in t])
     return p, q
@@ -169,7 +169,7 @@ def write_bag(path, messages, storage='mcap', version=8, definitions=True):
 def run_messages(state=ODOM, state_topic='/odom', ref=TRAJ, ref_topic='/trajectory',
                  frame='odom', child='base_link', twist_world=False, offset=OFFSET,
                  duration=DURATION):
-    """The synthetic run as bag messages: state = reference + offset, wrench zero."""
+    """Return the synthetic run as bag messages: state = reference + offset, zero wrench."""
     n = int(round(duration * RATE)) + 1
     t = np.arange(n) / RATE
     p, q = _motion(t)

@@ -42,7 +42,6 @@ from uuv_smc.bag.topics import PATH
 from uuv_smc.bag.topics import POSE_COVARIANCE
 from uuv_smc.bag.topics import POSE_STAMPED
 from uuv_smc.bag.topics import STREAM_TYPES
-from uuv_smc.bag.topics import topic_basename
 from uuv_smc.bag.topics import TRAJECTORY
 from uuv_smc.bag.topics import typestore
 from uuv_smc.bag.topics import WRENCH

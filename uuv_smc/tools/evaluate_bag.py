@@ -240,11 +240,11 @@ def _path_points(msg, ids):
 
 
 def _odometry_reference(ref, ids, twist_frame):
-    """The reference vehicle's odometry as one trajectory, logged with its first message."""
+    """Return the reference vehicle as one trajectory, logged with its first message."""
     rejected = []
     if ref.frame_id != ids.world_frame:
         return [], [f'#0: reference header.frame_id is {ref.frame_id!r}, expected '
-                    f'{ids.world_frame!r} (the measured state\'s)']
+                    f'{ids.world_frame!r} (the measured state frame)']
     qn = np.linalg.norm(ref.q, axis=1)
     ok = (np.all(np.isfinite(ref.p), axis=1) & np.all(np.isfinite(ref.nu), axis=1)
           & np.isfinite(qn) & (qn >= 1e-6) & np.isfinite(ref.t))
