@@ -350,15 +350,26 @@ def test_timed_path_interpolated_between_pose_stamps(tmp_path, capsys):
     assert_allclose(res['attitude_rmse_deg'], 0.0, atol=1e-6)
 
 
-def test_untimed_path_is_rejected_with_the_reason(tmp_path, capsys):
-    msgs, _, _ = run_messages(ref=PATH, ref_topic='/waypoints')
-    i = next(i for i, m in enumerate(msgs) if m[0] == '/waypoints')
-    tp = np.arange(3.0)
-    pp, qq = _motion(tp)
-    msgs[i] = ('/waypoints', PATH, 0.0, path(0.0, np.zeros(3), pp, qq))
+def test_untimed_path_scored_by_the_nearest_point(tmp_path, capsys):
+    # Waypoints without stamps (a planner's path): the reference is the nearest point of
+    # the polyline, the error the cross-track distance. An L-shaped path in the
+    # horizontal plane; the vehicle flies beside the first leg, 0.4 m off it, then
+    # beyond the corner (nearest point: the corner, 0.3 m away).
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    wp = np.array([[0.0, 0.0, -1.0], [10.0, 0.0, -1.0], [10.0, 10.0, -1.0]])
+    msgs = [('/plan', PATH, 0.0, path(0.0, np.zeros(3), wp, np.tile(q, (3, 1))))]
+    n = 200
+    for k in range(1, n + 1):
+        t = k / RATE
+        pos = [10.3, -0.3, -1.0] if k > n // 2 else [5.0 * t / 2.0, 0.4, -1.0]
+        msgs.append(('/odom', ODOM, t + 0.001, odometry(t, pos, q, np.zeros(6))))
     bag = write_bag(tmp_path / 'bag', msgs)
-    code, _, err = _cli(capsys, [bag, '--trajectory-topic', 'waypoints'])
-    assert code == 1 and 'untimed path' in err
+    res = _json(capsys, [bag, '--trajectory-topic', 'plan', *REPLAY], tmp_path)
+    err = np.r_[np.full(n // 2, 0.4), np.full(n // 2, 0.3 * np.sqrt(2.0))]
+    assert_allclose(res['position_rmse_m'], np.sqrt(np.mean(err ** 2)), rtol=1e-9)
+    assert_allclose(res['position_max_m'], 0.3 * np.sqrt(2.0), rtol=1e-9)
+    assert any('nearest point of the polyline' in n for n in res['notes'])
+    assert np.isfinite(res['replay_force_rms_N'])
 
 
 def test_reference_vehicle_odometry(tmp_path, capsys):

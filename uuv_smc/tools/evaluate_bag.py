@@ -58,6 +58,7 @@ from uuv_smc.core import metrics
 from uuv_smc.core import smoothing
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.polyline import PolylineReference
 from uuv_smc.core.rotations import quat_rotate_many
 from uuv_smc.core.sampled import SampledTrajectory
 from uuv_smc.progress import ProgressBar
@@ -135,7 +136,8 @@ def infer_convention(frame_id, child_frame_id):
 #: How each reference type is sampled at the odometry stamps (said in the report).
 REFERENCE_SAMPLING = {
     TRAJECTORY: 'latest message in force, interpolated at the odometry stamp',
-    PATH: 'latest path in force, interpolated between its pose stamps',
+    PATH: 'latest path in force, interpolated between its pose stamps; untimed: the '
+          'nearest point of the polyline (cross-track error)',
     POSE_STAMPED: 'latest setpoint held until the next',
     ODOMETRY: 'reference vehicle interpolated at the odometry stamp',
 }
@@ -164,8 +166,9 @@ def sampled_trajectories(data, convention, twist_frame='child'):
       trajectory, i.e. the pose held (zero velocity) until the next message;
     * ``nav_msgs/Path``: each message a trajectory through its poses at their
       ``header.stamp`` (velocities and accelerations from a smoothed derivative,
-      :mod:`uuv_smc.core.smoothing`); a path whose pose stamps do not increase is
-      rejected (it has no timing to sample at the odometry stamps);
+      :mod:`uuv_smc.core.smoothing`); a path whose pose stamps do not increase
+      (untimed waypoints) is a :class:`~uuv_smc.core.polyline.PolylineReference`:
+      the nearest point of the polyline to the measured position (cross-track error);
     * ``Odometry`` (a reference vehicle): the whole stream one trajectory through its
       poses at their stamps, with its twist (rotated to the world frame per
       ``twist_frame``) and accelerations from a smoothed derivative; its
@@ -198,7 +201,8 @@ def sampled_trajectories(data, convention, twist_frame='child'):
     valid, rejected = [], []
     for i, m in enumerate(data.trajectories):
         try:
-            valid.append((m.log_t, SampledTrajectory(**decode(m.msg, ids))))
+            points, geometric = decode(m.msg, ids)
+            valid.append((m.log_t, geometric or SampledTrajectory(**points)))
         except UuvSmcError as exc:
             rejected.append(f'#{i}: {exc}')
     return valid, rejected
@@ -207,13 +211,14 @@ def sampled_trajectories(data, convention, twist_frame='child'):
 def _trajectory_points(msg, ids):
     from uuv_smc.nodes import conversions
     arr = conversions.trajectory_to_arrays(msg, ids)
-    return {k: arr[k] for k in ('t', 'p', 'q', 'v', 'w', 'a', 'alpha')}
+    return {k: arr[k] for k in ('t', 'p', 'q', 'v', 'w', 'a', 'alpha')}, None
 
 
 def _setpoint_points(msg, ids):
     from uuv_smc.nodes import conversions
     p, q = conversions.pose_stamped_to_pose(msg, ids)
-    return {'t': [msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec], 'p': p, 'q': q}
+    t = [msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec]
+    return {'t': t, 'p': p, 'q': q}, None
 
 
 def _with_derivatives(t, p, q, v=None, w=None):
@@ -233,10 +238,8 @@ def _path_points(msg, ids):
     p, q = conversions.path_to_poses(msg, ids)
     t = np.array([x.header.stamp.sec + 1e-9 * x.header.stamp.nanosec for x in msg.poses])
     if t.size > 1 and not np.all(np.diff(t) > 0.0):
-        raise UuvSmcError('path pose stamps do not increase: an untimed path cannot be '
-                          'sampled at the odometry stamps (record the trajectory planned '
-                          'from it, or stamp the poses)')
-    return _with_derivatives(t, p, smoothing.continuous_quaternions(q))
+        return None, PolylineReference(p, q)
+    return _with_derivatives(t, p, smoothing.continuous_quaternions(q)), None
 
 
 def _odometry_reference(ref, ids, twist_frame):
@@ -269,16 +272,20 @@ def _odometry_reference(ref, ids, twist_frame):
     return [(float(ref.log_t[ok][0]), traj)], rejected
 
 
-def reference_at(trajectories, t, log_t):
+def reference_at(trajectories, t, log_t, p=None):
     """
     Sample the trajectory in force at each odometry message, as the controller does.
 
     Parameters
     ----------
     trajectories : list
-        ``(log_t, SampledTrajectory)`` in log-time order (:func:`sampled_trajectories`).
+        ``(log_t, SampledTrajectory)`` in log-time order (:func:`sampled_trajectories`);
+        an untimed path (:class:`uuv_smc.core.polyline.PolylineReference`) is sampled
+        at the measured positions ``p`` instead of the stamps.
     t, log_t : ndarray, shape (N,)
         Odometry stamps and log times (s).
+    p : ndarray, shape (N, 3), optional
+        Measured NED positions (needed by untimed paths only).
 
     Returns
     -------
@@ -303,7 +310,11 @@ def reference_at(trajectories, t, log_t):
                for k in ('p', 'q', 'v', 'w', 'a', 'alpha')}
     for k in np.unique(index[index >= 0]):
         sel = index == k
-        sampled = trajectories[k][1].sample_many(t[sel])
+        traj = trajectories[k][1]
+        if getattr(traj, 'geometric', False):
+            sampled = traj.sample_many(t[sel], None if p is None else p[sel])
+        else:
+            sampled = traj.sample_many(t[sel])
         for key in desired:
             desired[key][sel] = np.asarray(sampled[key], dtype=float)
     return index, desired
@@ -350,7 +361,7 @@ def frame_convention(odom, convention=None):
     return frames.check_convention(convention), source
 
 
-def answered_odometry(path, odom, trajectories, settle_time):
+def answered_odometry(path, odom, trajectories, settle_time, convention=None):
     """
     Select the odometry the controller answered and the samples to evaluate.
 
@@ -369,6 +380,9 @@ def answered_odometry(path, odom, trajectories, settle_time):
         ``(log_t, SampledTrajectory)`` in log-time order (:func:`sampled_trajectories`).
     settle_time : float
         Seconds left out at the start of tracking (s).
+    convention : str, optional
+        Frame convention of the bag; needed when a reference is an untimed path
+        (sampled at the measured positions).
 
     Returns
     -------
@@ -389,7 +403,10 @@ def answered_odometry(path, odom, trajectories, settle_time):
     newest = np.maximum.accumulate(np.where(valid, t, -np.inf))
     answered = valid.copy()
     answered[1:] &= t[1:] > newest[:-1]
-    index, desired = reference_at(trajectories, t, odom.log_t)
+    p_ned = None
+    if any(getattr(traj, 'geometric', False) for _, traj in trajectories):
+        p_ned = frames.world_position_to_ned(odom.p, convention or 'enu_flu')
+    index, desired = reference_at(trajectories, t, odom.log_t, p_ned)
     tracked = answered & (index >= 0)
     if not np.any(tracked):
         raise UuvSmcError(f'{path}: no odometry message after the first trajectory '
@@ -664,7 +681,7 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
                      f'would: {"; ".join(rejected[:3])}')
     if not trajectories:
         raise UuvSmcError(f'{path}: no valid trajectory message ({rejected[0]})')
-    run = answered_odometry(path, odom, trajectories, settle_time)
+    run = answered_odometry(path, odom, trajectories, settle_time, convention)
     ev = tracking_evaluation(data, run, convention, source, settle_time, rejected,
                              label or Path(path).name, notes)
     ev.metrics.update({'state_type': odom.msgtype, 'twist_source': odom.twist_source,
@@ -853,8 +870,10 @@ class Replay:
         for k in range(n):
             des = DesiredState(*(desired[key][k] for key in keys))
             if last_index is not None and index[k] != last_index:
-                if not (index[k] < len(trajectories) and reference_continues(
-                        last_des, trajectories[index[k]], last_t)):
+                new = trajectories[index[k]] if index[k] < len(trajectories) else None
+                # an untimed path cannot be sampled in time: a new one resets
+                if new is None or getattr(new, 'geometric', False) or not \
+                        reference_continues(last_des, new, last_t):
                     ctrl.reset_integral()
             last_index = index[k]
             last_des = des
