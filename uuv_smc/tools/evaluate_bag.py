@@ -19,14 +19,21 @@ Needs no ROS install (``rosbags``, ``numpy``, ``matplotlib``)::
 
     evaluate_bag BAG [BAG ...] [--json PATH|-] [--plot DIR]
                  [--frame-convention enu_flu|ned_frd] [--settle-time S]
-                 [--replay CONTROLLER_PARAMS.yaml] [--no-progress]
+                 [--odom-topic TOPIC] [--trajectory-topic TOPIC] [--wrench-topic TOPIC]
+                 [--twist-frame child|world] [--replay CONTROLLER_PARAMS.yaml]
+                 [--no-progress]
 
 Semantics (the controller's, see the contract):
 
-* The reference at an odometry message is the latest ``trajectory`` message received
+* The state and the reference come from the topics named (full name, suffix) or the
+  contract's basenames (:func:`uuv_smc.bag.reader.read_bag`); the state may be
+  ``Odometry`` or pose messages (velocity then from a smoothed derivative), the
+  reference any type of :func:`sampled_trajectories`.
+* The reference at an odometry message is the latest reference message received
   (bag log time) up to that odometry message, sampled at the odometry ``header.stamp``
-  with :class:`uuv_smc.core.sampled.SampledTrajectory`. Odometry before the first
-  trajectory (the controller is station keeping then) and odometry whose stamp does not
+  with :class:`uuv_smc.core.sampled.SampledTrajectory` (an untimed path at the measured
+  position, :class:`uuv_smc.core.polyline.PolylineReference`). Odometry before the first
+  reference (the controller is station keeping then) and odometry whose stamp does not
   increase (the controller drops it) are not evaluated; both are counted.
 * Everything is converted to world NED / body FRD (:mod:`uuv_smc.core.frames`); per-axis
   errors are north, east, down (``x, y, z``). The convention comes from
