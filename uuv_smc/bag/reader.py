@@ -228,17 +228,8 @@ def _read_odometry_fast(raws):
 
     """
     buf, starts, lengths, stride = _concat(raws)
-    if np.any(lengths < 24 + _ODOM_TAIL):
-        raise ValueError('truncated odometry message')
-    if np.any(buf[starts + 1] != 1):
-        raise _BigEndian('odometry is not little-endian CDR')
-    frames = {}
-    last = None
-    for raw, length in zip(raws, lengths.tolist()):
-        head = bytes(raw[12:length - _ODOM_TAIL])
-        if head != last:
-            frames.setdefault(_odom_frames(raw))
-            last = head
+    frames = _fast_frames(raws, buf, starts, lengths, 24, _ODOM_TAIL, 'odometry',
+                          lambda raw, length: _odom_frames(raw))
     first = starts + lengths - _ODOM_TAIL
     pose = _gather(buf, first, '<f8', 7, stride)            # position, orientation xyzw
     twist = _gather(buf, first + 8 * 43, '<f8', 6, stride)  # linear, angular
@@ -248,6 +239,29 @@ def _read_odometry_fast(raws):
 
 class _BigEndian(ValueError):
     """Serialized data the fast path does not handle (big-endian CDR)."""
+
+
+def _fast_frames(raws, buf, starts, lengths, head, tail, what, frames_of):
+    """
+    Check serialized messages for the fast path and collect their frame ids.
+
+    Every message must be at least ``head + tail`` bytes and little-endian CDR (else
+    ValueError / :class:`_BigEndian`); ``frames_of(raw, length)`` reads the frame ids of
+    a message whose bytes before the ``tail`` data differ from the previous one's.
+    Returns a dict of the frame ids seen, in order of first appearance.
+    """
+    if np.any(lengths < head + tail):
+        raise ValueError(f'truncated {what} message')
+    if np.any(buf[starts + 1] != 1):
+        raise _BigEndian(f'{what} is not little-endian CDR')
+    frames = {}
+    last = None
+    for raw, length in zip(raws, lengths.tolist()):
+        header = bytes(raw[12:length - tail])
+        if header != last:
+            frames.setdefault(frames_of(raw, length))
+            last = header
+    return frames
 
 
 def _read_odometry_slow(raws):
@@ -315,20 +329,8 @@ def _read_wrench_fast(raws):
     Layout: stamp, frame_id (uint32 length, chars), then force and torque (aligned 8).
     """
     buf, starts, lengths, stride = _concat(raws)
-    if np.any(lengths < 16 + 48):
-        raise ValueError('truncated wrench message')
-    if np.any(buf[starts + 1] != 1):
-        raise _BigEndian('wrench is not little-endian CDR')
-    frames = {}
-    last = None
-    for raw, length in zip(raws, lengths.tolist()):
-        head = bytes(raw[12:length - 48])
-        if head != last:
-            (n1,) = struct.unpack_from('<I', raw, 12)
-            if 16 + n1 > length - 48:
-                raise ValueError('malformed wrench message')
-            frames.setdefault(bytes(raw[16:16 + n1 - 1]).decode())
-            last = head
+    frames = _fast_frames(raws, buf, starts, lengths, 16, 48, 'wrench',
+                          lambda raw, length: _header_frame(raw, length, 48))
     tau = _gather(buf, starts + lengths - 48, '<f8', 6, stride)
     return _stamps(buf, starts, stride), tau, frames
 
@@ -378,17 +380,8 @@ def _read_pose_fast(raws, msgtype):
     """
     tail = 8 * _POSE_DOUBLES[msgtype]
     buf, starts, lengths, stride = _concat(raws)
-    if np.any(lengths < 16 + tail):
-        raise ValueError('truncated pose message')
-    if np.any(buf[starts + 1] != 1):
-        raise _BigEndian('pose is not little-endian CDR')
-    frames = {}
-    last = None
-    for raw, length in zip(raws, lengths.tolist()):
-        head = bytes(raw[12:length - tail])
-        if head != last:
-            frames.setdefault((_header_frame(raw, length, tail), ''))
-            last = head
+    frames = _fast_frames(raws, buf, starts, lengths, 16, tail, 'pose',
+                          lambda raw, length: (_header_frame(raw, length, tail), ''))
     pose = _gather(buf, starts + lengths - tail, '<f8', 7, stride)
     return _stamps(buf, starts, stride), pose[:, 0:3], pose[:, [6, 3, 4, 5]], frames
 
