@@ -306,6 +306,21 @@ def test_pose_state_velocity_from_a_smoothed_derivative(tmp_path, capsys, state)
     assert any('velocity: smoothed derivative' in n for n in res['notes'])
 
 
+def test_pose_state_with_a_repeated_stamp(tmp_path, capsys):
+    # a pose sent twice: the repeat gets the first one's velocity and is dropped as out
+    # of order (as the controller drops it), not as invalid
+    msgs, _, nu_body = run_messages(state=POSE, state_topic='/pose')
+    poses = [m for m in msgs if m[0] == '/pose']
+    again = poses[100]
+    msgs.append(('/pose', POSE, again[2] + 0.0005, again[3]))
+    bag = write_bag(tmp_path / 'bag', msgs)
+    data = read_bag(bag, odom_topic='/pose')
+    assert_allclose(data.odom.nu[101], data.odom.nu[100], atol=0.0)
+    assert np.all(np.isfinite(data.odom.nu))
+    res = _json(capsys, [bag, '--odom-topic', '/pose'], tmp_path)
+    assert (res['dropped_out_of_order'], res['dropped_invalid']) == (1, 0)
+
+
 @pytest.mark.parametrize('msgtype', [POSE, POSE_COV])
 @pytest.mark.parametrize('frame', ['odom', 'a/much/longer/world_frame'])
 def test_fast_pose_decoder_matches_rosbags(msgtype, frame):

@@ -415,17 +415,18 @@ def _twist_from_poses(odom, window, path):
     good = (np.isfinite(odom.t) & np.all(np.isfinite(odom.p), axis=1)
             & np.all(np.isfinite(odom.q), axis=1) & (np.linalg.norm(odom.q, axis=1) > 1e-6))
     idx = np.flatnonzero(good)
-    # the derivative uses the valid poses in stamp order, each stamp once
-    idx = idx[np.argsort(odom.t[idx], kind='stable')]
-    keep = np.concatenate([[True], np.diff(odom.t[idx]) > 0.0]) if idx.size else idx
-    idx = idx[keep.astype(bool)]
-    if idx.size < 2:
-        raise BagError(f'{path}: {odom.msgtype} state needs at least 2 valid poses for a '
-                       f'velocity, got {idx.size}')
+    # the derivative uses the valid poses in stamp order, each stamp once (the first
+    # received); a repeated stamp gets the velocity of its first pose
+    stamps, first, inverse = np.unique(odom.t[idx], return_index=True, return_inverse=True)
+    if stamps.size < 2:
+        raise BagError(f'{path}: {odom.msgtype} state needs at least 2 valid poses with '
+                       f'distinct stamps for a velocity, got {stamps.size}')
+    once = idx[first]
     try:
-        odom.nu[idx] = pose_velocities(odom.t[idx], odom.p[idx], odom.q[idx], window)
+        nu = pose_velocities(stamps, odom.p[once], odom.q[once], window)
     except UuvSmcError as exc:
         raise BagError(f'{path}: velocity from the poses: {exc}') from None
+    odom.nu[idx] = nu[inverse.reshape(-1)]
     odom.twist_source = (f'smoothed derivative of the {odom.msgtype.rsplit("/", 1)[-1]} '
                          f'poses (local quadratic fit over {window:g} s)')
 
