@@ -615,11 +615,11 @@ def _decoders(types):
     """Return the decoder of each stream's messages, by the type of its topic."""
     out = {'cmd_wrench': _read_wrench, 'sliding_surface': _read_arrays,
            'tracking_error': _read_arrays, 'thruster_cmd': _read_arrays}
-    for role in ('odom', 'trajectory'):
-        if types.get(role) in _POSE_DOUBLES and role == 'odom':
-            out[role] = _pose_decoder(types[role])
-        elif types.get(role) == ODOMETRY:
+    for role in ('odom', 'trajectory'):       # an Odometry reference is a stream too
+        if types.get(role) == ODOMETRY:
             out[role] = _odometry
+    if types.get('odom') in _POSE_DOUBLES:
+        out['odom'] = _pose_decoder(types['odom'])
     return out
 
 

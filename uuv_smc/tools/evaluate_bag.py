@@ -76,11 +76,12 @@ EPILOG = """\
 A bag needs a measured state (default: the odom topic, nav_msgs/Odometry; or any topic
 named with --odom-topic, also PoseStamped / PoseWithCovarianceStamped, velocity then
 from a smoothed derivative) and a reference (default: the trajectory topic,
-MultiDOFJointTrajectory; or --trajectory-topic: nav_msgs/Path with stamped poses,
-PoseStamped setpoints held until the next, another Odometry). Unnamed topics match by
-basename (/bluerov2/odom works); a named full topic wins. cmd_wrench and the
-controller's sliding_surface are used when present. The reference at each odometry
-message is the one received last, sampled at the odometry stamp as the controller does.
+MultiDOFJointTrajectory; or --trajectory-topic: nav_msgs/Path, by its pose stamps or,
+untimed, by the nearest point; PoseStamped setpoints held until the next; another
+Odometry). Unnamed topics match by basename (/bluerov2/odom works); a named full
+topic wins. cmd_wrench and the controller's sliding_surface are used when present.
+The reference at each odometry message is the one received last, sampled at the
+odometry stamp as the controller does.
 MCAP and sqlite3 bags of any rosbag2 version (Foxy to Jazzy metadata, split into
 several files, with or without stored message definitions) are read.
 Errors are in world NED (x north, y east, z down), attitude error = rotation angle.
