@@ -271,6 +271,26 @@ def test_named_topic_of_a_wrong_type(tmp_path):
         read_bag(bag, odom_topic='/cmd_wrench')
 
 
+def test_plain_wrench_stamped_with_the_odometry_it_answers(tmp_path, capsys):
+    # vortex-auv-like commands: geometry_msgs/Wrench, received 2 ms after the odometry
+    ty = _types()
+    msgs, _, _ = run_messages()
+    odoms = [m for m in msgs if m[0] == '/odom']
+    msgs = [m for m in msgs if m[0] != '/cmd_wrench']
+    forces = 1.0 + np.arange(len(odoms)) % 7
+    for (_, _, log_t, _), fx in zip(odoms, forces):
+        msgs.append(('/thrust/wrench', 'geometry_msgs/msg/Wrench', log_t + 0.002,
+                     ty['geometry_msgs/msg/Wrench'](force=_vec([fx, 0.0, 0.0]),
+                                                    torque=_vec(np.zeros(3)))))
+    bag = write_bag(tmp_path / 'bag', msgs)
+    data = read_bag(bag, wrench_topic='/thrust/wrench')
+    assert not data.wrench.stamped and data.wrench.tau.shape == (len(odoms), 6)
+    res = _json(capsys, [bag, '--wrench-topic', '/thrust/wrench', *REPLAY], tmp_path)
+    assert_allclose(res['force_rms_N'], np.sqrt(np.mean(forces ** 2)), rtol=1e-9)
+    assert res['replay_matched'] == res['samples']      # each matched to its odometry
+    assert any('unstamped wrench' in n for n in res['notes'])
+
+
 def test_reader_options_of_the_identifier(tmp_path):
     # thruster commands on request, and a bag without a reference when not required
     ty = _types()

@@ -45,6 +45,7 @@ from uuv_smc.bag.topics import STREAM_TYPES
 from uuv_smc.bag.topics import TRAJECTORY
 from uuv_smc.bag.topics import typestore
 from uuv_smc.bag.topics import WRENCH
+from uuv_smc.bag.topics import WRENCH_PLAIN
 from uuv_smc.core.errors import BagError
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.smoothing import DEFAULT_WINDOW
@@ -88,6 +89,9 @@ class WrenchSeries:
     log_t: np.ndarray        #: (N,) log times (s)
     tau: np.ndarray          #: (N, 6) [force; torque] (N, N m)
     frame_id: str = ''
+    #: False for ``geometry_msgs/Wrench`` (no header): ``t`` is then the log time, and
+    #: the evaluator stamps each command with the odometry it answers
+    stamped: bool = True
 
 
 @dataclass
@@ -357,6 +361,23 @@ def _read_wrench(raws):
         return _read_wrench_slow(raws)
 
 
+def _read_plain_wrench(raws):
+    """
+    Decode ``geometry_msgs/Wrench`` (no header): 6 doubles after the encapsulation.
+
+    Returns ``(NaN stamps, tau, {'': None})`` in the shape of :func:`_read_wrench`.
+    """
+    ts = typestore()
+    tau = np.empty((len(raws), 6))
+    for i, raw in enumerate(raws):
+        if len(raw) == 52 and raw[1] == 1:
+            tau[i] = np.frombuffer(bytes(raw[4:52]), dtype='<f8')
+        else:
+            m = ts.deserialize_cdr(raw, WRENCH_PLAIN)
+            tau[i] = (m.force.x, m.force.y, m.force.z, m.torque.x, m.torque.y, m.torque.z)
+    return np.full(len(raws), np.nan), tau, {'': None}
+
+
 def _header_frame(raw, length, tail):
     """Return ``header.frame_id`` of a stamped message whose last ``tail`` bytes are data."""
     (n1,) = struct.unpack_from('<I', raw, 12)
@@ -620,6 +641,8 @@ def _decoders(types):
             out[role] = _odometry
     if types.get('odom') in _POSE_DOUBLES:
         out['odom'] = _pose_decoder(types['odom'])
+    if types.get('cmd_wrench') == WRENCH_PLAIN:
+        out['cmd_wrench'] = _read_plain_wrench
     return out
 
 
@@ -694,9 +717,11 @@ def _read_open(reader, path, namespace, progress, options):
                                                ODOMETRY)
     if 'cmd_wrench' in chunks and chunks['cmd_wrench'].parts:
         parts = chunks['cmd_wrench'].parts
+        stamped = types['cmd_wrench'] == WRENCH
         data.wrench = WrenchSeries(
-            t=np.concatenate([x[0] for x in parts]), log_t=log['cmd_wrench'],
-            tau=np.vstack([x[1] for x in parts]), frame_id=_merge_frames(parts, 2)[0])
+            t=np.concatenate([x[0] for x in parts]) if stamped else log['cmd_wrench'],
+            log_t=log['cmd_wrench'], tau=np.vstack([x[1] for x in parts]),
+            frame_id=_merge_frames(parts, 2)[0], stamped=stamped)
     for role in ('sliding_surface', 'tracking_error', 'thruster_cmd'):
         if role in chunks and chunks[role].parts:
             setattr(data, role, ArraySeries(log_t=log[role],

@@ -22,6 +22,7 @@ a ROS install.
 ODOMETRY = 'nav_msgs/msg/Odometry'
 TRAJECTORY = 'trajectory_msgs/msg/MultiDOFJointTrajectory'
 WRENCH = 'geometry_msgs/msg/WrenchStamped'
+WRENCH_PLAIN = 'geometry_msgs/msg/Wrench'
 FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
 PATH = 'nav_msgs/msg/Path'
 POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
@@ -47,7 +48,7 @@ TOPIC_TYPES = {
 STREAM_TYPES = {
     'odom': (ODOMETRY, POSE_STAMPED, POSE_COVARIANCE),
     'trajectory': (TRAJECTORY, PATH, POSE_STAMPED, ODOMETRY),
-    'cmd_wrench': (WRENCH,),
+    'cmd_wrench': (WRENCH, WRENCH_PLAIN),
     'thruster_cmd': (FLOAT_ARRAY,),
     'sliding_surface': (FLOAT_ARRAY,),
     'tracking_error': (FLOAT_ARRAY,),

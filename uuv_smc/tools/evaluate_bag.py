@@ -524,6 +524,39 @@ def add_wrench(ev, wrench, convention, t_window, wrench_limits=None):
     ev.tau = tau[sel]
 
 
+def answered_wrench(wrench, odom, notes):
+    """
+    Stamp unstamped commands (``geometry_msgs/Wrench``) with the odometry they answer.
+
+    Each command gets the stamp of the last odometry message received (log time) up to
+    it; commands before the first odometry are dropped. Stamped commands are returned
+    as they are.
+
+    Parameters
+    ----------
+    wrench : uuv_smc.bag.reader.WrenchSeries or None
+        The recorded commands.
+    odom : uuv_smc.bag.reader.OdometrySeries
+        The measured state (stamps and log times).
+    notes : list of str
+        Gets a note when commands were stamped.
+
+    Returns
+    -------
+    uuv_smc.bag.reader.WrenchSeries or None
+        Commands with ``t`` the stamp of the odometry they answer.
+
+    """
+    if wrench is None or getattr(wrench, 'stamped', True):
+        return wrench
+    idx = np.searchsorted(odom.log_t, wrench.log_t, side='right') - 1
+    keep = idx >= 0
+    notes.append(f'unstamped wrench (geometry_msgs/Wrench): each of {int(keep.sum())} '
+                 'commands stamped with the last odometry received before it')
+    return replace(wrench, t=odom.t[idx[keep]], log_t=wrench.log_t[keep],
+                   tau=wrench.tau[keep], stamped=True)
+
+
 def add_sliding(ev, surface, log_window):
     """
     Add the recorded sliding variable and its RMS to ``ev``.
@@ -694,7 +727,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
                              label or Path(path).name, notes)
     ev.metrics.update({'state_type': odom.msgtype, 'twist_source': odom.twist_source,
                        'reference_type': data.reference_type, 'twist_frame': twist_frame})
-    add_wrench(ev, data.wrench, convention, odom.t[run.window], wrench_limits)
+    add_wrench(ev, answered_wrench(data.wrench, odom, ev.notes), convention,
+               odom.t[run.window], wrench_limits)
     add_sliding(ev, data.sliding_surface, odom.log_t[run.window])
     if replay is not None:
         add_replay(ev, replay, odom, run, convention, trajectories)
@@ -951,7 +985,8 @@ def _parser():
                         help='reference: MultiDOFJointTrajectory, nav_msgs/Path, PoseStamped '
                              "setpoints or another Odometry; default: basename 'trajectory'")
     parser.add_argument('--wrench-topic', metavar='TOPIC',
-                        help="commanded WrenchStamped; default: basename 'cmd_wrench'")
+                        help='commanded WrenchStamped, or Wrench (stamped with the odometry '
+                             "it answers); default: basename 'cmd_wrench'")
     parser.add_argument('--twist-frame', choices=frames.TWIST_FRAMES, default='child',
                         help='frame of the odometry twist: child (nav_msgs/Odometry as '
                              "specified, default) or world (uuv_simulator's and Plankton's "
