@@ -113,10 +113,17 @@ class SampledTrajectory:
             i = int(np.argmax(np.abs(norms - 1.0)))
             raise TrajectoryError(f'q[{i}] must be a unit quaternion (norm {norms[i]:.6g})')
         q = q / norms[:, None]
-        # Same hemisphere as the previous point, so slerp takes the short way.
-        for i in range(1, n):
-            if np.dot(q[i - 1], q[i]) < 0.0:
-                q[i] = -q[i]
+        # Same hemisphere as the previous point, so slerp takes the short way: point i
+        # flips when the product of the signs of the dots of the given neighbours up to i
+        # is negative (vectorised; a dot of exactly 0 keeps the sequential rule).
+        dots = np.einsum('ij,ij->i', q[:-1], q[1:])
+        if np.any(dots == 0.0):
+            for i in range(1, n):
+                if np.dot(q[i - 1], q[i]) < 0.0:
+                    q[i] = -q[i]
+        elif n > 1:
+            flips = np.cumprod(np.where(dots < 0.0, -1.0, 1.0))
+            q[1:] *= flips[:, None]
         self.q = q
         self.v = zeros.copy() if v is None else _array('v', v, (n, 3))
         self.w = zeros.copy() if w is None else _array('w', w, (n, 3))

@@ -37,6 +37,12 @@ from uuv_smc.core.errors import UuvSmcError
 NS_PER_S = 1_000_000_000
 _MIN_QUAT_NORM = 1e-6
 
+#: Largest accepted position coordinate (m): 10 000 km, beyond any vehicle's world frame.
+#: Larger values are not a place but an error; accepting them overflows the control law.
+MAX_POSITION_M = 1e7
+#: Largest accepted velocity or acceleration component (m/s, rad/s, m/s^2, rad/s^2).
+MAX_RATE = 1e4
+
 
 class MessageRejected(UuvSmcError):
     """A message that must not be used, with the reason as :attr:`reason`."""
@@ -80,6 +86,15 @@ def _finite(what, arr):
     return arr
 
 
+def check_magnitude(what, arr, bound):
+    """Raise :class:`MessageRejected` ``'out_of_range'`` if some ``|arr|`` exceeds ``bound``."""
+    largest = float(np.max(np.abs(arr))) if np.size(arr) else 0.0
+    if largest > bound:
+        raise MessageRejected('out_of_range', f'{what}: |value| {largest:.3g} exceeds '
+                                              f'{bound:g}')
+    return arr
+
+
 def odometry_to_state(msg, frame_config):
     """
     Read an ``nav_msgs/Odometry`` into core arrays.
@@ -105,7 +120,8 @@ def odometry_to_state(msg, frame_config):
     Raises
     ------
     MessageRejected
-        Wrong frame ids, non-finite values or a zero quaternion.
+        Wrong frame ids, non-finite or out-of-range values (:data:`MAX_POSITION_M`,
+        :data:`MAX_RATE`) or a zero quaternion.
 
     """
     _check_frame('header.frame_id', msg.header.frame_id, frame_config.world_frame)
@@ -117,6 +133,8 @@ def odometry_to_state(msg, frame_config):
     p = _finite('position', np.array([pos.x, pos.y, pos.z], dtype=float))
     q = _unit_quaternion(ori.x, ori.y, ori.z, ori.w)
     nu = _finite('twist', np.array([lin.x, lin.y, lin.z, ang.x, ang.y, ang.z], dtype=float))
+    check_magnitude('position', p, MAX_POSITION_M)
+    check_magnitude('twist', nu, MAX_RATE)
     convention = frame_config.convention
     return (stamp_to_ns(msg.header.stamp), frames.world_position_to_ned(p, convention),
             frames.quat_to_ned_frd(q, convention), frames.twist_to_frd(nu, convention))
@@ -194,7 +212,7 @@ def fill_wrench(msg, t_ns, tau, frame_config):
     return msg
 
 
-def trajectory_to_arrays(msg, frame_config):
+def trajectory_to_arrays(msg, frame_config, max_points=None):
     """
     Read a ``trajectory_msgs/MultiDOFJointTrajectory`` per the contract's semantics.
 
@@ -212,35 +230,28 @@ def trajectory_to_arrays(msg, frame_config):
     Raises
     ------
     MessageRejected
-        Wrong frame id or joint name, no points, non-finite values, zero quaternions,
-        or times that do not increase strictly.
+        Wrong frame id or joint name, no points (or more than ``max_points``),
+        non-finite or out-of-range values (:data:`MAX_POSITION_M`, :data:`MAX_RATE`),
+        zero quaternions, or times that do not increase strictly.
 
     """
-    _check_frame('header.frame_id', msg.header.frame_id, frame_config.world_frame)
-    names = list(msg.joint_names)
-    if names and frame_config.body_frame and names[0] != frame_config.body_frame:
-        raise MessageRejected(
-            'wrong_frame', f'joint_names[0] is {names[0]!r}, expected '
-            f'{frame_config.body_frame!r}')
     points = msg.points
     n = len(points)
-    if n == 0:
-        raise MessageRejected('empty', 'trajectory has no points')
+    _trajectory_header(msg.header.frame_id, list(msg.joint_names), n, frame_config,
+                       max_points)
     t0_ns = stamp_to_ns(msg.header.stamp)
-    t = np.empty(n)
-    p = np.empty((n, 3))
-    q = np.empty((n, 4))
+    offset_ns = np.empty(n, dtype=np.int64)
+    tf = np.empty((n, 7))
     vel = np.zeros((n, 6))
     acc = np.zeros((n, 6))
     for i, point in enumerate(points):
         if not point.transforms:
             raise MessageRejected('empty', f'point {i} has no transform')
         tfs = point.time_from_start
-        t[i] = (t0_ns + int(tfs.sec) * NS_PER_S + int(tfs.nanosec)) * 1e-9
-        tf = point.transforms[0]
-        p[i] = (tf.translation.x, tf.translation.y, tf.translation.z)
-        r = tf.rotation
-        q[i] = _unit_quaternion(r.x, r.y, r.z, r.w)
+        offset_ns[i] = int(tfs.sec) * NS_PER_S + int(tfs.nanosec)
+        tr = point.transforms[0]
+        r = tr.rotation
+        tf[i] = (tr.translation.x, tr.translation.y, tr.translation.z, r.x, r.y, r.z, r.w)
         if point.velocities:
             tw = point.velocities[0]
             vel[i] = (tw.linear.x, tw.linear.y, tw.linear.z,
@@ -249,11 +260,41 @@ def trajectory_to_arrays(msg, frame_config):
             tw = point.accelerations[0]
             acc[i] = (tw.linear.x, tw.linear.y, tw.linear.z,
                       tw.angular.x, tw.angular.y, tw.angular.z)
-    _finite('trajectory', p)
+    return _trajectory_arrays(t0_ns, offset_ns, tf, vel, acc, frame_config)
+
+
+def _trajectory_header(frame_id, joint_names, n, frame_config, max_points):
+    _check_frame('header.frame_id', frame_id, frame_config.world_frame)
+    if joint_names and frame_config.body_frame and joint_names[0] != frame_config.body_frame:
+        raise MessageRejected(
+            'wrong_frame', f'joint_names[0] is {joint_names[0]!r}, expected '
+            f'{frame_config.body_frame!r}')
+    if n == 0:
+        raise MessageRejected('empty', 'trajectory has no points')
+    if max_points is not None and n > max_points:
+        raise MessageRejected('too_long', f'{n} points, more than max_trajectory_points '
+                                          f'{max_points}')
+
+
+def _trajectory_arrays(t0_ns, offset_ns, tf, vel, acc, frame_config):
+    """Check and convert the raw per-point arrays of a trajectory (shared by both readers)."""
+    _finite('trajectory', tf[:, :3])
     _finite('trajectory velocities', vel)
     _finite('trajectory accelerations', acc)
-    if n > 1 and not np.all(np.diff(t) > 0.0):
+    check_magnitude('trajectory positions', tf[:, :3], MAX_POSITION_M)
+    check_magnitude('trajectory velocities and accelerations', np.hstack((vel, acc)),
+                    MAX_RATE)
+    quat = tf[:, [6, 3, 4, 5]]  # [w, x, y, z]
+    norm = np.sqrt(np.sum(quat * quat, axis=1))
+    if not np.all(np.isfinite(norm)):
+        raise MessageRejected('non_finite', 'trajectory quaternion has a NaN or Inf')
+    if np.any(norm < _MIN_QUAT_NORM):
+        raise MessageRejected('zero_quaternion', f'trajectory quaternion norm {norm.min():.3g}')
+    q = quat / norm[:, None]
+    t = (t0_ns + offset_ns) * 1e-9
+    if len(t) > 1 and not np.all(np.diff(offset_ns) > 0):
         raise MessageRejected('bad_times', 'time_from_start must increase strictly')
+    p = tf[:, :3]
     c = frame_config.convention
     return {
         't0_ns': t0_ns, 't': t,
@@ -263,6 +304,45 @@ def trajectory_to_arrays(msg, frame_config):
         'a': frames.world_vector_to_ned(acc[:, :3], c),
         'alpha': frames.world_vector_to_ned(acc[:, 3:], c),
     }
+
+
+def trajectory_cdr_to_arrays(data, frame_config, max_points=None):
+    """
+    Read a serialized (CDR) trajectory as :func:`trajectory_to_arrays` reads the message.
+
+    The point count is read first, so a trajectory longer than ``max_points`` is refused
+    without deserializing it; the one-transform-per-point layout is read with numpy
+    (:mod:`uuv_smc.nodes.trajectory_cdr`), any other layout through rclpy.
+
+    Raises
+    ------
+    MessageRejected
+        As :func:`trajectory_to_arrays`, ``'too_long'`` above ``max_points``, and
+        ``'malformed'`` for bytes that are not a trajectory.
+
+    """
+    from uuv_smc.nodes import trajectory_cdr
+
+    try:
+        if max_points is not None and trajectory_cdr.point_count(data) > max_points:
+            raise MessageRejected(
+                'too_long', f'{trajectory_cdr.point_count(data)} points, more than '
+                            f'max_trajectory_points {max_points}')
+        parsed = trajectory_cdr.parse_trajectory(data)
+    except ValueError as exc:
+        raise MessageRejected('malformed', str(exc)) from None
+    if parsed is None:
+        from rclpy.serialization import deserialize_message
+        from trajectory_msgs.msg import MultiDOFJointTrajectory
+        try:
+            msg = deserialize_message(data, MultiDOFJointTrajectory)
+        except Exception as exc:  # noqa: B902 - rclpy raises its own error types here
+            raise MessageRejected('malformed', f'cannot deserialize: {exc}') from None
+        return trajectory_to_arrays(msg, frame_config, max_points)
+    _trajectory_header(parsed['frame_id'], parsed['joint_names'], parsed['n'],
+                       frame_config, max_points)
+    return _trajectory_arrays(parsed['stamp_ns'], parsed['offset_ns'], parsed['tf'],
+                              parsed['vel'], parsed['acc'], frame_config)
 
 
 def make_trajectory_msg(t0_ns, time_from_start, p, q, v, w, a, alpha, frame_config):
@@ -325,11 +405,46 @@ def make_trajectory_msg(t0_ns, time_from_start, p, q, v, w, a, alpha, frame_conf
     return msg
 
 
+def make_trajectory_cdr(t0_ns, time_from_start, p, q, v, w, a, alpha, frame_config):
+    """
+    Serialize the trajectory :func:`make_trajectory_msg` would build, without its objects.
+
+    Same parameters; returns the CDR bytes a publisher of ``MultiDOFJointTrajectory``
+    sends as they are (``publisher.publish(data)``). A 20000-point plan takes milliseconds
+    instead of seconds (:mod:`uuv_smc.nodes.trajectory_cdr`).
+
+    Raises
+    ------
+    ValueError
+        If the stamp or an offset does not fit the message's 32-bit seconds field.
+
+    """
+    from uuv_smc.nodes import trajectory_cdr
+
+    c = frame_config.convention
+    p_out, q_out = frames.pose_from_ned_frd(p, q, c)
+    n = len(p_out)
+    tf = np.empty((n, 7))
+    tf[:, :3] = p_out
+    tf[:, 3:6] = q_out[:, 1:]
+    tf[:, 6] = q_out[:, 0]
+    vel = np.hstack((frames.world_vector_from_ned(v, c), frames.world_vector_from_ned(w, c)))
+    acc = np.hstack((frames.world_vector_from_ned(a, c),
+                     frames.world_vector_from_ned(alpha, c)))
+    offset = np.asarray(time_from_start, dtype=float) * 1e9
+    if offset.size and not np.all(np.abs(offset) < 2.0 ** 63):
+        raise ValueError('time_from_start does not fit a 32-bit seconds field')
+    return trajectory_cdr.serialize_trajectory(
+        int(t0_ns), frame_config.world_frame, [frame_config.body_frame],
+        np.round(offset).astype(np.int64), tf, vel, acc)
+
+
 def pose_to_ned(pose, frame_config):
     """Read a ``geometry_msgs/Pose`` into ``(p, q)`` in NED/FRD; rejects bad values."""
     pos = pose.position
     ori = pose.orientation
     p = _finite('position', np.array([pos.x, pos.y, pos.z], dtype=float))
+    check_magnitude('position', p, MAX_POSITION_M)
     q = _unit_quaternion(ori.x, ori.y, ori.z, ori.w)
     return frames.pose_to_ned_frd(p, q, frame_config.convention)
 

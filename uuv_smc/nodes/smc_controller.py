@@ -74,7 +74,12 @@ from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
 ODOM_QUEUE_DEPTH = 10
-DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'stale')
+DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'out_of_range', 'stale',
+                'future')
+#: Shortest accepted ``odom_timeout`` (s); below it the watchdog timer alone loads a core.
+MIN_ODOM_TIMEOUT = 0.01
+#: The watchdog never fires before this many observed odometry periods.
+TIMEOUT_PERIODS = 2.0
 
 
 class SmcControllerError(UuvSmcError):
@@ -128,11 +133,20 @@ class SmcController(Node):
         self._odom_timeout = common.declare_numeric(
             self, 'odom_timeout', 0.5, common.descriptor(
                 'odometry older than this (node clock, s) -> zero wrench',
-                float_range=(1e-3, 3600.0)))
+                float_range=(MIN_ODOM_TIMEOUT, 3600.0)))
         self._zero_rate = common.declare_numeric(
             self, 'zero_wrench_rate', 10.0, common.descriptor(
                 'rate of the zero wrench published while odometry is missing (Hz)',
                 float_range=(0.1, 1000.0), read_only=True))
+        self._max_lead_ns = int(conversions.NS_PER_S * common.declare_numeric(
+            self, 'max_stamp_lead', 0.5, common.descriptor(
+                'odometry stamped more than this ahead of the node clock (s) is dropped, so '
+                'one future stamp cannot make the following valid messages stale',
+                float_range=(0.0, 3600.0), read_only=True)))
+        self._max_points = self.declare_parameter(
+            'max_trajectory_points', 20000, common.descriptor(
+                'a trajectory with more points is refused before it is deserialized',
+                int_range=(2, 10_000_000), read_only=True)).value
         self._enabled = self.declare_parameter(
             'start_enabled', True, common.descriptor(
                 'start armed (true) or disarmed (false, zero wrench until ~/enable)',
@@ -175,6 +189,9 @@ class SmcController(Node):
         self._last_t = None
         self._timed_out = False
         self._last_zero_ns = None
+        self._last_arrival_ns = None
+        self._odom_period = 0.0       # running estimate of the odometry period (s)
+        self._clamp_warned = False
         self.dropped = dict.fromkeys(DROP_REASONS, 0)
         self.trajectories_rejected = 0
         self.trajectories_accepted = 0
@@ -199,8 +216,10 @@ class SmcController(Node):
         odom_qos = common.state_qos(odom_reliability)
         odom_qos.depth = ODOM_QUEUE_DEPTH
         self.create_subscription(Odometry, 'odom', self._on_odom, odom_qos)
+        # Raw: the point count is read before anything is deserialized, and the usual
+        # layout is read with numpy (uuv_smc.nodes.trajectory_cdr), not as 6 objects/point.
         self.create_subscription(MultiDOFJointTrajectory, 'trajectory', self._on_trajectory,
-                                 common.LATCHED_QOS)
+                                 common.LATCHED_QOS, raw=True)
         self.create_service(SetBool, '~/enable', self._on_enable)
 
         self._last_odom_ns = self.get_clock().now().nanoseconds  # grace period at start
@@ -278,8 +297,9 @@ class SmcController(Node):
         odom_timeout = self._odom_timeout
         if 'odom_timeout' in other:
             odom_timeout = other['odom_timeout']
-            if not isinstance(odom_timeout, float) or not odom_timeout > 0.0:
-                raise SmcControllerError('odom_timeout must be a positive number (s)')
+            if not isinstance(odom_timeout, float) or not odom_timeout >= MIN_ODOM_TIMEOUT:
+                raise SmcControllerError(
+                    f'odom_timeout must be a number of seconds >= {MIN_ODOM_TIMEOUT:g}')
         # A trial controller validates every gain and the nominal model together.
         make_controller(self._controller_type, vehicle,
                         new_gains[_schema_prefix(self._controller_type)], self._limits)
@@ -327,6 +347,10 @@ class SmcController(Node):
         except conversions.MessageRejected as exc:
             self._drop(exc.reason, str(exc))
             return
+        if self._max_lead_ns and now_ns > 0 and t_ns - now_ns > self._max_lead_ns:
+            self._drop('future', f'stamp {t_ns * 1e-9:.9f} s is {(t_ns - now_ns) * 1e-9:.3f} s '
+                                 f'ahead of the node clock (max_stamp_lead)')
+            return
         if self._last_stamp_ns is not None and t_ns <= self._last_stamp_ns:
             if not self._timed_out:
                 self._drop('stale', f'stamp {t_ns * 1e-9:.9f} s is not newer than '
@@ -339,6 +363,7 @@ class SmcController(Node):
             self._last_t = None
             self.get_logger().info('odometry is back: control resumes')
         self._last_stamp_ns = t_ns
+        self._observe_period(now_ns)
         self._last_odom_ns = now_ns
         t = t_ns * 1e-9
         if not self._enabled:
@@ -349,14 +374,41 @@ class SmcController(Node):
             dt = 0.0 if self._last_t is None else t - self._last_t
             self._last_t = t
             out = self._controller.update(t, p, q, nu, desired, dt)
-        tau = out.tau
-        if not np.all(np.isfinite(tau)):  # the core guarantees this; never trust it
-            self._drop('non_finite_output', 'controller output was not finite; zero sent')
-            self._controller.reset()
-            tau = None
+        # One output guard for every published value (wrench and debug topics): huge but
+        # finite inputs can overflow the law; the core cannot promise finiteness then.
+        if not all(np.all(np.isfinite(v)) for v in (out.tau, out.s, out.e, out.tau_eq,
+                                                    out.tau_robust)):
+            self._drop('non_finite_output', 'controller output was not finite; zero wrench '
+                                            'sent, debug topics skipped, controller reset')
+            with self._lock:
+                self._controller.reset()
+                self._last_t = None
+            self._publish_wrench(msg.header.stamp, None)
+            return
         self.saturated += bool(out.saturated)
-        self._publish_wrench(msg.header.stamp, tau)
+        self._publish_wrench(msg.header.stamp, out.tau)
         self._publish_debug(out)
+
+    def _observe_period(self, now_ns):
+        """Track the odometry period (node clock) that bounds the effective timeout."""
+        if self._last_arrival_ns is not None and now_ns > self._last_arrival_ns:
+            gap = (now_ns - self._last_arrival_ns) * 1e-9
+            self._odom_period = gap if self._odom_period == 0.0 else (
+                0.9 * self._odom_period + 0.1 * gap)
+        self._last_arrival_ns = now_ns
+
+    def _effective_timeout(self):
+        """Return ``odom_timeout``, clamped to two observed odometry periods (warned once)."""
+        floor = TIMEOUT_PERIODS * self._odom_period
+        if self._odom_timeout >= floor:
+            return self._odom_timeout
+        if not self._clamp_warned:
+            self._clamp_warned = True
+            self.get_logger().warning(
+                f'odom_timeout {self._odom_timeout:g} s is shorter than '
+                f'{TIMEOUT_PERIODS:g} odometry periods ({self._odom_period:.4f} s each): '
+                f'using {floor:.4f} s')
+        return floor
 
     def _desired(self, t, p, q):
         if self._trajectory is not None:
@@ -370,7 +422,11 @@ class SmcController(Node):
 
     def _on_trajectory(self, msg):
         try:
-            arr = conversions.trajectory_to_arrays(msg, self._frames)
+            if isinstance(msg, bytes):
+                arr = conversions.trajectory_cdr_to_arrays(msg, self._frames,
+                                                           self._max_points)
+            else:
+                arr = conversions.trajectory_to_arrays(msg, self._frames, self._max_points)
             trajectory = SampledTrajectory(arr['t'], arr['p'], arr['q'], arr['v'],
                                            arr['w'], arr['a'], arr['alpha'])
         except (conversions.MessageRejected, ValueError) as exc:
@@ -444,14 +500,14 @@ class SmcController(Node):
     def _on_watchdog(self):
         now_ns = self.get_clock().now().nanoseconds
         age = (now_ns - self._last_odom_ns) * 1e-9
-        if age <= self._odom_timeout:
+        if age <= self._effective_timeout():
             return
         if not self._timed_out:
             self._timed_out = True
             what = ('no odometry received yet' if self._last_stamp_ns is None
                     else f'no valid odometry for {age:.2f} s')
             self.get_logger().warning(
-                f'{what} (odom_timeout {self._odom_timeout:g} s): publishing a zero wrench '
+                f'{what} (odom_timeout {self._effective_timeout():g} s): publishing a zero wrench '
                 f'at {self._zero_rate:g} Hz until odometry arrives')
             self._last_zero_ns = None
         if self._last_zero_ns is None or now_ns - self._last_zero_ns >= \
