@@ -134,6 +134,9 @@ class PlantSimulator(Node):
         self._tau = np.zeros(6)
         self._thrust = np.zeros(self._n_thrusters)
         self._rejected = 0
+        self._max_input = cfg['max_input']
+        self._saturated_inputs = 0
+        self._diverged = False
 
         self._odom_msg = Odometry()
         self._odom_pub = self.create_publisher(Odometry, 'odom', common.state_qos())
@@ -216,6 +219,11 @@ class PlantSimulator(Node):
                 'wrench (subscribe cmd_wrench) or thrusters (subscribe thruster_cmd, one '
                 'force per thruster in N)',
                 additional_constraints='one of: ' + ', '.join(INPUTS))
+        declare('max_input', 1e4,
+                'commands are saturated to +- this per component (N, N m; per thruster with '
+                'input thrusters), with a warning: a larger wrench overruns the integrator '
+                '(1e5 N of coupled torque and force makes the BlueROV2 state non-finite)',
+                float_range=(1e-3, 1e9))
         declare('current.mean', [0.0, 0.0, 0.0],
                 'mean ocean current velocity in world_frame (m/s)')
         declare('current.sigma', [0.0, 0.0, 0.0],
@@ -332,6 +340,7 @@ class PlantSimulator(Node):
         except conversions.MessageRejected as exc:
             self._reject(f'cmd_wrench ignored ({exc}); the last valid wrench holds')
             return
+        tau = self._saturate(tau, 'cmd_wrench')
         if self._mode == 'lockstep':
             # Only the answer to the pending odometry drives the loop; anything else
             # (a late answer after a timeout, a zero wrench from a timed-out controller)
@@ -352,9 +361,19 @@ class PlantSimulator(Node):
         if not np.all(np.isfinite(thrust)):
             self._reject('non-finite thruster_cmd ignored; the last valid command holds')
             return
-        self._thrust = thrust
+        self._thrust = self._saturate(thrust, 'thruster_cmd')
         if self._mode == 'lockstep' and self._waiting:
             self._advance()
+
+    def _saturate(self, values, topic):
+        largest = float(np.max(np.abs(values))) if values.size else 0.0
+        if largest <= self._max_input:
+            return values
+        self._saturated_inputs += 1
+        self.get_logger().warning(
+            f'{topic}: |value| {largest:.3g} beyond max_input {self._max_input:g}; saturated '
+            f'({self._saturated_inputs} so far)', throttle_duration_sec=common.THROTTLE_S)
+        return np.clip(values, -self._max_input, self._max_input)
 
     def _reject(self, text):
         self._rejected += 1
@@ -378,12 +397,28 @@ class PlantSimulator(Node):
 
     # ------------------------------------------------------------------ integration
     def _step(self, dt):
+        if self._diverged:
+            return
         if self._input == 'wrench':
             self._plant.step(dt, tau=self._tau)
         else:
             self._plant.step(dt, thrust=self._thrust)
+        if not np.all(np.isfinite(self._plant.x)):
+            # Never publish it: stop simulating, say why once (the node stays up).
+            self._diverged = True
+            self.get_logger().error(
+                f'the simulated state became non-finite at t = {self._plant.t:.3f} s (input '
+                f'{np.array2string(self._tau if self._input == "wrench" else self._thrust)}):'
+                ' simulation stopped, no more odometry; lower max_input or substep')
+
+    @property
+    def diverged(self):
+        """Return True once the state became non-finite (no odometry is published then)."""
+        return self._diverged
 
     def _publish_odometry(self, stamp_ns):
+        if self._diverged:
+            return
         msg = self._odom_msg
         p, q, nu = self._noise.apply(self._plant.p, self._plant.q, self._plant.nu)
         conversions.fill_odometry(msg, stamp_ns, p, q, nu, self._frames)

@@ -200,7 +200,7 @@ def serialize_trajectory(stamp_ns, frame_id, joint_names, offset_ns, tf, vel, ac
     joint_names : list of str
         ``joint_names``.
     offset_ns : array_like of int, shape (N,)
-        ``time_from_start`` of each point (ns, >= 0, below 2**31 s).
+        ``time_from_start`` of each point (ns, within +-2**31 s: a signed 32-bit second).
     tf : ndarray, shape (N, 7)
         Translation x, y, z and rotation x, y, z, w.
     vel, acc : ndarray, shape (N, 6)
@@ -222,7 +222,7 @@ def serialize_trajectory(stamp_ns, frame_id, joint_names, offset_ns, tf, vel, ac
     limit = (2 ** 31 - 1) * 1_000_000_000
     if not 0 <= int(stamp_ns) <= limit:
         raise ValueError(f'header.stamp {stamp_ns} ns does not fit a 32-bit seconds field')
-    if n and (offset_ns.min() < 0 or offset_ns.max() > limit):
+    if n and (offset_ns.min() < -limit or offset_ns.max() > limit):
         raise ValueError('time_from_start does not fit a 32-bit seconds field '
                          f'(largest {offset_ns.max() * 1e-9:.6g} s)')
     body = bytearray(struct.pack('<iI', int(stamp_ns) // 1_000_000_000,

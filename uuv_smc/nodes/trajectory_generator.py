@@ -86,7 +86,8 @@ from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
 _POLL_S = 0.05
-REJECT_REASONS = ('empty', 'wrong_frame', 'non_finite', 'zero_quaternion', 'planner')
+REJECT_REASONS = ('empty', 'wrong_frame', 'non_finite', 'zero_quaternion', 'out_of_range',
+                  'planner')
 
 _PATTERN_PARAMS = {
     # name: (default, description, kind) with kind: 'pos' (world position), 'yaw'
@@ -236,6 +237,11 @@ class TrajectoryGenerator(Node):
             'max_points', 20000, common.descriptor(
                 'most points in one message; a longer finite plan is sampled more coarsely',
                 int_range=(10, 1000000), **ro)).value
+        self._max_position = common.declare_numeric(
+            self, 'max_position', 1e5, common.descriptor(
+                'a waypoint or goal with a coordinate beyond this (m, world frame) is '
+                'refused: it bounds the plan (duration, 32-bit time_from_start) and the '
+                'planning work', float_range=(1.0, 1e7), **ro))
         if self._horizon <= self._period:
             raise TrajectoryError(
                 f'parameter horizon ({self._horizon} s) must exceed publish_period '
@@ -374,6 +380,11 @@ class TrajectoryGenerator(Node):
             self.get_logger().warning(f'odom refused as start: {exc}',
                                       throttle_duration_sec=common.THROTTLE_S)
             return
+        if float(np.max(np.abs(p))) > self._max_position:
+            self.get_logger().warning(
+                f'odom refused as start: position beyond max_position {self._max_position:g} m',
+                throttle_duration_sec=common.THROTTLE_S)
+            return
         self._odom_start = DesiredState.hold(p, q)
 
     # ------------------------------------------------------------------ requests
@@ -400,6 +411,12 @@ class TrajectoryGenerator(Node):
         self._request(('goal_pose', p[None, :], q[None, :]))
 
     def _request(self, request):
+        largest = float(np.max(np.abs(request[1])))
+        if largest > self._max_position:
+            self._reject(request[0], 'out_of_range',
+                         f'coordinate {largest:.3g} m beyond max_position '
+                         f'{self._max_position:g} m')
+            return
         now = self._now_ns()
         if now is None or self._traj is None:
             self._pending = request
@@ -411,16 +428,21 @@ class TrajectoryGenerator(Node):
         params = {'positions': p, 'orientations': q, 'yaw_mode': self._path_yaw_mode}
         if self._fixed_yaw is not None:
             params['yaw'] = self._fixed_yaw
+        previous = self._traj
         try:
             traj = self._traj.replan('waypoints', params, now * 1e-9)
-        except (TrajectoryError, UuvSmcError) as exc:
-            self._reject(what, 'planner', exc)
+            self._traj = traj
+            self._publish(now, force=True)
+        except (TrajectoryError, UuvSmcError, ValueError, ArithmeticError,
+                RecursionError) as exc:
+            # Numerical failures of the planner (overflow, recursion) are refusals too:
+            # the node keeps its plan and keeps running.
+            self._traj = previous
+            self._reject(what, 'planner', f'{type(exc).__name__}: {exc}')
             return
-        self._traj = traj
         self.get_logger().info(
             f'replanned from {what} with {len(p)} pose(s) at t = {now * 1e-9:.3f} s '
             f'(duration {traj.duration:.1f} s)')
-        self._publish(now, force=True)
 
     # ------------------------------------------------------------------ publishing
     def _publish(self, now, force=False):
@@ -449,10 +471,14 @@ class TrajectoryGenerator(Node):
             t0_ns = int(round(traj.t_start * conversions.NS_PER_S))
         sampled = from_trajectory(traj, 0.0, t_start, t_end, dt,
                                   grid_origin=traj.t_start if traj.endless else None)
-        msg = conversions.make_trajectory_msg(
+        if not all(np.all(np.isfinite(x)) for x in (sampled.p, sampled.q, sampled.v,
+                                                     sampled.w, sampled.a, sampled.alpha)):
+            raise TrajectoryError('the plan sampled to non-finite values')
+        # Serialized with numpy (milliseconds for max_points points, not seconds).
+        data = conversions.make_trajectory_cdr(
             t0_ns, sampled.t - t0_ns * 1e-9, sampled.p, sampled.q, sampled.v, sampled.w,
             sampled.a, sampled.alpha, self._frames)
-        self._pub.publish(msg)
+        self._pub.publish(data)
         self._last_pub_ns = now
         self.published += 1
 
