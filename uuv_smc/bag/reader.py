@@ -94,6 +94,8 @@ class BagData:
     wrench: WrenchSeries = None
     sliding_surface: ArraySeries = None
     tracking_error: ArraySeries = None
+    #: what could not be read (damaged storage: fewer messages than the bag's index says)
+    warnings: list = field(default_factory=list)
 
 
 def _pick_topic(connections, role, namespace, required, path, basename=None):
@@ -466,8 +468,20 @@ def _read_open(reader, path, namespace, progress, odom_topic='odom'):
     step = max(total // 100, 1)       # call ``progress`` about every 1 % of the messages
     next_tick = step
     done = 0
-    for conn, t_ns, raw in reader.messages(connections=conns):
+    read = dict.fromkeys(selected, 0)
+    messages = reader.messages(connections=conns)
+    warnings = []
+    while True:
+        try:
+            conn, t_ns, raw = next(messages)
+        except StopIteration:
+            break
+        except Exception as exc:  # noqa: B902 - rosbags raises several types
+            # A damaged chunk after readable ones: keep what was read, say what was not.
+            warnings.append(f'reading stopped early: {_reason(exc)}')
+            break
         role = selected[conn.id]
+        read[conn.id] += 1
         logs[role].append(t_ns)
         if role == 'trajectory':
             try:
@@ -483,6 +497,12 @@ def _read_open(reader, path, namespace, progress, odom_topic='odom'):
             progress(done, total)
     if progress is not None:
         progress(done, total)
+    for c in conns:
+        expected = int(c.msgcount or 0)
+        if read[c.id] < expected:
+            warnings.append(
+                f'{c.topic}: {read[c.id]} of {expected} messages readable (damaged '
+                f'storage?); {expected - read[c.id]} skipped')
     if not chunks['odom'].count:
         raise BagError(f'{path}: topic {topics["odom"]!r} holds no messages')
     if not trajectories:
@@ -499,7 +519,7 @@ def _read_open(reader, path, namespace, progress, odom_topic='odom'):
         nu=np.vstack([x[3] for x in parts]), frame_id=frames[0][0],
         child_frame_id=frames[0][1], frame_ids=frames)
     data = BagData(path=path, topics=topics, message_count=reader.message_count, odom=odom,
-                   trajectories=trajectories)
+                   trajectories=trajectories, warnings=warnings)
     if 'cmd_wrench' in chunks and chunks['cmd_wrench'].parts:
         parts = chunks['cmd_wrench'].parts
         data.wrench = WrenchSeries(

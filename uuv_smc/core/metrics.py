@@ -264,6 +264,12 @@ def _hold_times(t):
     return dt
 
 
+#: Detected limits: at least this fraction of the samples must lie ...
+SATURATION_BELOW_FRACTION = 0.05
+#: ... below this fraction of the plateau for the plateau to count as a clip.
+SATURATION_BELOW_LEVEL = 0.9
+
+
 def saturation(t, tau, limits=None, rel_tol=1e-3):
     """
     Return the time the wrench spent at saturation.
@@ -276,7 +282,9 @@ def saturation(t, tau, limits=None, rel_tol=1e-3):
         Commanded wrenches.
     limits : array_like, shape (6,), optional
         Per-axis magnitude limits (N, N m); ``inf`` or ``0`` for an axis without limit.
-        Detected from plateaus when omitted.
+        Detected from plateaus when omitted: the peak magnitude held by at least 0.5 %
+        (and 3) of the samples, with at least :data:`SATURATION_BELOW_FRACTION` of them
+        below :data:`SATURATION_BELOW_LEVEL` times it (a constant is not a clip).
     rel_tol : float
         A component is saturated when ``|tau_i| >= (1 - rel_tol) * limit_i``.
 
@@ -298,12 +306,18 @@ def saturation(t, tau, limits=None, rel_tol=1e-3):
         need = max(3, int(np.ceil(0.005 * n)))
         peak = mag.max(axis=0) if n else np.zeros(6)
         for i in range(6):
-            if peak[i] > 0.0 and np.count_nonzero(mag[:, i] >= peak[i] * (1 - 1e-6)) >= need:
+            at_peak = np.count_nonzero(mag[:, i] >= peak[i] * (1 - 1e-6))
+            # A plateau is a clip only if the command also moves clearly below it: a
+            # constant command (a steady offset at 1 % of the thrusters' limit, say) is
+            # not saturation, whatever its value.
+            below = np.count_nonzero(mag[:, i] < SATURATION_BELOW_LEVEL * peak[i])
+            if peak[i] > 0.0 and at_peak >= need and below >= SATURATION_BELOW_FRACTION * n:
                 lim[i] = peak[i]
     else:
         source = 'given'
         lim = np.asarray(limits, dtype=float).reshape(-1)
-        if lim.size != 6 or np.any(np.isnan(lim)) or np.any(lim < 0.0):
+        if lim.size != 6 or not np.all(np.isfinite(lim) | (lim == np.inf)) \
+                or np.any(lim < 0.0):
             raise UuvSmcError('wrench limits must be 6 non-negative values')
         lim = np.where(lim == 0.0, np.inf, lim)
     sat = np.any(mag >= (1.0 - rel_tol) * lim[None, :], axis=1)

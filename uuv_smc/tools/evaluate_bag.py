@@ -502,7 +502,7 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     path = str(data.path)
     odom = data.odom
     convention, source = frame_convention(odom, convention)
-    notes = []
+    notes = [f'warning: {w}' for w in getattr(data, 'warnings', [])]
     if len(odom.frame_ids) > 1:
         notes.append(f'odometry uses several frame id pairs: {sorted(odom.frame_ids)}')
     trajectories, rejected = sampled_trajectories(data, convention)
@@ -512,6 +512,7 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     if not trajectories:
         raise UuvSmcError(f'{path}: no valid trajectory message ({rejected[0]})')
     run = answered_odometry(path, odom, trajectories, settle_time)
+    _check_dropped(path, run, notes)
     ev = tracking_evaluation(data, run, convention, source, settle_time, rejected,
                              label or Path(path).name, notes)
     add_wrench(ev, data.wrench, convention, odom.t[run.window], wrench_limits)
@@ -582,6 +583,27 @@ def _fmt(value, kind):
     if abs(value) < 1e-12:
         return '0'
     return f'{value:.4g}'
+
+
+#: Refuse a bag when more than this fraction of its odometry is out of order: the stamps
+#: are shuffled or merged, and a score on the rest would describe another run.
+MAX_OUT_OF_ORDER = 0.1
+#: ... and more than this many (a few late messages in a short bag are only warned about).
+MIN_OUT_OF_ORDER = 10
+
+
+def _check_dropped(path, run, notes):
+    """Warn about dropped odometry; refuse a bag whose stamps are mostly out of order."""
+    n = run.valid.size
+    invalid = int(np.count_nonzero(~run.valid))
+    late = int(np.count_nonzero(run.valid & ~run.answered))
+    if late > max(MAX_OUT_OF_ORDER * n, MIN_OUT_OF_ORDER):
+        raise UuvSmcError(
+            f'{path}: {late} of {n} odometry messages have a stamp not newer than an '
+            f'earlier one (shuffled or merged recording?); not evaluated')
+    if invalid or late:
+        notes.append(f'warning: {invalid} invalid and {late} out-of-order odometry '
+                     f'message(s) of {n} dropped as the controller would')
 
 
 def result_dict(ev):
@@ -798,6 +820,14 @@ def main(argv=None):
 
     """
     args = _parser().parse_args(argv)
+    if args.wrench_limits is not None and not all(
+            math.isfinite(x) and x >= 0.0 for x in args.wrench_limits):
+        _error('--wrench-limits: 6 finite values >= 0 (0 = no limit on that axis), got '
+               + ' '.join(f'{x:g}' for x in args.wrench_limits))
+        return 2
+    if not math.isfinite(args.settle_time) or args.settle_time < 0.0:
+        _error(f'--settle-time must be a finite value >= 0, got {args.settle_time:g}')
+        return 2
     if args.label and len(args.label) != len(args.bags):
         _error(f'--label given {len(args.label)} times for {len(args.bags)} bags')
         return 2
@@ -808,8 +838,10 @@ def main(argv=None):
     if args.replay:
         try:
             replay = load_replay(args.replay, args.replay_type)
-        except (UuvSmcError, OSError) as exc:
-            _error(f'--replay {args.replay}: {exc}')
+        except Exception as exc:  # noqa: B902 - any unreadable file: one line, exit 2
+            text = str(exc).strip().splitlines()
+            _error(f'--replay {args.replay}: '
+                   f'{text[0] if text else type(exc).__name__}')
             return 2
     limits = args.wrench_limits
     if limits is None and replay is not None and replay.wrench_limits is not None:
@@ -834,6 +866,9 @@ def _evaluate_bags(args, replay, limits):
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
                 wrench_limits=limits, replay=replay, label=label))
+            for note in evaluations[-1].notes:
+                if note.startswith('warning: '):
+                    print(f'evaluate_bag: {bag}: {note}', file=sys.stderr)
         except UuvSmcError as exc:
             text = str(exc)
             _error(text if text.startswith(str(bag)) else f'{bag}: {text}')
