@@ -274,9 +274,14 @@ def test_wrench_metrics_from_the_bag(tmp_path):
     assert_allclose(m['force_rms_N'], 4.0, rtol=1e-12)
     assert_allclose(m['torque_rms_Nm'], 1.5, rtol=1e-12)
     assert_allclose(m['effort_force_Ns'], 8.0, rtol=1e-12)
-    # Every sample sits on the detected plateaus (|X| = 4 N, |N| = 1.5 N m).
-    assert_allclose(m['saturation_fraction'], 1.0)
+    # A command that never moves below its magnitude is not a clip: without given
+    # limits nothing is reported at saturation (issue 11: 4.08 s of a 4.1 s bag were
+    # reported at saturation with a force RMS of 1 % of the limit).
+    assert m['saturation_fraction'] == 0.0
+    assert m['saturation_limits'] == [None] * 6
     assert m['saturation_limits_source'] == 'detected'
+    given = evaluate_bag.evaluate(read_bag(bag), wrench_limits=[4.0, 0, 0, 0, 0, 400.0])
+    assert_allclose(given.metrics['saturation_fraction'], 1.0)
 
 
 def test_cli_json_table_and_plots(tmp_path, capsys):
