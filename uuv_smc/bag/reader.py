@@ -370,7 +370,11 @@ def read_bag(path, namespace='', progress=None, odom_topic='odom'):
         reader = Reader(path)
         reader.open()
     except Exception as exc:  # rosbags raises several types for damaged bags
-        raise BagError(f'{path}: cannot open bag: {_reason(exc)}') from None
+        hint = ''
+        if any(path.glob('*.mcap')):
+            hint = (f' (a recorder killed before closing the bag? recover it with '
+                    f'`bag_recorder --reindex {path}`)')
+        raise BagError(f'{path}: cannot open bag: {_reason(exc)}{hint}') from None
     try:
         return _read_open(reader, path, namespace, progress, odom_topic)
     except BagError:

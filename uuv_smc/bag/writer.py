@@ -20,6 +20,7 @@ carry the ROS 2 Jazzy message definitions and type hashes, so ``ros2 bag info`` 
 ``ros2 bag play`` open it.
 """
 
+import os
 from pathlib import Path
 
 from uuv_smc.bag.topics import typestore
@@ -166,6 +167,61 @@ class BagWriter:
         """Serialize message object ``msg`` and write it on ``topic`` at ``t_ns`` (ns)."""
         data = typestore().serialize_cdr(msg, self._types[topic])
         self.write_raw(topic, t_ns, data)
+
+    def checkpoint(self):
+        """
+        Make every message written so far durable, and ``metadata.yaml`` current.
+
+        MCAP: the pending chunk is closed and the file flushed to the disk (``fsync``);
+        sqlite3: the transaction is committed. A recorder killed after a checkpoint loses
+        nothing written before it: ``bag_recorder --reindex DIR``
+        (:func:`uuv_smc.bag.recover.reindex`) restores the summary the kill left out.
+        """
+        if self.closed:
+            return
+        storage = self._writer.storage
+        if self.storage == 'mcap':
+            if storage.chunk.msgs:
+                storage.close_chunk()
+            storage.bio.flush()
+            os.fsync(storage.bio.fileno())
+        else:
+            storage.conn.commit()
+        self.write_metadata()
+
+    def write_metadata(self):
+        """Write ``metadata.yaml`` for the messages written so far (atomic replace)."""
+        from rosbags.rosbag2.metadata import dump_qos_v9
+        import yaml
+
+        w = self._writer
+        start = w.min_timestamp if w.counts and any(w.counts.values()) else 0
+        duration = max(0, w.max_timestamp - w.min_timestamp) if start else 0
+        count = sum(w.counts.values())
+        name = w.storage.path.name
+        info = {
+            'version': w.version, 'storage_identifier': self.storage,
+            'relative_file_paths': [name], 'duration': {'nanoseconds': duration},
+            'starting_time': {'nanoseconds_since_epoch': start}, 'message_count': count,
+            'topics_with_message_count': [{
+                'topic_metadata': {
+                    'name': c.topic, 'type': c.msgtype,
+                    'serialization_format': c.ext.serialization_format,
+                    'offered_qos_profiles': dump_qos_v9(c.ext.offered_qos_profiles),
+                    'type_description_hash': c.digest},
+                'message_count': w.counts[c.id]} for c in w.connections],
+            'compression_format': '', 'compression_mode': '',
+            'files': [{'path': name, 'starting_time': {'nanoseconds_since_epoch': start},
+                       'duration': {'nanoseconds': duration}, 'message_count': count}],
+            'custom_data': None, 'ros_distro': 'rosbags',
+        }
+        tmp = w.metapath.with_suffix('.yaml.tmp')
+        with tmp.open('w', encoding='utf-8') as out:
+            yaml.safe_dump({'rosbag2_bagfile_information': info}, out,
+                           default_flow_style=False)
+            out.flush()
+            os.fsync(out.fileno())
+        tmp.replace(w.metapath)
 
     def close(self):
         """Write the metadata and close the storage (idempotent)."""

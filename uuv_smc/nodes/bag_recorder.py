@@ -29,12 +29,22 @@ publisher is (the trajectory), so a recorder started late still gets the current
 
 On SIGINT/SIGTERM (:func:`uuv_smc.nodes.common.run_node`) the bag is closed and its
 metadata written; every message received before that is in the bag.
+
+Crash safety: ``metadata.yaml`` is written at the start and every ``flush_period``
+seconds (wall clock) the recorder checkpoints the bag
+(:meth:`uuv_smc.bag.writer.BagWriter.checkpoint`: MCAP chunk closed and ``fsync``-ed,
+sqlite3 committed). After a SIGKILL or a power loss, ``bag_recorder --reindex DIR``
+(:func:`uuv_smc.bag.recover.reindex`) rewrites the bag from its storage file: at most the
+last ``flush_period`` of messages is lost.
 """
 
 import datetime
 import importlib
+import sys
 
 from rcl_interfaces.msg import ParameterType
+from rclpy.clock import Clock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy
 from rclpy.qos import HistoryPolicy
@@ -127,6 +137,11 @@ class BagRecorder(Node):
                 additional_constraints='one of: mcap, sqlite3')).value
         record_clock = self.declare_parameter(
             'record_clock', False, descriptor('Also record /clock', read_only=True)).value
+        flush_period = self.declare_parameter(
+            'flush_period', 0.5, descriptor(
+                'wall seconds between two checkpoints (chunk flushed and fsync-ed, '
+                'metadata.yaml rewritten): the most a SIGKILL or power loss can lose',
+                float_range=(0.01, 60.0), read_only=True)).value
         if storage not in STORAGES:
             raise BagError(f'parameter storage must be one of {STORAGES}, '
                            f'got {storage!r}')
@@ -154,6 +169,9 @@ class BagRecorder(Node):
                 self._subscribe(topic)
         self._timer = self.create_timer(0.2, self._poll_graph)
         self._poll_graph()
+        self._writer.write_metadata()   # a directory a reader recognises from the start
+        self._flush_timer = self.create_timer(
+            flush_period, self._checkpoint, clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.get_logger().info(
             f'recording {len(self._topics)} topics to {str(self.output)!r} ({storage})')
 
@@ -234,6 +252,10 @@ class BagRecorder(Node):
                 f'{topic.name}: publisher type hash {sorted(offered)[0]} differs from the '
                 f'ROS 2 Jazzy definition of {topic.msgtype} written to the bag ({expected})')
 
+    def _checkpoint(self):
+        if self._writer is not None and not self._writer.closed:
+            self._writer.checkpoint()
+
     def close(self):
         """Close the bag (metadata written); later messages are ignored. Idempotent."""
         if self._writer is not None and not self._writer.closed:
@@ -251,8 +273,37 @@ class BagRecorder(Node):
         return super().destroy_node()
 
 
+def reindex_main(directory):
+    """
+    Recover a bag left by a killed recorder (``bag_recorder --reindex DIR``).
+
+    Returns
+    -------
+    int
+        0 once rewritten (a summary on stdout), 2 with a one-line reason on stderr.
+
+    """
+    from uuv_smc.bag.recover import reindex
+
+    try:
+        result = reindex(directory)
+    except (BagError, OSError) as exc:
+        print(f'bag_recorder --reindex: {exc}', file=sys.stderr)
+        return 2
+    topics = ', '.join(f'{name} {n}' for name, n in result['topics'].items())
+    print(f'{directory}: {result["messages"]} messages recovered ({topics}); '
+          f'{result["skipped"]} skipped; original kept as {result["original"].name}')
+    return 0
+
+
 def main(args=None):
-    """Run ``bag_recorder`` until SIGINT/SIGTERM; the exit code of ``run_node``."""
+    """Run ``bag_recorder`` until SIGINT/SIGTERM, or ``--reindex DIR``; the exit code."""
+    argv = sys.argv[1:] if args is None else list(args)
+    if argv and argv[0] == '--reindex':
+        if len(argv) != 2:
+            print('usage: bag_recorder --reindex DIR', file=sys.stderr)
+            return 2
+        return reindex_main(argv[1])
     return run_node(BagRecorder, args=args)
 
 
