@@ -15,6 +15,7 @@
 """bag_recorder: in-process recording and the console script stopped by a signal."""
 
 from pathlib import Path
+import shutil
 import signal
 import subprocess
 import sys
@@ -242,6 +243,70 @@ def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp
     recorded_warmups = stamps[:len(stamps) - n]
     assert recorded_warmups == sorted(set(recorded_warmups))
     assert all(1000 <= s < 1000 + warmups for s in recorded_warmups)
+
+
+def _odom_stamps_on_disk(out):
+    """Seconds of the odometry stamps a scan of the (unclosed) MCAP file finds."""
+    from uuv_smc.bag.recover import scan_mcap
+    files = list(out.glob('*.mcap'))
+    if not files:
+        return []
+    scan = scan_mcap(files[0])
+    ids = {cid for cid, (topic, _, _) in scan.channels.items() if topic.endswith('/odom')}
+    ts = typestore()
+    return [ts.deserialize_cdr(raw, 'nav_msgs/msg/Odometry').header.stamp.sec
+            for cid, _, raw in scan.messages if cid in ids]
+
+
+def test_sigkill_and_power_loss_lose_at_most_the_last_flush(ros_env, ros_context, executor,
+                                                            tmp_path):
+    from uuv_smc.nodes.bag_recorder import main as recorder_main
+    exe = Path(sys.executable).parent / 'bag_recorder'
+    out = tmp_path / 'bag'
+    proc = subprocess.Popen(
+        [str(exe), '--ros-args', '-p', f'output:={out}', '-p', 'flush_period:=0.2',
+         '-p', 'topics:=[odom, trajectory]'],
+        env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    try:
+        node = Node('publisher', context=ros_context)
+        executor.add_node(node)
+        pub = node.create_publisher(Odometry, 'odom', RELIABLE_DEEP)
+        traj_pub = node.create_publisher(MultiDOFJointTrajectory, 'trajectory', LATCHED)
+        traj_pub.publish(_make_trajectory())
+        assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 20.0)
+        # metadata.yaml is there from the start: the directory is a bag at once.
+        assert spin_until(executor, lambda: (out / 'metadata.yaml').is_file(), 20.0)
+        n = 40
+        deadline = time.monotonic() + 30.0
+        sent = 0
+        # Publish until the recorder has acknowledged every message of 0..n-1 (re-sending
+        # the first ones while discovery of the recorder's side completes).
+        while time.monotonic() < deadline and sent < n:
+            pub.publish(_odom(sent))
+            if sent > 0 or pub.wait_for_all_acked(Duration(seconds=0.2)):
+                sent += 1
+        assert pub.wait_for_all_acked(Duration(seconds=20.0))
+        # Within a flush period every acknowledged message is on the disk.
+        assert spin_until(executor, lambda: set(range(n)) <= set(_odom_stamps_on_disk(out)),
+                          20.0), 'not flushed to the disk'
+        shutil.copytree(out, tmp_path / 'copy' / 'bag')     # power loss: a copy now
+        proc.send_signal(signal.SIGKILL)
+        proc.communicate(timeout=20)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    for bag in (out, tmp_path / 'copy' / 'bag'):
+        with pytest.raises(BagError, match='--reindex'):
+            read_bag(bag)
+        assert recorder_main(['--reindex', str(bag)]) == 0
+        data = read_bag(bag)
+        stamps = [int(round(t)) for t in data.odom.t]
+        assert set(range(n)) <= set(stamps)
+        assert data.warnings == []
+        assert (bag / f'{bag.name}.mcap.orig').is_file()
+    assert recorder_main(['--reindex', str(out)]) == 2             # once only
+    assert recorder_main(['--reindex', str(tmp_path / 'none')]) == 2
 
 
 def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):

@@ -629,3 +629,84 @@ def test_odom_topic_selects_the_ground_truth(tmp_path, capsys):
     assert_allclose(results['ground_truth']['position_rmse_m'], 0.1, rtol=1e-9)
     code, _, err = _run(capsys, [str(path), '--odom-topic', 'truth', '--no-progress'])
     assert code == 1 and "no 'truth' topic" in err
+
+
+# ------------------------------------------------------------------ damaged and hostile bags
+
+def test_random_bytes_in_the_middle_are_reported(tmp_path, capsys):
+    bag = write_run(tmp_path / 'run', duration=20.0)
+    (data_file,) = Path(bag).glob('*.mcap')
+    raw = data_file.read_bytes()
+    mid = len(raw) // 2
+    data_file.write_bytes(raw[:mid] + np.random.default_rng(0).bytes(20000)
+                          + raw[mid + 20000:])
+    code, out, err = _run(capsys, [str(bag), '--no-progress'])
+    # A result, with a warning on stderr that says how much of which topic was skipped.
+    assert code == 0
+    lines = [x for x in err.splitlines() if '/odom:' in x and 'warning' in x]
+    assert len(lines) == 1
+    read, total = (int(x) for x in lines[0].split('/odom: ')[1].split(' messages')[0]
+                   .split(' of '))
+    assert total == 1001 and 0 < read < total
+    assert f'{total - read} skipped' in lines[0]
+    assert 'warning' in out
+
+
+def test_shuffled_odometry_stamps_are_refused(tmp_path, capsys):
+    bag = tmp_path / 'bag'
+    rng = np.random.default_rng(1)
+    stamps = rng.permutation(300) * 0.02
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    with BagWriter(bag) as out:
+        out.add_topic('/odom', ODOMETRY)
+        out.add_topic('/trajectory', TRAJECTORY)
+        out.write('/trajectory', 0, trajectory_bag_msg(0.0, [0.0], [np.zeros(3)], [q]))
+        for k, t in enumerate(stamps):
+            out.write('/odom', k + 1, odometry_bag_msg(t, np.zeros(3), q, np.zeros(6)))
+    code, out, err = _run(capsys, [str(bag), '--no-progress'])
+    assert code == 1 and out == ''
+    line = _one_error_line(err)
+    assert 'of 300 odometry messages' in line and 'not evaluated' in line
+
+
+def test_few_out_of_order_messages_are_warned(tmp_path, capsys):
+    bag = tmp_path / 'bag'
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    stamps = [0.0, 0.02, 0.04, 0.01, 0.06, 0.08]
+    with BagWriter(bag) as out:
+        out.add_topic('/odom', ODOMETRY)
+        out.add_topic('/trajectory', TRAJECTORY)
+        out.write('/trajectory', 0, trajectory_bag_msg(0.0, [0.0], [np.zeros(3)], [q]))
+        for k, t in enumerate(stamps):
+            out.write('/odom', k + 1, odometry_bag_msg(t, np.zeros(3), q, np.zeros(6)))
+    code, _, err = _run(capsys, [str(bag), '--no-progress'])
+    assert code == 0
+    assert '1 out-of-order' in err and 'warning' in err
+
+
+@pytest.mark.parametrize('content', [b'\x00\xff garbage \x01' * 50, b'a: [1, 2\n', b'- 1\n',
+                                     b'smc_controller:\n  ros__parameters: 3\n'])
+def test_garbage_replay_file_is_one_line_and_exit_2(tmp_path, capsys, content):
+    bag = write_run(tmp_path / 'run', duration=1.0)
+    params = tmp_path / 'params.yaml'
+    params.write_bytes(content)
+    code, out, err = _run(capsys, [str(bag), '--replay', str(params), '--no-progress'])
+    assert code == 2 and out == ''
+    assert '--replay' in _one_error_line(err)
+
+
+@pytest.mark.parametrize('limits', [['nan'] * 6, ['1', '1', '1', '1', '1', 'inf'],
+                                    ['1', '-1', '1', '1', '1', '1']])
+def test_invalid_wrench_limits_exit_2(tmp_path, capsys, limits):
+    bag = write_run(tmp_path / 'run', duration=1.0)
+    code, out, err = _run(capsys, [str(bag), '--wrench-limits', *limits, '--no-progress'])
+    assert code == 2 and out == ''
+    assert '--wrench-limits' in _one_error_line(err)
+
+
+def test_constant_small_command_is_not_saturation(tmp_path):
+    # A steady force at 1 % of a 100 N limit for the whole bag: nothing at saturation.
+    bag = write_run(tmp_path / 'bag', duration=4.1,
+                    wrench=lambda k: np.array([1.0, 0.0, 0.5, 0.0, 0.0, 0.0]))
+    m = evaluate_bag.evaluate(read_bag(bag)).metrics
+    assert m['saturation_time_s'] == 0.0
