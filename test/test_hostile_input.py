@@ -309,3 +309,46 @@ def test_plant_stops_with_an_error_instead_of_publishing_nan(ros_context):
         node._publish_odometry(1)
     assert node.diverged
     assert all_finite(cap.on('odom'))
+
+
+# ---------------------------------------------------------------------------- parameters
+
+def _ranged_parameters(node):
+    out = []
+    for name in sorted(node._parameters):
+        desc = node.describe_parameter(name)
+        if desc.floating_point_range:
+            r = desc.floating_point_range[0]
+            out.append((name, 'double', r.from_value, r.to_value, desc.read_only))
+        elif desc.integer_range:
+            r = desc.integer_range[0]
+            out.append((name, 'integer', r.from_value, r.to_value, desc.read_only))
+    return out
+
+
+@pytest.mark.parametrize('node_class', [SmcController, TrajectoryGenerator, PlantSimulator])
+def test_every_ranged_parameter_refuses_values_outside_its_range(ros_context, node_class):
+    probe = node_class(context=ros_context)
+    ranged = _ranged_parameters(probe)
+    probe.destroy_node()
+    assert len(ranged) >= 3
+    for name, kind, lo, hi, read_only in ranged:
+        below = lo - (1.0 if kind == 'double' else 1)
+        if kind == 'double':
+            below = lo - max(1.0, abs(lo))
+            bad = [below, math.nan]
+        else:
+            bad = [int(below)]
+        for value in bad:
+            # At start: one error naming the parameter, nothing constructed.
+            with pytest.raises(UuvSmcError, match=name.replace('.', r'\.')):
+                node_class(context=ros_context,
+                           parameter_overrides=[Parameter(name, value=value)])
+        if not read_only:
+            # At run time: refused with a reason, the old value kept.
+            node = node_class(context=ros_context)
+            old = node.get_parameter(name).value
+            result = node.set_parameters([Parameter(name, value=bad[0])])[0]
+            assert not result.successful and result.reason
+            assert node.get_parameter(name).value == old
+            node.destroy_node()

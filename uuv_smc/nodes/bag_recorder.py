@@ -59,6 +59,7 @@ from uuv_smc.bag.topics import typestore
 from uuv_smc.bag.writer import BagWriter
 from uuv_smc.bag.writer import STORAGES
 from uuv_smc.core.errors import BagError
+from uuv_smc.nodes.common import declare_numeric
 from uuv_smc.nodes.common import descriptor
 from uuv_smc.nodes.common import run_node
 
@@ -137,11 +138,11 @@ class BagRecorder(Node):
                 additional_constraints='one of: mcap, sqlite3')).value
         record_clock = self.declare_parameter(
             'record_clock', False, descriptor('Also record /clock', read_only=True)).value
-        flush_period = self.declare_parameter(
-            'flush_period', 0.5, descriptor(
+        flush_period = declare_numeric(
+            self, 'flush_period', 0.5, descriptor(
                 'wall seconds between two checkpoints (chunk flushed and fsync-ed, '
                 'metadata.yaml rewritten): the most a SIGKILL or power loss can lose',
-                float_range=(0.01, 60.0), read_only=True)).value
+                float_range=(0.01, 60.0), read_only=True))
         if storage not in STORAGES:
             raise BagError(f'parameter storage must be one of {STORAGES}, '
                            f'got {storage!r}')

@@ -143,10 +143,10 @@ class SmcController(Node):
                 'odometry stamped more than this ahead of the node clock (s) is dropped, so '
                 'one future stamp cannot make the following valid messages stale',
                 float_range=(0.0, 3600.0), read_only=True)))
-        self._max_points = self.declare_parameter(
-            'max_trajectory_points', 20000, common.descriptor(
+        self._max_points = common.declare_numeric(
+            self, 'max_trajectory_points', 20000, common.descriptor(
                 'a trajectory with more points is refused before it is deserialized',
-                int_range=(2, 10_000_000), read_only=True)).value
+                int_range=(2, 10_000_000), read_only=True))
         self._enabled = self.declare_parameter(
             'start_enabled', True, common.descriptor(
                 'start armed (true) or disarmed (false, zero wrench until ~/enable)',

@@ -233,10 +233,10 @@ class TrajectoryGenerator(Node):
         self._horizon = common.declare_numeric(self, 'horizon', 60.0, common.descriptor(
             'length of the rolling horizon of endless patterns (s)',
             float_range=(0.1, 3600.0), **ro))
-        self._max_points = self.declare_parameter(
-            'max_points', 20000, common.descriptor(
+        self._max_points = common.declare_numeric(
+            self, 'max_points', 20000, common.descriptor(
                 'most points in one message; a longer finite plan is sampled more coarsely',
-                int_range=(10, 1000000), **ro)).value
+                int_range=(10, 1000000), **ro))
         self._max_position = common.declare_numeric(
             self, 'max_position', 1e5, common.descriptor(
                 'a waypoint or goal with a coordinate beyond this (m, world frame) is '
@@ -285,8 +285,8 @@ class TrajectoryGenerator(Node):
             for name, (default, desc, kind) in fields.items():
                 full = f'{pat}.{name}'
                 if kind == 'int':
-                    value = self.declare_parameter(full, default, common.descriptor(
-                        desc, int_range=(1, 10000), read_only=True)).value
+                    value = common.declare_numeric(self, full, default, common.descriptor(
+                        desc, int_range=(1, 10000), read_only=True))
                 elif kind in ('bool', 'str'):
                     value = self.declare_parameter(full, default, common.descriptor(
                         desc, read_only=True)).value
