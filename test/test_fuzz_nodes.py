@@ -271,14 +271,14 @@ class _SimClock:
     def __init__(self, node, t_ns=T0):
         self.clock = node.get_clock()
         self.clock._set_ros_time_is_active(True)
-        self.set(t_ns)
+        self.set_ns(t_ns)
 
-    def set(self, t_ns):
+    def set_ns(self, t_ns):
         self.t_ns = int(t_ns)
         self.clock.set_ros_time_override(RclTime(nanoseconds=self.t_ns))
 
     def advance(self, dt_ns):
-        self.set(self.t_ns + dt_ns)
+        self.set_ns(self.t_ns + dt_ns)
 
 
 def _wrench(msg):
@@ -299,10 +299,10 @@ def controller(ros_context):
 
 
 def _check_controller_answers(node, clock, cap):
-    """A valid odometry message now is answered at once, normally."""
+    """Check that a valid odometry message now is answered at once, normally."""
     clock.advance(20_000_000)
     t = max(clock.t_ns, (node._last_stamp_ns or 0) + 1_000_000)
-    clock.set(t)
+    clock.set_ns(t)
     n = len(cap.on('cmd_wrench'))
     deliver(node, 'odom', _odom(t, x=0.2))
     answers = cap.on('cmd_wrench')
@@ -378,7 +378,7 @@ def generator(ros_context):
 
 
 def _check_generator_answers(node, clock, cap):
-    """Every published plan is finite, times increase; a valid goal replans at once."""
+    """Check the published plans (finite, increasing times); a valid goal replans at once."""
     assert all_finite(cap.on('trajectory'))
     for msg in cap.on('trajectory'):
         t = [conversions.stamp_to_ns(p.time_from_start) for p in msg.points]

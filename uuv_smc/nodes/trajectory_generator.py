@@ -471,8 +471,8 @@ class TrajectoryGenerator(Node):
             t0_ns = int(round(traj.t_start * conversions.NS_PER_S))
         sampled = from_trajectory(traj, 0.0, t_start, t_end, dt,
                                   grid_origin=traj.t_start if traj.endless else None)
-        if not all(np.all(np.isfinite(x)) for x in (sampled.p, sampled.q, sampled.v,
-                                                     sampled.w, sampled.a, sampled.alpha)):
+        values = (sampled.p, sampled.q, sampled.v, sampled.w, sampled.a, sampled.alpha)
+        if not all(np.all(np.isfinite(x)) for x in values):
             raise TrajectoryError('the plan sampled to non-finite values')
         # Serialized with numpy (milliseconds for max_points points, not seconds).
         data = conversions.make_trajectory_cdr(
