@@ -652,10 +652,8 @@ def test_random_bytes_in_the_middle_are_reported(tmp_path, capsys):
     assert 'warning' in out
 
 
-def test_shuffled_odometry_stamps_are_refused(tmp_path, capsys):
-    bag = tmp_path / 'bag'
-    rng = np.random.default_rng(1)
-    stamps = rng.permutation(300) * 0.02
+def _still_odometry(bag, stamps):
+    """Write a bag of a vehicle at rest, odometry stamped ``stamps`` in that order."""
     q = np.array([1.0, 0.0, 0.0, 0.0])
     with BagWriter(bag) as out:
         out.add_topic('/odom', ODOMETRY)
@@ -663,6 +661,11 @@ def test_shuffled_odometry_stamps_are_refused(tmp_path, capsys):
         out.write('/trajectory', 0, trajectory_bag_msg(0.0, [0.0], [np.zeros(3)], [q]))
         for k, t in enumerate(stamps):
             out.write('/odom', k + 1, odometry_bag_msg(t, np.zeros(3), q, np.zeros(6)))
+    return bag
+
+
+def test_shuffled_odometry_stamps_are_refused(tmp_path, capsys):
+    bag = _still_odometry(tmp_path / 'bag', np.random.default_rng(1).permutation(300) * 0.02)
     code, out, err = _run(capsys, [str(bag), '--no-progress'])
     assert code == 1 and out == ''
     line = _one_error_line(err)
@@ -670,15 +673,7 @@ def test_shuffled_odometry_stamps_are_refused(tmp_path, capsys):
 
 
 def test_few_out_of_order_messages_are_warned(tmp_path, capsys):
-    bag = tmp_path / 'bag'
-    q = np.array([1.0, 0.0, 0.0, 0.0])
-    stamps = [0.0, 0.02, 0.04, 0.01, 0.06, 0.08]
-    with BagWriter(bag) as out:
-        out.add_topic('/odom', ODOMETRY)
-        out.add_topic('/trajectory', TRAJECTORY)
-        out.write('/trajectory', 0, trajectory_bag_msg(0.0, [0.0], [np.zeros(3)], [q]))
-        for k, t in enumerate(stamps):
-            out.write('/odom', k + 1, odometry_bag_msg(t, np.zeros(3), q, np.zeros(6)))
+    bag = _still_odometry(tmp_path / 'bag', [0.0, 0.02, 0.04, 0.01, 0.06, 0.08])
     code, _, err = _run(capsys, [str(bag), '--no-progress'])
     assert code == 0
     assert '1 out-of-order' in err and 'warning' in err

@@ -48,20 +48,11 @@ NS = 1_000_000_000
 DEBUG = ('sliding_surface', 'tracking_error', 'control_terms')
 
 
-def odom(t_ns, p=(0.0, 0.0, 0.0), q_xyzw=(0.0, 0.0, 0.0, 1.0), twist=(0.0,) * 6,
-         world='odom', body='base_link'):
-    msg = Odometry()
-    conversions.fill_stamp(msg.header.stamp, t_ns)
-    msg.header.frame_id = world
-    msg.child_frame_id = body
-    pose = msg.pose.pose
-    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in p)
-    o = pose.orientation
-    o.x, o.y, o.z, o.w = (float(v) for v in q_xyzw)
-    tw = msg.twist.twist
-    tw.linear.x, tw.linear.y, tw.linear.z = (float(v) for v in twist[:3])
-    tw.angular.x, tw.angular.y, tw.angular.z = (float(v) for v in twist[3:])
-    return msg
+def odom(t_ns, p=(0.0, 0.0, 0.0), twist=(0.0,) * 6):
+    """Odometry at ``t_ns`` (pose and twist given in NED/FRD, written in ENU/FLU)."""
+    return conversions.fill_odometry(Odometry(), t_ns, np.asarray(p, dtype=float),
+                                     np.array([1.0, 0.0, 0.0, 0.0]),
+                                     np.asarray(twist, dtype=float), ENU)
 
 
 def controller(ros_context, **overrides):
