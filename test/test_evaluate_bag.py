@@ -27,6 +27,10 @@ from pathlib import Path
 import subprocess
 import sys
 
+from hypothesis import given
+from hypothesis import HealthCheck
+from hypothesis import settings
+from hypothesis import strategies as st
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
@@ -705,3 +709,55 @@ def test_constant_small_command_is_not_saturation(tmp_path):
                     wrench=lambda k: np.array([1.0, 0.0, 0.5, 0.0, 0.0, 0.0]))
     m = evaluate_bag.evaluate(read_bag(bag)).metrics
     assert m['saturation_time_s'] == 0.0
+
+
+class _CleanRun(tuple):
+    """(bag, MCAP bytes, metrics) with a short repr for hypothesis reports."""
+
+    def __repr__(self):
+        return f'<clean run {self[0]}>'
+
+
+@pytest.fixture(scope='module')
+def clean_run(tmp_path_factory):
+    """A 6 s run (301 odometry messages) and the number of samples it evaluates."""
+    bag = write_run(tmp_path_factory.mktemp('clean') / 'run', duration=6.0)
+    (data_file,) = Path(bag).glob('*.mcap')
+    return _CleanRun((bag, data_file.read_bytes(),
+                      evaluate_bag.evaluate(read_bag(bag)).metrics))
+
+
+@settings(max_examples=60, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(damage=st.sampled_from(['truncate', 'patch', 'zeros', 'metadata']),
+       where=st.floats(0.0, 1.0), size=st.sampled_from([1, 9, 100, 5000, 20000]))
+def test_damaged_bags_give_a_warning_or_one_line_never_a_silent_score(
+        clean_run, tmp_path_factory, capsys, damage, where, size):
+    bag, raw, clean = clean_run
+    target = tmp_path_factory.mktemp('damaged') / 'run'
+    target.mkdir()
+    meta = (Path(bag) / 'metadata.yaml').read_text()
+    pos = int(where * len(raw))
+    if damage == 'truncate':
+        data = raw[:pos]
+    elif damage == 'patch':
+        data = raw[:pos] + np.random.default_rng(pos).bytes(size) + raw[pos + size:]
+    elif damage == 'zeros':
+        data = raw[:pos] + bytes(size) + raw[pos + size:]
+    else:
+        data = raw
+        cut = int(where * len(meta))
+        meta = meta[:cut] + '\x00: [' + meta[cut + size:]
+    (target / 'run.mcap').write_bytes(data)
+    (target / 'metadata.yaml').write_text(meta)
+    code, out, err = _run(capsys, [str(target), '--json', '-', '--no-progress'])
+    assert 'Traceback' not in err
+    if code == 0:
+        (result,) = json.loads(out)
+        complete = result['samples'] == clean['samples'] and \
+            result['commands'] == clean['commands']
+        # Scored on less than the whole run: only with a warning that says so.
+        assert complete or 'warning' in err
+    else:
+        assert code == 1 and out == ''
+        _one_error_line(err)
