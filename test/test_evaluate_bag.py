@@ -720,7 +720,7 @@ class _CleanRun(tuple):
 
 @pytest.fixture(scope='module')
 def clean_run(tmp_path_factory):
-    """A 6 s run (301 odometry messages) and the number of samples it evaluates."""
+    """Write a 6 s run (301 odometry messages) once; return it with its bytes and metrics."""
     bag = write_run(tmp_path_factory.mktemp('clean') / 'run', duration=6.0)
     (data_file,) = Path(bag).glob('*.mcap')
     return _CleanRun((bag, data_file.read_bytes(),
