@@ -281,7 +281,8 @@ def answered_odometry(path, odom, trajectories, settle_time):
 
     """
     t = odom.t
-    qn = np.linalg.norm(odom.q, axis=1)
+    with np.errstate(over='ignore', invalid='ignore'):   # garbage is dropped just below
+        qn = np.linalg.norm(odom.q, axis=1)
     valid = (np.all(np.isfinite(odom.p), axis=1) & np.all(np.isfinite(odom.nu), axis=1)
              & np.isfinite(qn) & (qn >= 1e-6))
     newest = np.maximum.accumulate(np.where(valid, t, -np.inf))
