@@ -246,25 +246,28 @@ def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp
 
 
 def _odom_stamps_on_disk(out):
-    """Seconds of the odometry stamps a scan of the (unclosed) MCAP file finds."""
+    """Seconds of the odometry stamps a scan of the (unclosed) storage file finds."""
+    from uuv_smc.bag.recover import _scan_sqlite
     from uuv_smc.bag.recover import scan_mcap
-    files = list(out.glob('*.mcap'))
+    files = list(out.glob('*.mcap')) + list(out.glob('*.db3'))
     if not files:
         return []
-    scan = scan_mcap(files[0])
+    scan = scan_mcap(files[0]) if files[0].suffix == '.mcap' else _scan_sqlite(files[0])
     ids = {cid for cid, (topic, _, _) in scan.channels.items() if topic.endswith('/odom')}
     ts = typestore()
     return [ts.deserialize_cdr(raw, 'nav_msgs/msg/Odometry').header.stamp.sec
             for cid, _, raw in scan.messages if cid in ids]
 
 
+@pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_sigkill_and_power_loss_lose_at_most_the_last_flush(ros_env, ros_context, executor,
-                                                            tmp_path):
+                                                            tmp_path, storage):
     from uuv_smc.nodes.bag_recorder import main as recorder_main
     exe = Path(sys.executable).parent / 'bag_recorder'
     out = tmp_path / 'bag'
     proc = subprocess.Popen(
         [str(exe), '--ros-args', '-p', f'output:={out}', '-p', 'flush_period:=0.2',
+         '-p', f'storage:={storage}',
          '-p', 'topics:=[odom, trajectory]'],
         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
     try:
@@ -297,14 +300,16 @@ def test_sigkill_and_power_loss_lose_at_most_the_last_flush(ros_env, ros_context
             proc.kill()
             proc.communicate()
     for bag in (out, tmp_path / 'copy' / 'bag'):
-        with pytest.raises(BagError, match='--reindex'):
-            read_bag(bag)
+        if storage == 'mcap':     # no summary, no footer: rosbags refuses it
+            with pytest.raises(BagError, match='--reindex'):
+                read_bag(bag)
         assert recorder_main(['--reindex', str(bag)]) == 0
         data = read_bag(bag)
         stamps = [int(round(t)) for t in data.odom.t]
         assert set(range(n)) <= set(stamps)
         assert data.warnings == []
-        assert (bag / f'{bag.name}.mcap.orig').is_file()
+        suffix = '.mcap' if storage == 'mcap' else '.db3'
+        assert (bag / f'{bag.name}{suffix}.orig').is_file()
     assert recorder_main(['--reindex', str(out)]) == 2             # once only
     assert recorder_main(['--reindex', str(tmp_path / 'none')]) == 2
 
