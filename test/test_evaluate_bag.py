@@ -27,6 +27,10 @@ from pathlib import Path
 import subprocess
 import sys
 
+from hypothesis import given
+from hypothesis import HealthCheck
+from hypothesis import settings
+from hypothesis import strategies as st
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
@@ -274,9 +278,14 @@ def test_wrench_metrics_from_the_bag(tmp_path):
     assert_allclose(m['force_rms_N'], 4.0, rtol=1e-12)
     assert_allclose(m['torque_rms_Nm'], 1.5, rtol=1e-12)
     assert_allclose(m['effort_force_Ns'], 8.0, rtol=1e-12)
-    # Every sample sits on the detected plateaus (|X| = 4 N, |N| = 1.5 N m).
-    assert_allclose(m['saturation_fraction'], 1.0)
+    # A command that never moves below its magnitude is not a clip: without given
+    # limits nothing is reported at saturation (issue 11: 4.08 s of a 4.1 s bag were
+    # reported at saturation with a force RMS of 1 % of the limit).
+    assert m['saturation_fraction'] == 0.0
+    assert m['saturation_limits'] == [None] * 6
     assert m['saturation_limits_source'] == 'detected'
+    given = evaluate_bag.evaluate(read_bag(bag), wrench_limits=[4.0, 0, 0, 0, 0, 400.0])
+    assert_allclose(given.metrics['saturation_fraction'], 1.0)
 
 
 def test_cli_json_table_and_plots(tmp_path, capsys):
@@ -624,3 +633,131 @@ def test_odom_topic_selects_the_ground_truth(tmp_path, capsys):
     assert_allclose(results['ground_truth']['position_rmse_m'], 0.1, rtol=1e-9)
     code, _, err = _run(capsys, [str(path), '--odom-topic', 'truth', '--no-progress'])
     assert code == 1 and "no 'truth' topic" in err
+
+
+# ------------------------------------------------------------------ damaged and hostile bags
+
+def test_random_bytes_in_the_middle_are_reported(tmp_path, capsys):
+    bag = write_run(tmp_path / 'run', duration=20.0)
+    (data_file,) = Path(bag).glob('*.mcap')
+    raw = data_file.read_bytes()
+    mid = len(raw) // 2
+    data_file.write_bytes(raw[:mid] + np.random.default_rng(0).bytes(20000)
+                          + raw[mid + 20000:])
+    code, out, err = _run(capsys, [str(bag), '--no-progress'])
+    # A result, with a warning on stderr that says how much of which topic was skipped.
+    assert code == 0
+    lines = [x for x in err.splitlines() if '/odom:' in x and 'warning' in x]
+    assert len(lines) == 1
+    read, total = (int(x) for x in lines[0].split('/odom: ')[1].split(' messages')[0]
+                   .split(' of '))
+    assert total == 1001 and 0 < read < total
+    assert f'{total - read} skipped' in lines[0]
+    assert 'warning' in out
+
+
+def _still_odometry(bag, stamps):
+    """Write a bag of a vehicle at rest, odometry stamped ``stamps`` in that order."""
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    with BagWriter(bag) as out:
+        out.add_topic('/odom', ODOMETRY)
+        out.add_topic('/trajectory', TRAJECTORY)
+        out.write('/trajectory', 0, trajectory_bag_msg(0.0, [0.0], [np.zeros(3)], [q]))
+        for k, t in enumerate(stamps):
+            out.write('/odom', k + 1, odometry_bag_msg(t, np.zeros(3), q, np.zeros(6)))
+    return bag
+
+
+def test_shuffled_odometry_stamps_are_refused(tmp_path, capsys):
+    bag = _still_odometry(tmp_path / 'bag', np.random.default_rng(1).permutation(300) * 0.02)
+    code, out, err = _run(capsys, [str(bag), '--no-progress'])
+    assert code == 1 and out == ''
+    line = _one_error_line(err)
+    assert 'of 300 odometry messages' in line and 'not evaluated' in line
+
+
+def test_few_out_of_order_messages_are_warned(tmp_path, capsys):
+    bag = _still_odometry(tmp_path / 'bag', [0.0, 0.02, 0.04, 0.01, 0.06, 0.08])
+    code, _, err = _run(capsys, [str(bag), '--no-progress'])
+    assert code == 0
+    assert '1 out-of-order' in err and 'warning' in err
+
+
+@pytest.mark.parametrize('content', [b'\x00\xff garbage \x01' * 50, b'a: [1, 2\n', b'- 1\n',
+                                     b'smc_controller:\n  ros__parameters: 3\n'])
+def test_garbage_replay_file_is_one_line_and_exit_2(tmp_path, capsys, content):
+    bag = write_run(tmp_path / 'run', duration=1.0)
+    params = tmp_path / 'params.yaml'
+    params.write_bytes(content)
+    code, out, err = _run(capsys, [str(bag), '--replay', str(params), '--no-progress'])
+    assert code == 2 and out == ''
+    assert '--replay' in _one_error_line(err)
+
+
+@pytest.mark.parametrize('limits', [['nan'] * 6, ['1', '1', '1', '1', '1', 'inf'],
+                                    ['1', '-1', '1', '1', '1', '1']])
+def test_invalid_wrench_limits_exit_2(tmp_path, capsys, limits):
+    bag = write_run(tmp_path / 'run', duration=1.0)
+    code, out, err = _run(capsys, [str(bag), '--wrench-limits', *limits, '--no-progress'])
+    assert code == 2 and out == ''
+    assert '--wrench-limits' in _one_error_line(err)
+
+
+def test_constant_small_command_is_not_saturation(tmp_path):
+    # A steady force at 1 % of a 100 N limit for the whole bag: nothing at saturation.
+    bag = write_run(tmp_path / 'bag', duration=4.1,
+                    wrench=lambda k: np.array([1.0, 0.0, 0.5, 0.0, 0.0, 0.0]))
+    m = evaluate_bag.evaluate(read_bag(bag)).metrics
+    assert m['saturation_time_s'] == 0.0
+
+
+class _CleanRun(tuple):
+    """(bag, MCAP bytes, metrics) with a short repr for hypothesis reports."""
+
+    def __repr__(self):
+        return f'<clean run {self[0]}>'
+
+
+@pytest.fixture(scope='module')
+def clean_run(tmp_path_factory):
+    """Write a 6 s run (301 odometry messages) once; return it with its bytes and metrics."""
+    bag = write_run(tmp_path_factory.mktemp('clean') / 'run', duration=6.0)
+    (data_file,) = Path(bag).glob('*.mcap')
+    return _CleanRun((bag, data_file.read_bytes(),
+                      evaluate_bag.evaluate(read_bag(bag)).metrics))
+
+
+@settings(max_examples=60, derandomize=True, deadline=None, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(damage=st.sampled_from(['truncate', 'patch', 'zeros', 'metadata']),
+       where=st.floats(0.0, 1.0), size=st.sampled_from([1, 9, 100, 5000, 20000]))
+def test_damaged_bags_give_a_warning_or_one_line_never_a_silent_score(
+        clean_run, tmp_path_factory, capsys, damage, where, size):
+    bag, raw, clean = clean_run
+    target = tmp_path_factory.mktemp('damaged') / 'run'
+    target.mkdir()
+    meta = (Path(bag) / 'metadata.yaml').read_text()
+    pos = int(where * len(raw))
+    if damage == 'truncate':
+        data = raw[:pos]
+    elif damage == 'patch':
+        data = raw[:pos] + np.random.default_rng(pos).bytes(size) + raw[pos + size:]
+    elif damage == 'zeros':
+        data = raw[:pos] + bytes(size) + raw[pos + size:]
+    else:
+        data = raw
+        cut = int(where * len(meta))
+        meta = meta[:cut] + '\x00: [' + meta[cut + size:]
+    (target / 'run.mcap').write_bytes(data)
+    (target / 'metadata.yaml').write_text(meta)
+    code, out, err = _run(capsys, [str(target), '--json', '-', '--no-progress'])
+    assert 'Traceback' not in err
+    if code == 0:
+        (result,) = json.loads(out)
+        complete = result['samples'] == clean['samples'] and \
+            result['commands'] == clean['commands']
+        # Scored on less than the whole run: only with a warning that says so.
+        assert complete or 'warning' in err
+    else:
+        assert code == 1 and out == ''
+        _one_error_line(err)

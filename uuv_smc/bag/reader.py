@@ -120,6 +120,8 @@ class BagData:
     #: reference vehicle) in ``reference_odom``
     reference_type: str = TRAJECTORY
     reference_odom: OdometrySeries = None
+    #: what could not be read (damaged storage: fewer messages than the bag's index says)
+    warnings: list = field(default_factory=list)
 
 
 #: Command-line flag naming each stream (for the messages of :func:`_pick_topic`).
@@ -558,7 +560,11 @@ def read_bag(path, namespace='', progress=None, odom_topic=None, trajectory_topi
         reader = Reader(path)
         reader.open()
     except Exception as exc:  # rosbags raises several types for damaged bags
-        raise BagError(f'{path}: cannot open bag: {_reason(exc)}') from None
+        hint = ''
+        if any(path.glob('*.mcap')):
+            hint = (f' (a recorder killed before closing the bag? recover it with '
+                    f'`bag_recorder --reindex {path}`)')
+        raise BagError(f'{path}: cannot open bag: {_reason(exc)}{hint}') from None
     try:
         return _read_open(reader, path, namespace, progress, options)
     except BagError:
@@ -680,8 +686,20 @@ def _read_open(reader, path, namespace, progress, options):
     step = max(total // 100, 1)       # call ``progress`` about every 1 % of the messages
     next_tick = step
     done = 0
-    for conn, t_ns, raw in reader.messages(connections=conns):
+    read = dict.fromkeys(selected, 0)
+    messages = reader.messages(connections=conns)
+    warnings = []
+    while True:
+        try:
+            conn, t_ns, raw = next(messages)
+        except StopIteration:
+            break
+        except Exception as exc:  # noqa: B902 - rosbags raises several types
+            # A damaged chunk after readable ones: keep what was read, say what was not.
+            warnings.append(f'reading stopped early: {_reason(exc)}')
+            break
         role = selected[conn.id]
+        read[conn.id] += 1
         logs[role].append(t_ns)
         if role in chunks:
             chunks[role].add(raw)
@@ -697,6 +715,12 @@ def _read_open(reader, path, namespace, progress, options):
             progress(done, total)
     if progress is not None:
         progress(done, total)
+    for c in conns:
+        expected = int(c.msgcount or 0)
+        if read[c.id] < expected:
+            warnings.append(
+                f'{c.topic}: {read[c.id]} of {expected} messages readable (damaged '
+                f'storage?); {expected - read[c.id]} skipped')
     for role in options['require']:
         if role in topics and not logs[role]:
             raise BagError(f'{path}: topic {topics[role]!r} holds no messages')
@@ -711,7 +735,7 @@ def _read_open(reader, path, namespace, progress, options):
             _twist_from_poses(odom, options['window'], path)
     data = BagData(path=path, topics=topics, message_count=reader.message_count, odom=odom,
                    trajectories=trajectories,
-                   reference_type=types.get('trajectory', TRAJECTORY))
+                   reference_type=types.get('trajectory', TRAJECTORY), warnings=warnings)
     if 'trajectory' in chunks and chunks['trajectory'].parts:
         data.reference_odom = _odometry_series(chunks['trajectory'], log['trajectory'],
                                                ODOMETRY)
