@@ -446,6 +446,9 @@ def test_generator_start_odometry(ros_context, case):
 # ---------------------------------------------------------------------------- plant
 
 def _plant(ros_context, **params):
+    # Stepped by hand with commands of any stamp: ``cmd_timeout`` off, so every accepted
+    # command, hostile or not, reaches the dynamics.
+    params.setdefault('cmd_timeout', 0.0)
     node = PlantSimulator(context=ros_context, parameter_overrides=[
         Parameter(k, value=v) for k, v in params.items()])
     return node, Capture(node)
@@ -453,13 +456,13 @@ def _plant(ros_context, **params):
 
 def _check_plant(node, cap, zero):
     for _ in range(3):
-        node._step(0.02)
+        node._step(0.02, 0)
         node._publish_odometry(T0)
     assert not node.diverged and np.all(np.isfinite(node.plant.x))
     assert all_finite(cap.on('odom'))
     assert len(cap.on('odom')) == 3
     zero()                                        # good input: back to a quiet vehicle
-    node._step(0.02)
+    node._step(0.02, 0)
     assert np.all(np.isfinite(node.plant.x))
     cap.clear()
 

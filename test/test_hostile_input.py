@@ -253,6 +253,11 @@ def test_time_from_start_beyond_32_bit_seconds_is_refused():
 
 # ---------------------------------------------------------------------------- plant
 
+#: The plant tests step the node by hand with unstamped commands: without ``cmd_timeout``
+#: every command is applied, so the hostile values really reach the dynamics.
+_NO_CMD_TIMEOUT = [Parameter('cmd_timeout', value=0.0)]
+
+
 def _wrench_msg(values):
     msg = WrenchStamped()
     msg.header.frame_id = 'base_link'
@@ -264,16 +269,16 @@ def _wrench_msg(values):
 @pytest.mark.parametrize('command', [[1e7, 0, 0, 0, 0, 0], [1e308] * 6, [0, 0, 0, -1e9, 0, 1e9]])
 def test_plant_with_ideal_actuators_stays_finite(ros_context, command):
     node = PlantSimulator(context=ros_context, parameter_overrides=[
-        Parameter('ideal_actuators', value=True)])
+        Parameter('ideal_actuators', value=True), *_NO_CMD_TIMEOUT])
     cap = Capture(node)
     deliver(node, 'cmd_wrench', _wrench_msg(command))
     assert np.all(np.abs(node.applied_wrench) <= 1e4)
     for _ in range(100):
-        node._step(0.02)
+        node._step(0.02, 0)
         node._publish_odometry(1)
     deliver(node, 'cmd_wrench', _wrench_msg([0.0] * 6))
     for _ in range(50):
-        node._step(0.02)
+        node._step(0.02, 0)
         node._publish_odometry(1)
     assert not node.diverged and np.all(np.isfinite(node.plant.x))
     assert len(cap.on('odom')) == 150 and all_finite(cap.on('odom'))
@@ -281,22 +286,23 @@ def test_plant_with_ideal_actuators_stays_finite(ros_context, command):
 
 def test_plant_thrusters_saturate_huge_commands(ros_context):
     node = PlantSimulator(context=ros_context, parameter_overrides=[
-        Parameter('input', value='thrusters')])
+        Parameter('input', value='thrusters'), *_NO_CMD_TIMEOUT])
     cap = Capture(node)
     deliver(node, 'thruster_cmd', Float64MultiArray(data=[1e308] * 8))
     for _ in range(50):
-        node._step(0.02)
+        node._step(0.02, 0)
         node._publish_odometry(1)
     assert np.all(np.isfinite(node.plant.x)) and all_finite(cap.on('odom'))
 
 
 def test_plant_stops_with_an_error_instead_of_publishing_nan(ros_context):
     node = PlantSimulator(context=ros_context, parameter_overrides=[
-        Parameter('ideal_actuators', value=True), Parameter('max_input', value=1e9)])
+        Parameter('ideal_actuators', value=True), Parameter('max_input', value=1e9),
+        *_NO_CMD_TIMEOUT])
     cap = Capture(node)
     deliver(node, 'cmd_wrench', _wrench_msg([1e9, 0, 0, 1e9, 0, 1e9]))
     for _ in range(100):
-        node._step(0.02)
+        node._step(0.02, 0)
         node._publish_odometry(1)
     assert node.diverged
     assert all_finite(cap.on('odom'))
