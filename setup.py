@@ -28,7 +28,7 @@ setup(
         ('share/' + package_name, ['package.xml']),
         ('share/' + package_name + '/config', sorted(glob('config/*.yaml'))),
     ],
-    install_requires=['setuptools', 'numpy', 'pyyaml', 'rosbags>=0.10', 'matplotlib'],
+    install_requires=['setuptools', 'numpy', 'scipy', 'pyyaml', 'rosbags>=0.10', 'matplotlib'],
     zip_safe=True,
     maintainer='The uuv_smc Authors',
     maintainer_email='uuv_smc@example.com',
