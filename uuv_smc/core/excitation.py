@@ -19,14 +19,15 @@ Around a start pose the reference moves one degree of freedom at a time (surge, 
 heave along the start heading's body axes, then roll, pitch, yaw about them) and then all
 of them together. Each channel is a windowed multi-sine::
 
-    x(t) = A w(t) sum_k sin(omega_k t + phi_k) / omega_k,   w(t) = sin^2(pi t / T)
+    x(t) = A w(t) sum_k sin(omega_k t + phi_k) / omega_k,   w(t) = sin^4(pi t / T)
 
 with ``K`` frequencies spaced logarithmically from ``bandwidth / 8`` to ``bandwidth``
 (the vehicle's expected closed-loop bandwidth, rad/s), Schroeder phases
 ``phi_k = -pi k (k - 1) / K`` for a low crest factor (Schroeder 1970), and equal velocity
 amplitude per component (``1 / omega_k``): the low frequencies sweep the speed range
 (damping), the high ones the accelerations (inertia). The window makes every segment
-start and end at rest, so the segments join smoothly. ``A`` is the largest amplitude
+start and end at rest with zero acceleration (``w``, ``w'`` and ``w''`` vanish at both
+ends), so the segments join with a continuous acceleration. ``A`` is the largest amplitude
 for which the sampled speed, acceleration and excursion stay within ``amplitude`` times
 the limits (``max_speed``/``max_accel`` for translation, ``max_yaw_rate``/
 ``max_yaw_accel`` for rotation, ``max_excursion`` metres and ``max_tilt`` radians of
@@ -69,9 +70,10 @@ def _channel(T, omegas):
         s = np.sin(arg) @ c
         sd = np.cos(arg) @ (c * omegas)
         sdd = -(np.sin(arg) @ (c * omegas ** 2))
-        w = np.sin(wT * tau) ** 2
-        wd = wT * np.sin(2.0 * wT * tau)
-        wdd = 2.0 * wT * wT * np.cos(2.0 * wT * tau)
+        sn, cs = np.sin(wT * tau), np.cos(wT * tau)
+        w = sn ** 4
+        wd = 4.0 * wT * sn ** 3 * cs
+        wdd = 4.0 * wT * wT * (3.0 * sn * sn * cs * cs - sn ** 4)
         return w * s, wd * s + w * sd, wdd * s + 2.0 * wd * sd + w * sdd
     return f
 

@@ -590,7 +590,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=0.5
 
     dof_params = {d: (f'added_mass.{d}', f'linear_damping.{d}', f'quadratic_damping.{d}')
                   for d in DOFS}
-    frozen = dict((k, v) for k, v in fixed.items() if k in PARAMETER_NAMES)
+    frozen = {k: v for k, v in fixed.items() if k in PARAMETER_NAMES}
     for d in DOFS:
         if not status[d]['identified']:
             for name in dof_params[d]:

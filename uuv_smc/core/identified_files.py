@@ -100,7 +100,7 @@ def vehicle_yaml(result, prior, name, bags, date, prior_label=None, notes=()):
         f'# from {", ".join(bags)} (prior: {label}).',
         '# Plain vehicle description file (not a ros__parameters file). SI units, body FRD.',
         '# Source tags: [ID] identified from the bags, value +- 95 % interval;',
-        '# [FIX] given with --fix; [PRIOR] the prior\'s value (the reason it was not',
+        "# [FIX] given with --fix; [PRIOR] the prior's value (the reason it was not",
         '# identified follows).',
     ]
     lines += [f'# {n}' for n in notes]
@@ -233,4 +233,3 @@ def bounds_yaml(result, vehicle_path, bags, date):
         f'      restoring_uncertainty: {_num(b["restoring_uncertainty"])}',
         f'      disturbance_bound: {_list(b["disturbance_bound"])}  # N, N m',
     ]) + '\n'
-
