@@ -44,6 +44,7 @@ setup(
             'trajectory_generator = uuv_smc.nodes.trajectory_generator:main',
             'bag_recorder = uuv_smc.nodes.bag_recorder:main',
             'evaluate_bag = uuv_smc.tools.evaluate_bag:main',
+            'identify_vehicle = uuv_smc.tools.identify_vehicle:main',
             'uuv_smc_demo = uuv_smc.tools.demo:main',
         ],
     },

@@ -142,12 +142,12 @@ def smooth(x, dt, window, order=3, deriv=0):
                          axis=0, mode='interp')
 
 
-def _savgol_gain(dt, window, order=3):
+def _savgol_gain(dt, window, order=3, deriv=0):
     """Return the white-noise gain ``sqrt(sum c_k^2)`` of :func:`smooth`'s filter."""
     from scipy.signal import savgol_coeffs
     n = max(order + 2, int(round(window / dt)))
     n += 1 - n % 2
-    return float(np.linalg.norm(savgol_coeffs(n, order)))
+    return float(np.linalg.norm(savgol_coeffs(n, order, deriv=deriv, delta=dt)))
 
 
 def applied_wrench(t, t_cmd, cmd, thrusters, kind='wrench'):
@@ -466,16 +466,58 @@ def _long_run_factor(r, lags):
     return max(1.0, f)
 
 
-def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=0.5,
+def _check_run(i, t, q, nu, tau, window):
+    """Validate one run's arrays; return them sorted by time without repeated stamps."""
+    where = f'run {i}: ' if i else ''
+    t = np.asarray(t, dtype=float).reshape(-1)
+    q = np.asarray(q, dtype=float)
+    nu = np.asarray(nu, dtype=float)
+    tau = np.asarray(tau, dtype=float)
+    for name, arr, k in (('t', t, None), ('q', q, 4), ('nu', nu, 6), ('tau', tau, 6)):
+        if k is not None and (arr.ndim != 2 or arr.shape[1] != k or len(arr) != len(t)):
+            raise IdentificationError(f'{where}{name}: expected shape ({len(t)}, {k}), '
+                                      f'got {arr.shape}')
+        if not np.all(np.isfinite(arr)):
+            raise IdentificationError(f'{where}{name}: holds non-finite values')
+    order = np.argsort(t, kind='stable')
+    t, q, nu, tau = t[order], q[order], nu[order], tau[order]
+    keep = np.concatenate(([True], np.diff(t) > 1e-9))
+    t, q, nu, tau = t[keep], q[keep], nu[keep], tau[keep]
+    if len(t) < 50 or t[-1] - t[0] < 10.0 * window:
+        raise IdentificationError(
+            f'{where}too short: {len(t)} samples over '
+            f'{t[-1] - t[0] if len(t) else 0:.1f} s (need at least 50 samples and '
+            f'{10 * window:.0f} s)')
+    return t, q, nu, tau
+
+
+def _prepare(run, dt, window, segment, holdout_every, step, edge):
+    """Resample and smooth one run; choose its fit rows and held-out segments."""
+    t, q, nu, tau = run
+    tg, nug, taug, qg = resample(t, dt, nu, tau, quaternion=q)
+    nu_s = smooth(nug, dt, window)
+    held = _segments(tg, tg[0], segment, holdout_every)
+    inner = (np.arange(len(tg)) >= edge) & (np.arange(len(tg)) < len(tg) - edge)
+    seg_id = np.floor((tg - tg[0]) / segment).astype(int)
+    segments = [ix for ix in (np.flatnonzero((seg_id == k) & inner)
+                              for k in np.unique(seg_id[held]))]
+    return {'t': tg, 'q': qg, 'nu': nug, 'tau': taug, 'nu_s': nu_s,
+            'nu_dot': smooth(nug, dt, window, deriv=1), 'tau_s': smooth(taug, dt, window),
+            'noise': np.std(nug - nu_s, axis=0),
+            'fit': np.flatnonzero(~held & inner)[::step], 'segments': segments}
+
+
+def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0,
              rate=None, segment=10.0, holdout_every=4, fit_rate=10.0,
-             min_excitation=MIN_EXCITATION, max_condition=MAX_CONDITION):
+             min_excitation=MIN_EXCITATION, max_condition=MAX_CONDITION, compensate=True):
     """
     Identify a vehicle model from measured attitude, velocity and applied wrench.
 
     Parameters
     ----------
-    t : array_like, shape (N,)
-        Sample times (s), increasing (repeated stamps are dropped).
+    t : array_like, shape (N,), or a list of them
+        Sample times (s) (repeated stamps are dropped); a list gives several runs (bags),
+        each smoothed on its own; ``q``, ``nu`` and ``tau`` are then lists too.
     q : array_like, shape (N, 4)
         Attitude, unit quaternions ``[w, x, y, z]`` body FRD to world NED.
     nu : array_like, shape (N, 6)
@@ -503,6 +545,9 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=0.5
         A DOF with RMS velocity below this multiple of its noise is not identified.
     max_condition : float
         A DOF whose column-scaled regressor block is worse conditioned is not identified.
+    compensate : bool
+        Compensate the bias of the velocity noise in the regressors (bias-compensated
+        least squares; see ``_Fit._compensated``).
 
     Returns
     -------
@@ -516,44 +561,26 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=0.5
     """
     fixed = _check_fixed(fixed)
     user_fixed = dict(fixed)
-    t = np.asarray(t, dtype=float)
-    q = np.asarray(q, dtype=float)
-    nu = np.asarray(nu, dtype=float)
-    tau = np.asarray(tau, dtype=float)
-    for name, arr, k in (('t', t, None), ('q', q, 4), ('nu', nu, 6), ('tau', tau, 6)):
-        if k is not None and (arr.ndim != 2 or arr.shape[1] != k or len(arr) != len(t)):
-            raise IdentificationError(f'{name}: expected shape ({len(t)}, {k}), '
-                                      f'got {arr.shape}')
-        if not np.all(np.isfinite(arr)):
-            raise IdentificationError(f'{name}: holds non-finite values')
-    order = np.argsort(t, kind='stable')
-    t, q, nu, tau = t[order], q[order], nu[order], tau[order]
-    keep = np.concatenate(([True], np.diff(t) > 1e-9))
-    t, q, nu, tau = t[keep], q[keep], nu[keep], tau[keep]
-    if len(t) < 50 or t[-1] - t[0] < 10.0 * window:
-        raise IdentificationError(
-            f'too short: {len(t)} samples over {t[-1] - t[0] if len(t) else 0:.1f} s '
-            f'(need at least 50 samples and {10 * window:.0f} s)')
+    if isinstance(t, (list, tuple)):
+        runs = list(zip(t, q, nu, tau))
+    else:
+        runs = [(t, q, nu, tau)]
+    runs = [_check_run(i, *run, window=window) for i, run in enumerate(runs)]
     if rate is None:
-        rate = 1.0 / float(np.median(np.diff(t)))
+        rate = 1.0 / float(np.median(np.diff(runs[0][0])))
     dt = 1.0 / rate
-    tg, nug, taug, qg = resample(t, dt, nu, tau, quaternion=q)
-    nu_s = smooth(nug, dt, window)
-    nu_dot = smooth(nug, dt, window, deriv=1)
-    tau_s = smooth(taug, dt, window)
-    noise = np.std(nug - nu_s, axis=0) + 1e-12
-    # standard deviation of the noise left in the smoothed velocity (white noise in)
-    smoothed_noise = noise * _savgol_gain(dt, window)
-
-    held = _segments(tg, tg[0], segment, holdout_every)
     step = max(1, int(round(rate / fit_rate)))
-    fit_idx = np.flatnonzero(~held)[::step]
-    # drop the filter's edge samples
     edge = int(round(window / dt))
-    fit_idx = fit_idx[(fit_idx >= edge) & (fit_idx < len(tg) - edge)]
-    if len(fit_idx) < 60:
-        raise IdentificationError(f'too short: {len(fit_idx)} usable samples after '
+    gain = _savgol_gain(dt, window)
+    prep = [_prepare(run, dt, window, segment, holdout_every, step, edge) for run in runs]
+    fit_rows = sum(len(r['fit']) for r in prep)
+    if fit_rows < 60:
+        raise IdentificationError(f'too short: {fit_rows} usable samples after '
                                   'smoothing and hold-out')
+    n_all = sum(len(r['t']) for r in prep)
+    noise = np.sqrt(sum(len(r['t']) * r['noise'] ** 2 for r in prep) / n_all) + 1e-12
+    # standard deviation of the noise left in the smoothed velocity (white noise in)
+    smoothed_noise = noise * gain
 
     prior_m = prior
     if 'mass' in fixed:
@@ -563,7 +590,8 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=0.5
         fixed['net_weight'] = prior_m.weight - prior_m.buoyancy
     pvals = prior_values(prior_m)
     model = _Model(prior_m)
-    qf, nuf, nudf, tauf = qg[fit_idx], nu_s[fit_idx], nu_dot[fit_idx], tau_s[fit_idx]
+    qf, nuf, nudf, tauf = (np.vstack([r[key][r['fit']] for r in prep])
+                           for key in ('q', 'nu_s', 'nu_dot', 'tau_s'))
     speed_rms = np.sqrt(np.mean(nuf ** 2, axis=0))
 
     vc_fixed = None
@@ -597,7 +625,9 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=0.5
                 frozen.setdefault(name, pvals[name])
 
     lags = max(2, int(round(2.0 * window * rate / step)))
-    fit = _Fit(model, qf, nuf, nudf, tauf, pvals, prior_m, lags)
+    fit = _Fit(model, qf, nuf, nudf, tauf, pvals, prior_m, lags,
+               (noise / math.sqrt(max(1.0 - gain * gain, 1e-6)), gain,
+                _savgol_gain(dt, window, deriv=1)) if compensate else None)
     sol = fit.solve(frozen, vc_fixed)
     # values whose interval is wider than themselves (and than 5 % of the DOF's forces)
     # are not identified: keep the prior, refit
@@ -653,16 +683,15 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=0.5
     nrmse = {d: math.nan for d in DOFS}
     hold = {'t': np.zeros(0), 'measured': np.zeros((0, 6)), 'smoothed': np.zeros((0, 6)),
             'simulated': np.zeros((0, 6)), 'segments': 0}
-    seg_id = np.floor((tg - tg[0]) / segment).astype(int)
     length = int(math.floor(segment * rate + 1e-9))
-    segs = [np.flatnonzero(seg_id == k)[:length] for k in np.unique(seg_id[held])]
-    segs = np.array([ix for ix in segs if len(ix) == length and ix[0] >= edge
-                     and ix[-1] < len(tg) - edge], dtype=int).reshape(-1, length)
-    if len(segs):
-        sim = simulate_velocity(vehicle, tg[segs], qg[segs], taug[segs], nu_s[segs],
-                                nu_dot[segs], v_c)
-        hold = {'t': tg[segs].reshape(-1), 'measured': nug[segs].reshape(-1, 6),
-                'smoothed': nu_s[segs].reshape(-1, 6), 'simulated': sim.reshape(-1, 6),
+    segs = [(r, ix) for r in prep for ix in r['segments'] if len(ix) == length]
+    if segs:
+        tg, qg, taug, nu_s, nu_dot, nug = (
+            np.array([r[key][ix] for r, ix in segs])
+            for key in ('t', 'q', 'tau', 'nu_s', 'nu_dot', 'nu'))
+        sim = simulate_velocity(vehicle, tg, qg, taug, nu_s, nu_dot, v_c)
+        hold = {'t': tg.reshape(-1), 'measured': nug.reshape(-1, 6),
+                'smoothed': nu_s.reshape(-1, 6), 'simulated': sim.reshape(-1, 6),
                 'segments': len(segs)}
         err = hold['simulated'] - hold['smoothed']
         spread = np.std(hold['smoothed'], axis=0)
@@ -677,7 +706,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=0.5
         dof_status=status, current=v_c, current_stderr=vc_se,
         residual_rms=sol['residual_rms'], nrmse=nrmse, holdout=hold, vehicle=vehicle,
         speed_rms=speed_rms, damping_rel=damping_rel, mass=float(prior_m.mass),
-        samples=int(len(fit_idx)), fixed=dict(user_fixed), notes=notes)
+        samples=int(fit_rows), fixed=dict(user_fixed), notes=notes)
 
 
 def _damping_rel(sol, d, u):
@@ -697,9 +726,12 @@ def _damping_rel(sol, d, u):
 class _Fit:
     """Weighted, bounded linear least squares with the current by variable projection."""
 
-    def __init__(self, model, q, nu, nu_dot, tau, pvals, prior, lags):
+    def __init__(self, model, q, nu, nu_dot, tau, pvals, prior, lags, noise=None):
         self.model = model
         self.lags = lags
+        #: (velocity noise std (6,), smoothing gain, derivative gain) for the bias
+        #: compensation, or None
+        self.noise = noise
         self.q, self.nu, self.nu_dot, self.tau = q, nu, nu_dot, tau
         self.pvals = pvals
         self.lower = np.full(22, -np.inf)
@@ -714,6 +746,47 @@ class _Fit:
             if n in frozen:
                 y = y - Phi[:, :, j] * frozen[n]
         return y, Phi[:, :, free], free
+
+    def _compensated(self, A, b, w, free, col):
+        """
+        Return ``(L, c)`` whose least squares is the bias-compensated one.
+
+        The smoothed velocity and its derivative carry noise, which biases ordinary least
+        squares towards zero (errors in variables). Bias-compensated least squares
+        (Soderstrom 2018, ch. 6) solves ``(A'A - N Sigma) theta = A'b`` with ``Sigma``
+        the noise covariance of the regressors: per DOF, of the acceleration column
+        (white velocity noise through the derivative filter) and of the linear and
+        quadratic damping columns (through the smoothing filter, to first order in the
+        noise). ``L' L = A'A - N Sigma`` (Cholesky) and ``c = L^-T A'b`` give the same
+        minimiser under the bounds; without noise data, or when the compensated matrix is
+        not positive definite, ``(A, b)`` is returned unchanged.
+        """
+        if self.noise is None:
+            return A, b
+        sigma, g_s, g_d = self.noise
+        pos = {j: k for k, j in enumerate(free)}
+        S = np.zeros((len(free), len(free)))
+        n = len(self.nu)
+        for i in range(6):
+            u = np.abs(self.nu[:, i])
+            var_d = n * (w[i] * sigma[i] * g_d) ** 2
+            var_v = (w[i] * sigma[i] * g_s) ** 2
+            cols = [pos.get(i), pos.get(6 + i), pos.get(12 + i)]
+            block = np.array([[var_d, 0.0, 0.0],
+                              [0.0, n * var_v, var_v * float(np.sum(2.0 * u))],
+                              [0.0, var_v * float(np.sum(2.0 * u)),
+                               var_v * float(np.sum(4.0 * u * u))]])
+            for a, ca in enumerate(cols):
+                for c, cc in enumerate(cols):
+                    if ca is not None and cc is not None:
+                        S[ca, cc] += block[a, c]
+        S = S / np.outer(col, col)
+        N = A.T @ A - S
+        try:
+            L = np.linalg.cholesky(N).T
+        except np.linalg.LinAlgError:
+            return A, b
+        return L, np.linalg.solve(L.T, A.T @ b)
 
     def _weighted(self, y, Phi, w):
         n = len(y)
@@ -746,7 +819,8 @@ class _Fit:
         col = np.linalg.norm(A, axis=0)
         col[col == 0.0] = 1.0
         lo = self.lower[free] * col
-        res = lsq_linear(A / col, b, bounds=(lo, np.full(len(free), np.inf)),
+        As, bs = self._compensated(A / col, b, w, free, col)
+        res = lsq_linear(As, bs, bounds=(lo, np.full(len(free), np.inf)),
                          method='bvls', lsmr_tol='auto')
         theta = res.x / col
         r = y - Phi @ theta
