@@ -175,3 +175,46 @@ def write_plots(evaluations, out_dir):
         fn(evaluations, out / name)
         written.append(out / name)
     return written
+
+
+def plot_identification(result, path):
+    """
+    Write the identified model's velocity prediction on the held-out segments.
+
+    Parameters
+    ----------
+    result : uuv_smc.core.identification.IdentificationResult
+        The identification (``result.holdout``: measured, smoothed and simulated
+        velocity of the held-out segments, concatenated in time order).
+    path : str or os.PathLike
+        PNG file.
+
+    """
+    plt = _pyplot()
+    hold = result.holdout
+    fig, axes = plt.subplots(6, 1, figsize=(11, 13), sharex=True)
+    n = len(hold['t'])
+    dt = float(hold['t'][1] - hold['t'][0]) if n > 1 else 1.0
+    x = np.arange(n) * dt          # the held-out segments one after the other
+    k = _every(n)
+    names = ('u [m/s]', 'v [m/s]', 'w [m/s]', 'p [rad/s]', 'q [rad/s]', 'r [rad/s]')
+    for i, ax in enumerate(axes):
+        if not n:
+            continue
+        ax.plot(x[k], hold['measured'][k, i], color='0.75', lw=0.6,
+                label='measured' if i == 0 else None)
+        ax.plot(x[k], hold['smoothed'][k, i], color='C0', lw=1.0,
+                label='measured, smoothed' if i == 0 else None)
+        ax.plot(x[k], hold['simulated'][k, i], color='C3', lw=1.0, ls='--',
+                label='simulated by the identified model' if i == 0 else None)
+        nrmse = result.nrmse[_DOFS[i]]
+        status = '' if result.dof_status[_DOFS[i]]['identified'] else ' (not identified)'
+        ax.text(0.01, 0.85, f'{_DOFS[i]}: NRMSE {nrmse:.3f}{status}' if nrmse == nrmse
+                else f'{_DOFS[i]}: not moved in the held-out data{status}',
+                transform=ax.transAxes, fontsize='small')
+    _finish_time_plot(plt, fig, axes, names,
+                      f'held-out segments ({hold["segments"]}, concatenated): body velocity',
+                      path)
+
+
+_DOFS = ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')
