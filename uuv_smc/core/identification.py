@@ -499,8 +499,7 @@ def _prepare(run, dt, window, segment, holdout_every, step, edge):
     held = _segments(tg, tg[0], segment, holdout_every)
     inner = (np.arange(len(tg)) >= edge) & (np.arange(len(tg)) < len(tg) - edge)
     seg_id = np.floor((tg - tg[0]) / segment).astype(int)
-    segments = [ix for ix in (np.flatnonzero((seg_id == k) & inner)
-                              for k in np.unique(seg_id[held]))]
+    segments = [np.flatnonzero((seg_id == k) & inner) for k in np.unique(seg_id[held])]
     return {'t': tg, 'q': qg, 'nu': nug, 'tau': taug, 'nu_s': nu_s,
             'nu_dot': smooth(nug, dt, window, deriv=1), 'tau_s': smooth(taug, dt, window),
             'noise': np.std(nug - nu_s, axis=0),

@@ -77,7 +77,7 @@ def _parser():
     p.add_argument('--wrench-topic', default='cmd_wrench', metavar='NAME',
                    help="commanded wrench topic (default 'cmd_wrench')")
     p.add_argument('--thrust-topic', default='thruster_cmd', metavar='NAME',
-                   help="thruster command topic, used when there is no wrench topic "
+                   help='thruster command topic, used when there is no wrench topic '
                         "(default 'thruster_cmd')")
     p.add_argument('--namespace', default='',
                    help='only use topics under this prefix when a bag holds several vehicles')
@@ -85,7 +85,7 @@ def _parser():
                    help='frame convention of the bags (default: inferred from the odometry '
                         'frame ids)')
     p.add_argument('--no-actuator-model', action='store_true',
-                   help="take the command as the applied wrench (default: pass it through "
+                   help='take the command as the applied wrench (default: pass it through '
                         "the prior's thruster saturation and first-order lag)")
     p.add_argument('--calm-water', action='store_true',
                    help='assume no current (default: estimate a constant horizontal current)')
