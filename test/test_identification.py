@@ -68,7 +68,14 @@ def wu():
 
 @pytest.fixture(scope='module')
 def calm(vb):
-    return _run(vb, 80.0)
+    return _run(vb, 60.0)
+
+
+@pytest.fixture(scope='module')
+def calm_result(vb, wu, calm):
+    t, q, nu, cmd, _ = calm
+    tau = applied_wrench(t, t, cmd, vb.thrusters)
+    return identify(t, q, nu, tau, wu, estimate_current=False)
 
 
 def _damping(vehicle, i, u):
@@ -86,10 +93,8 @@ def test_applied_wrench_matches_the_plants_thrusters(vb, calm):
         applied_wrench(t[:5], t[:5], np.zeros((5, 3)), vb.thrusters, kind='thrust')
 
 
-def test_identifies_the_vb_model_from_a_wrong_prior(vb, wu, calm):
-    t, q, nu, cmd, _ = calm
-    tau = applied_wrench(t, t, cmd, vb.thrusters)
-    res = identify(t, q, nu, tau, wu, estimate_current=False)
+def test_identifies_the_vb_model_from_a_wrong_prior(vb, calm_result):
+    res = calm_result
     for i, d in enumerate(DOFS):
         assert res.dof_status[d]['identified'], (d, res.dof_status[d])
         # noise-free data: the effective inertia within 3 %, the damping force at the
@@ -107,7 +112,7 @@ def test_identifies_the_vb_model_from_a_wrong_prior(vb, wu, calm):
 
 
 def test_current_is_a_parameter_not_a_damping_bias(vb, wu):
-    t, q, nu, cmd, _ = _run(vb, 80.0, current=(0.2, -0.1, 0.0), seed=1)
+    t, q, nu, cmd, _ = _run(vb, 60.0, current=(0.2, -0.1, 0.0), seed=1)
     tau = applied_wrench(t, t, cmd, vb.thrusters)
     res = identify(t, q, nu, tau, wu, estimate_current=True)
     assert_allclose(res.current[:2], [0.2, -0.1], atol=0.01)
@@ -118,7 +123,7 @@ def test_current_is_a_parameter_not_a_damping_bias(vb, wu):
 
 
 def test_a_dof_the_run_does_not_excite_keeps_the_prior(vb, wu):
-    t, q, nu, cmd, _ = _run(vb, 40.0, dofs=[0])   # surge only
+    t, q, nu, cmd, _ = _run(vb, 30.0, dofs=[0])   # surge only
     tau = applied_wrench(t, t, cmd, vb.thrusters)
     res = identify(t, q, nu, tau, wu, estimate_current=False)
     prior = prior_values(wu)
@@ -135,7 +140,7 @@ def test_a_dof_the_run_does_not_excite_keeps_the_prior(vb, wu):
 def test_fixed_values_are_kept_and_bad_input_is_refused(vb, wu, calm):
     t, q, nu, cmd, _ = calm
     tau = applied_wrench(t, t, cmd, vb.thrusters)
-    res = identify(t[:3000], q[:3000], nu[:3000], tau[:3000], wu, estimate_current=False,
+    res = identify(t[:1500], q[:1500], nu[:1500], tau[:1500], wu, estimate_current=False,
                    fixed={'mass': 13.5, 'quadratic_damping.surge': 141.0})
     assert res.values['quadratic_damping.surge'] == 141.0
     assert res.source['quadratic_damping.surge'] == 'fixed'
@@ -150,10 +155,8 @@ def test_fixed_values_are_kept_and_bad_input_is_refused(vb, wu, calm):
         identify(t, q, bad, tau, wu)
 
 
-def test_written_files_load_and_carry_the_intervals(vb, wu, calm, tmp_path):
-    t, q, nu, cmd, _ = calm
-    tau = applied_wrench(t, t, cmd, vb.thrusters)
-    res = identify(t[:3000], q[:3000], nu[:3000], tau[:3000], wu, estimate_current=False)
+def test_written_files_load_and_carry_the_intervals(wu, calm_result, tmp_path):
+    res = calm_result
     text = vehicle_yaml(res, wu, 'myrov', ['run1'], '2026-12-12')
     loaded = vehicle_from_dict(yaml.safe_load(text), source='myrov.yaml')
     assert_allclose(loaded.M, res.vehicle.M, rtol=1e-5)
