@@ -20,12 +20,14 @@ import subprocess
 import sys
 import time
 
+from conftest import matched
 from conftest import spin_until
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
+from rclpy.duration import Duration
 from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import DurabilityPolicy
@@ -35,14 +37,16 @@ from rosbags.rosbag2 import Reader
 from std_msgs.msg import Float64MultiArray
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
+from uuv_smc.bag.reader import read_bag
+from uuv_smc.bag.topics import typestore
 from uuv_smc.core.errors import BagError
 from uuv_smc.nodes.bag_recorder import BagRecorder
-from uuv_smc.tools import bagio
 import yaml
 
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
 BEST_EFFORT = QoSProfile(depth=10, reliability=ReliabilityPolicy.BEST_EFFORT)
+RELIABLE_DEEP = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def _odom(i):
@@ -77,7 +81,7 @@ def _make_trajectory():
 
 
 def _read(path):
-    ts = bagio.typestore()
+    ts = typestore()
     out = {}
     with Reader(path) as reader:
         for conn, _, raw in reader.messages():
@@ -107,7 +111,10 @@ def test_records_topics_in_process(ros_context, executor, tmp_path, storage):
         executor, lambda: odom_pub.get_subscription_count() > 0
         and wrench_pub.get_subscription_count() > 0
         and s_pub.get_subscription_count() > 0, 10.0)
-    spin_until(executor, lambda: False, 0.5)   # the recorder's side of discovery
+    # The recorder's side of discovery: its subscriptions are matched too.
+    assert spin_until(executor, lambda: all(
+        matched(rec, topic) for topic in ('odom', 'cmd_wrench',
+                                          'smc_controller/sliding_surface')), 10.0)
     n = 20
     for i in range(n):
         odom_pub.publish(_odom(i))
@@ -196,16 +203,26 @@ def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp
     try:
         node = Node('publisher', context=ros_context, namespace='/bluerov2')
         executor.add_node(node)
-        pub = node.create_publisher(Odometry, 'odom', 10)
+        # History deep enough that no sample is replaced before the recorder acknowledges it.
+        pub = node.create_publisher(Odometry, 'odom', RELIABLE_DEEP)
         assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 20.0), \
             'the recorder never subscribed'
-        # Discovery completes on the publisher side first; give the recorder's side time.
-        spin_until(executor, lambda: False, 1.0)
+        # Discovery completes on the publisher side first. The recorder's side has matched
+        # once it acknowledges a message: send warm-up messages (stamp 1000 s + k) until one
+        # is acknowledged.
+        deadline = time.monotonic() + 20.0
+        warmups = 0
+        while time.monotonic() < deadline:
+            pub.publish(_odom(1000 + warmups))
+            warmups += 1
+            if pub.wait_for_all_acked(Duration(seconds=0.2)):
+                break
+        assert pub.wait_for_all_acked(Duration(seconds=0.0)), 'the recorder never matched'
         n = 30
         for i in range(n):
             pub.publish(_odom(i))
-            executor.spin_once(timeout_sec=0.005)
-        time.sleep(1.0)   # let the recorder take everything before the signal
+        # Everything is in the recorder's queue; it takes what it has before closing.
+        assert pub.wait_for_all_acked(Duration(seconds=20.0))
         proc.send_signal(sig)
         output, _ = proc.communicate(timeout=20)
     finally:
@@ -216,11 +233,15 @@ def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp
     meta = yaml.safe_load((out / 'metadata.yaml').read_text())['rosbag2_bagfile_information']
     counts = {t['topic_metadata']['name']: t['message_count']
               for t in meta['topics_with_message_count']}
-    assert counts['/bluerov2/odom'] == n
+    assert n <= counts['/bluerov2/odom'] <= n + warmups
     assert meta['storage_identifier'] == 'mcap'
     assert meta['message_count'] >= n
     msgs = _read(out)
-    assert [m.header.stamp.sec for m in msgs['/bluerov2/odom']] == list(range(n))
+    stamps = [m.header.stamp.sec for m in msgs['/bluerov2/odom']]
+    assert [s for s in stamps if s < 1000] == list(range(n))
+    recorded_warmups = stamps[:len(stamps) - n]
+    assert recorded_warmups == sorted(set(recorded_warmups))
+    assert all(1000 <= s < 1000 + warmups for s in recorded_warmups)
 
 
 def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):
@@ -238,8 +259,8 @@ def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):
         Parameter('record_clock', value=True)])
     executor.add_node(rec)
     assert spin_until(executor, lambda: odom_pub.get_subscription_count() > 0
-                      and clock_pub.get_subscription_count() > 0, 10.0)
-    spin_until(executor, lambda: False, 0.5)
+                      and clock_pub.get_subscription_count() > 0
+                      and matched(rec, 'odom') and matched(rec, '/clock'), 10.0)
 
     def tick(sec):
         clock = Clock()
@@ -264,7 +285,7 @@ def test_sim_time_stamps_and_evaluation(ros_context, executor, tmp_path):
     with Reader(out) as reader:
         stamps = [t for c, t, _ in reader.messages() if c.topic == '/odom']
     assert stamps == [(101 + i) * 1_000_000_000 for i in range(n)]
-    ev = evaluate_bag.evaluate(bagio.read_bag(out))
+    ev = evaluate_bag.evaluate(read_bag(out))
     # Samples at t = 0..4 s; reference x = 0, 2, 4, 4, 4 (held after the last point).
     err = np.abs(np.array([0.0, 2.0, 4.0, 4.0, 4.0]) - 0.25)
     assert_allclose(ev.metrics['position_max_m'], err.max(), rtol=1e-9)
@@ -286,7 +307,7 @@ def test_replay_reproduces_a_recorded_closed_loop(domain_id, tmp_path, controlle
     # trajectories: the wrench must be the one the live controller published, which
     # checks the recorder's log times and the evaluator's "trajectory in force",
     # station-keeping and frame semantics against the real node.
-    from uuv_smc.config import resolve_config
+    from uuv_smc.core.config import resolve_config
     from uuv_smc.tools import evaluate_bag
     from uuv_smc.tools.scenario import run_scenario
     from uuv_smc.tools.scenario import Scenario
@@ -297,7 +318,7 @@ def test_replay_reproduces_a_recorded_closed_loop(domain_id, tmp_path, controlle
     result = run_scenario(scenario, tmp_path / 'bag', domain_id=domain_id, progress=False)
     assert result['sim_time'] >= 6.0
     replay = evaluate_bag.load_replay(resolve_config('smc_bluerov2_heavy'), controller_type)
-    ev = evaluate_bag.evaluate(bagio.read_bag(tmp_path / 'bag'), replay=replay)
+    ev = evaluate_bag.evaluate(read_bag(tmp_path / 'bag'), replay=replay)
     m = ev.metrics
     assert m['trajectory_messages'] >= 4
     # The answer to the very last odometry may still be in flight when the run stops.
