@@ -20,7 +20,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.excitation import EXCITATION_DOFS, ExcitationTrajectory
+from uuv_smc.core.trajectory.excitation import EXCITATION_DOFS, ExcitationTrajectory
 from uuv_smc.core.rotations import quat_from_euler, quat_multiply, quat_to_euler
 from uuv_smc.core.state import DesiredState
 

@@ -94,6 +94,7 @@ class BagData:
     wrench: WrenchSeries = None
     sliding_surface: ArraySeries = None
     tracking_error: ArraySeries = None
+    thruster_cmd: ArraySeries = None               #: when read (``thrust_topic``)
 
 
 def _pick_topic(connections, role, namespace, required, path, basename=None):
@@ -325,7 +326,8 @@ def _read_arrays(raws):
     return values
 
 
-def read_bag(path, namespace='', progress=None, odom_topic='odom'):
+def read_bag(path, namespace='', progress=None, odom_topic='odom', wrench_topic='cmd_wrench',
+             thrust_topic=None, require_trajectory=True):
     """
     Read the topics needed for an evaluation from a rosbag2 directory.
 
@@ -342,6 +344,14 @@ def read_bag(path, namespace='', progress=None, odom_topic='odom'):
     odom_topic : str
         Basename of the ``nav_msgs/Odometry`` topic to evaluate: ``'odom'`` (what the
         controller saw) or e.g. ``'ground_truth'`` (the simulator's noise-free state).
+    wrench_topic : str
+        Basename of the ``geometry_msgs/WrenchStamped`` command topic.
+    thrust_topic : str, optional
+        Basename of a ``std_msgs/Float64MultiArray`` thruster command topic to read too
+        (``'thruster_cmd'``); None reads none.
+    require_trajectory : bool
+        Refuse a bag without ``trajectory`` messages (the evaluator needs them, the
+        identification does not).
 
     Returns
     -------
@@ -370,7 +380,8 @@ def read_bag(path, namespace='', progress=None, odom_topic='odom'):
     except Exception as exc:  # rosbags raises several types for damaged bags
         raise BagError(f'{path}: cannot open bag: {_reason(exc)}') from None
     try:
-        return _read_open(reader, path, namespace, progress, odom_topic)
+        return _read_open(reader, path, namespace, progress, odom_topic, wrench_topic,
+                          thrust_topic, require_trajectory)
     except BagError:
         raise
     except Exception as exc:
@@ -442,21 +453,26 @@ def _merge_arrays(parts):
                       for p in parts])
 
 
-def _read_open(reader, path, namespace, progress, odom_topic='odom'):
+def _read_open(reader, path, namespace, progress, odom_topic='odom', wrench_topic='cmd_wrench',
+               thrust_topic=None, require_trajectory=True):
     connections = list(reader.connections)
     topics = {}
     selected = {}
-    for role, required in (('odom', True), ('trajectory', True), ('cmd_wrench', False),
-                           ('sliding_surface', False), ('tracking_error', False)):
+    roles = [('odom', True), ('trajectory', require_trajectory), ('cmd_wrench', False),
+             ('sliding_surface', False), ('tracking_error', False)]
+    if thrust_topic:
+        roles.append(('thruster_cmd', False))
+    basenames = {'odom': odom_topic, 'cmd_wrench': wrench_topic, 'thruster_cmd': thrust_topic}
+    for role, required in roles:
         name, conns = _pick_topic(connections, role, namespace, required, path,
-                                  odom_topic if role == 'odom' else None)
+                                  basenames.get(role))
         if name is not None:
             topics[role] = name
             for c in conns:
                 selected[c.id] = role
     conns = [c for c in connections if c.id in selected]
     total = sum(c.msgcount for c in conns)
-    decoders = {'odom': _odometry, 'cmd_wrench': _read_wrench,
+    decoders = {'odom': _odometry, 'cmd_wrench': _read_wrench, 'thruster_cmd': _read_arrays,
                 'sliding_surface': _read_arrays, 'tracking_error': _read_arrays}
     chunks = {role: _Chunks(role, decoders[role], path) for role in topics
               if role in decoders}
@@ -485,7 +501,7 @@ def _read_open(reader, path, namespace, progress, odom_topic='odom'):
         progress(done, total)
     if not chunks['odom'].count:
         raise BagError(f'{path}: topic {topics["odom"]!r} holds no messages')
-    if not trajectories:
+    if not trajectories and require_trajectory:
         raise BagError(f'{path}: topic {topics["trajectory"]!r} holds no messages')
     for chunk in chunks.values():
         chunk.flush()
@@ -505,7 +521,7 @@ def _read_open(reader, path, namespace, progress, odom_topic='odom'):
         data.wrench = WrenchSeries(
             t=np.concatenate([x[0] for x in parts]), log_t=log['cmd_wrench'],
             tau=np.vstack([x[1] for x in parts]), frame_id=_merge_frames(parts, 2)[0])
-    for role in ('sliding_surface', 'tracking_error'):
+    for role in ('sliding_surface', 'tracking_error', 'thruster_cmd'):
         if role in chunks and chunks[role].parts:
             setattr(data, role, ArraySeries(log_t=log[role],
                                             values=_merge_arrays(chunks[role].parts)))

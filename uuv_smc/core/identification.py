@@ -49,6 +49,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.rotations import quat_conjugate_many, quat_rotate_many
 
 __all__ = ['IdentificationError', 'IdentificationResult', 'DOFS', 'PARAMETER_NAMES',
            'FIXABLE_NAMES', 'identify', 'applied_wrench', 'smooth', 'resample',
@@ -225,30 +226,12 @@ def _kirchhoff(M, nu):
 
 def _gravity_axis(q):
     """Return ``k = R(q)^T e_z`` per sample (N, 3)."""
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.column_stack([2.0 * (x * z - w * y), 2.0 * (y * z + w * x),
-                            w * w - x * x - y * y + z * z])
+    return quat_rotate_many(quat_conjugate_many(q), np.array([0.0, 0.0, 1.0]))
 
 
 def _body_current(q, v_c):
     """Return ``R(q)^T V_c`` per sample (N, 3) for a world current (3,)."""
-    Rt = np.transpose(_rotmats(q), (0, 2, 1))
-    return Rt @ np.asarray(v_c, dtype=float)
-
-
-def _rotmats(q):
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    R = np.empty((len(q), 3, 3))
-    R[:, 0, 0] = 1 - 2 * (y * y + z * z)
-    R[:, 0, 1] = 2 * (x * y - w * z)
-    R[:, 0, 2] = 2 * (x * z + w * y)
-    R[:, 1, 0] = 2 * (x * y + w * z)
-    R[:, 1, 1] = 1 - 2 * (x * x + z * z)
-    R[:, 1, 2] = 2 * (y * z - w * x)
-    R[:, 2, 0] = 2 * (x * z - w * y)
-    R[:, 2, 1] = 2 * (y * z + w * x)
-    R[:, 2, 2] = 1 - 2 * (x * x + y * y)
-    return R
+    return quat_rotate_many(quat_conjugate_many(q), np.asarray(v_c, dtype=float))
 
 
 def prior_values(prior):

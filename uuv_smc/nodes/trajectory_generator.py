@@ -82,6 +82,7 @@ from uuv_smc.core.trajectory import Limits
 from uuv_smc.core.trajectory import PATTERNS
 from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.core.trajectory import YAW_MODES
+from uuv_smc.core.trajectory.excitation import EXCITATION_DEFAULTS
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
@@ -90,8 +91,8 @@ REJECT_REASONS = ('empty', 'wrong_frame', 'non_finite', 'zero_quaternion', 'plan
 
 _PATTERN_PARAMS = {
     # name: (default, description, kind) with kind: 'pos' (world position), 'yaw'
-    # (heading angle), 'scalar', 'int', 'bool', 'str', 'posarray' (flat x y z ...),
-    # 'yawarray'.
+    # (heading angle), 'scalar', 'int', 'bool', 'str', 'strarray', 'posarray' (flat
+    # x y z ...), 'yawarray'.
     'hold': {
         'position': ([], 'pose to hold, [x, y, z] in the world frame (m); empty = stop '
                      'smoothly and hold where the vehicle comes to rest', 'pos'),
@@ -136,6 +137,27 @@ _PATTERN_PARAMS = {
         'origin': ([], 'start of the first row [x, y, z] (m); empty = the start', 'pos'),
         'side': ('right', 'side of the first row the next rows are on: right or left',
                  'str'),
+    },
+    'excitation': {
+        'dofs': (list(EXCITATION_DEFAULTS['dofs']), 'DOFs excited one after the other '
+                 '(surge, sway, heave along the start heading, roll, pitch, yaw about it)',
+                 'strarray'),
+        'segment': (EXCITATION_DEFAULTS['segment'], 'duration of each single-DOF segment '
+                    '(s)', 'scalar'),
+        'joint': (EXCITATION_DEFAULTS['joint'], 'duration of the final all-DOF segment (s); '
+                  '0 = none', 'scalar'),
+        'rest': (EXCITATION_DEFAULTS['rest'], 'rest at the start pose before each segment '
+                 '(s)', 'scalar'),
+        'bandwidth': (EXCITATION_DEFAULTS['bandwidth'], 'highest excitation frequency '
+                      '(rad/s), about the closed-loop bandwidth', 'scalar'),
+        'components': (EXCITATION_DEFAULTS['components'], 'sines per channel, log-spaced '
+                       'from bandwidth/8 to bandwidth', 'int'),
+        'amplitude': (EXCITATION_DEFAULTS['amplitude'], 'fraction of the limits used, '
+                      '(0, 1]', 'scalar'),
+        'max_excursion': (EXCITATION_DEFAULTS['max_excursion'], 'largest displacement '
+                          'from the start along one axis (m)', 'scalar'),
+        'max_tilt': (EXCITATION_DEFAULTS['max_tilt'], 'largest roll or pitch angle (rad)',
+                     'scalar'),
     },
 }
 
@@ -281,7 +303,7 @@ class TrajectoryGenerator(Node):
                 if kind == 'int':
                     value = self.declare_parameter(full, default, common.descriptor(
                         desc, int_range=(1, 10000), read_only=True)).value
-                elif kind in ('bool', 'str'):
+                elif kind in ('bool', 'str', 'strarray'):
                     value = self.declare_parameter(full, default, common.descriptor(
                         desc, read_only=True)).value
                 elif kind == 'scalar':

@@ -73,12 +73,13 @@ def _parser():
     p.add_argument('--fix', action='append', default=[], metavar='NAME=VALUE',
                    help='a known value (repeatable), e.g. mass=13.5 after weighing')
     p.add_argument('--odom-topic', default='odom', metavar='NAME',
-                   help="odometry topic (basename, or full name) (default 'odom')")
+                   help="basename of the odometry topic (default 'odom'; 'ground_truth' "
+                        "for the simulator's noise-free state)")
     p.add_argument('--wrench-topic', default='cmd_wrench', metavar='NAME',
-                   help="commanded wrench topic (default 'cmd_wrench')")
+                   help="basename of the commanded wrench topic (default 'cmd_wrench')")
     p.add_argument('--thrust-topic', default='thruster_cmd', metavar='NAME',
-                   help='thruster command topic, used when there is no wrench topic '
-                        "(default 'thruster_cmd')")
+                   help='basename of the thruster command topic, used when there is no '
+                        "wrench topic (default 'thruster_cmd')")
     p.add_argument('--namespace', default='',
                    help='only use topics under this prefix when a bag holds several vehicles')
     p.add_argument('--frame-convention', choices=frames.CONVENTIONS,
@@ -268,7 +269,7 @@ def _read(args, prior):
         progress = None if args.no_progress else ProgressBar(Path(bag).name, min_total=20000)
         data = read_bag(bag, namespace=args.namespace, progress=progress,
                         odom_topic=args.odom_topic, wrench_topic=args.wrench_topic,
-                        thrust_topic=args.thrust_topic, require=('odom',))
+                        thrust_topic=args.thrust_topic, require_trajectory=False)
         t, q, nu, tau, info = load_run(data, prior, args.frame_convention,
                                        not args.no_actuator_model)
         runs.append((t, q, nu, tau))

@@ -84,8 +84,12 @@ Modules
     The entry point :func:`plan_trajectory`.
 ``params``
     Validation of the pattern parameters and the start state.
+``excitation``
+    The identification run (``pattern: excitation``): windowed multi-sines per DOF,
+    :class:`~uuv_smc.core.trajectory.excitation.ExcitationTrajectory`.
 """
 
+from uuv_smc.core.trajectory.excitation import ExcitationTrajectory
 from uuv_smc.core.trajectory.plan import PATTERNS
 from uuv_smc.core.trajectory.plan import plan_trajectory
 from uuv_smc.core.trajectory.plan import YAW_MODES
@@ -95,4 +99,5 @@ from uuv_smc.core.trajectory.quintic import quintic_normalised
 from uuv_smc.core.trajectory.reference import Trajectory
 
 __all__ = ['Limits', 'PATTERNS', 'YAW_MODES', 'Trajectory', 'plan_trajectory',
+           'ExcitationTrajectory',
            'PLANNING_MARGIN', 'quintic_normalised']

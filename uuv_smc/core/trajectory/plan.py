@@ -27,6 +27,7 @@ import numpy as np
 from uuv_smc.core.errors import TrajectoryError
 from uuv_smc.core.rotations import quat_yaw
 from uuv_smc.core.trajectory.braking import brake_then
+from uuv_smc.core.trajectory.excitation import ExcitationTrajectory
 from uuv_smc.core.trajectory.params import check_start
 from uuv_smc.core.trajectory.params import param_array
 from uuv_smc.core.trajectory.params import param_float
@@ -38,7 +39,8 @@ from uuv_smc.core.trajectory.quintic import Limits
 from uuv_smc.core.trajectory.waypoints import plan_pattern
 from uuv_smc.core.trajectory.waypoints import plan_waypoints
 
-PATTERNS = ('hold', 'waypoints', 'circle', 'helix', 'lawnmower', 'figure_eight')
+PATTERNS = ('hold', 'waypoints', 'circle', 'helix', 'lawnmower', 'figure_eight',
+            'excitation')
 YAW_MODES = ('fixed', 'tangent', 'waypoint')
 
 
@@ -67,6 +69,10 @@ def plan_trajectory(pattern, params, start, limits=None, t_start=0.0):
           start), ``heading`` (of the long axis, default the start yaw), ``speed``.
         * ``lawnmower``: ``rows``, ``row_length``, ``row_spacing``, ``turn_radius``
           (<= spacing / 2), optional ``heading``, ``origin``, ``side`` (right/left).
+        * ``excitation``: the identification run around the start pose, see
+          :class:`~uuv_smc.core.trajectory.excitation.ExcitationTrajectory` (``dofs``,
+          ``segment``, ``joint``, ``rest``, ``bandwidth``, ``components``,
+          ``amplitude``, ``max_excursion``, ``max_tilt``). The start should be at rest.
     start : DesiredState
         State the plan starts from (use the current desired state when replanning).
     limits : Limits or dict, optional
@@ -76,7 +82,7 @@ def plan_trajectory(pattern, params, start, limits=None, t_start=0.0):
 
     Returns
     -------
-    Trajectory
+    Trajectory or ExcitationTrajectory
         The plan.
 
     Raises
@@ -94,6 +100,8 @@ def plan_trajectory(pattern, params, start, limits=None, t_start=0.0):
     if not math.isfinite(t_start):
         raise TrajectoryError(f't_start must be finite, got {t_start}')
     start = check_start(start)
+    if pattern == 'excitation':
+        return ExcitationTrajectory(start, lim, t_start, **params)
     default_mode = 'waypoint' if pattern in ('hold', 'waypoints') else 'tangent'
     yaw_mode = params.get('yaw_mode', default_mode)
     if yaw_mode not in YAW_MODES:

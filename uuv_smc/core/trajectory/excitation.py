@@ -41,8 +41,9 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_from_euler, quat_to_euler
+from uuv_smc.core.rotations import quat_from_euler, quat_rotate_many, quat_yaw
 from uuv_smc.core.state import DesiredState
+from uuv_smc.core.trajectory.quintic import Limits
 
 __all__ = ['ExcitationTrajectory', 'EXCITATION_DOFS', 'EXCITATION_DEFAULTS']
 
@@ -86,6 +87,8 @@ class ExcitationTrajectory:
     ----------
     start : DesiredState
         Start pose (its position and yaw; roll and pitch of the start are ignored).
+        ``yaw`` (rad, NED), when given, replaces the start yaw as the heading whose body
+        axes surge, sway and heave move along; ``yaw_mode`` is ignored.
     limits : uuv_smc.core.trajectory.Limits
         Kinematic limits.
     t_start : float
@@ -115,12 +118,11 @@ class ExcitationTrajectory:
     endless = False
 
     def __init__(self, start, limits, t_start=0.0, **params):
-        from uuv_smc.core.trajectory import Limits
         opts = dict(EXCITATION_DEFAULTS)
-        unknown = sorted(set(params) - set(opts) - {'yaw_mode'})
+        unknown = sorted(set(params) - set(opts) - {'yaw_mode', 'yaw'})
         if unknown:
             raise TrajectoryError(f'excitation: unknown parameter(s) {unknown}')
-        opts.update({k: v for k, v in params.items() if k != 'yaw_mode'})
+        opts.update({k: v for k, v in params.items() if k not in ('yaw_mode', 'yaw')})
         self.limits = Limits.from_any(limits)
         dofs = list(opts['dofs'])
         bad = [d for d in dofs if d not in EXCITATION_DOFS]
@@ -150,7 +152,7 @@ class ExcitationTrajectory:
         self.options = opts
         self.t_start = float(t_start)
         self._p0 = np.array(start.p, dtype=float)
-        self._yaw0 = quat_to_euler(start.q)[2]
+        self._yaw0 = float(params['yaw']) if 'yaw' in params else quat_yaw(start.q)
         c, s = math.cos(self._yaw0), math.sin(self._yaw0)
         self._Rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
         wmax = opts['bandwidth']
@@ -246,22 +248,13 @@ class ExcitationTrajectory:
                - dpsi * dphi * ct * sp)
         wb = np.column_stack([pb, qb, rb])
         wbd = np.column_stack([pbd, qbd, rbd])
-        R = _rotmats(q)
-        w = np.einsum('nij,nj->ni', R, wb)
-        alpha = np.einsum('nij,nj->ni', R, wbd)   # d/dt(R w_b) = R w_b' (w x w = 0)
+        w = quat_rotate_many(q, wb)
+        alpha = quat_rotate_many(q, wbd)   # d/dt(R w_b) = R w_b' (since w x w = 0)
         return {'t': ts, 'p': p, 'v': v, 'a': a, 'q': q, 'w': w, 'alpha': alpha}
 
     def replan(self, pattern, params, t_now, limits=None):
         """Plan a new request from this reference's state at ``t_now`` (no jump)."""
-        from uuv_smc.core.trajectory import make_trajectory
-        return make_trajectory(pattern, params, self.sample(t_now),
+        from uuv_smc.core.trajectory.plan import plan_trajectory
+        return plan_trajectory(pattern, params, self.sample(t_now),
                                self.limits if limits is None else limits, t_start=t_now)
 
-
-def _rotmats(q):
-    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
-    return np.stack([
-        np.column_stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)]),
-        np.column_stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)]),
-        np.column_stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)]),
-    ], axis=1)
