@@ -269,11 +269,14 @@ class _Model:
         """
         Return ``(y, Phi)``: ``y = Phi theta`` row-wise, ``y`` (N, 6), ``Phi`` (N, 6, 22).
 
+        ``v_c`` is the horizontal world current, (2,) or one per row (N, 2).
+
         ``y`` holds everything known: the wrench minus the rigid-body and the prior's
         off-diagonal terms.
         """
         n = len(nu)
-        vc_b = _body_current(q, (v_c[0], v_c[1], 0.0))
+        v_c = np.asarray(v_c, dtype=float).reshape(-1, 2)
+        vc_b = _body_current(q, np.column_stack([v_c, np.zeros(len(v_c))]))
         nu_r = nu.copy()
         nu_r[:, :3] -= vc_b
         nuc_dot = np.zeros((n, 6))
@@ -329,8 +332,11 @@ class IdentificationResult:
     dof_status : dict
         DOF -> dict(identified=bool, reason=str, excitation=float, condition=float).
     current : ndarray, shape (3,)
-        Estimated world current (NED, m/s; vertical assumed zero).
+        Estimated world current (NED, m/s; vertical assumed zero), the mean over the
+        blocks.
     current_stderr : ndarray, shape (3,)
+    current_blocks : ndarray, shape (B, 2)
+        The current (north, east) of each block of about ``current_block`` s.
     residual_rms : ndarray, shape (6,)
         RMS equation residual per DOF on the fit data (N, N m).
     nrmse : dict
@@ -343,7 +349,9 @@ class IdentificationResult:
     vehicle : VehicleParams
         The identified vehicle.
     speed_rms : ndarray, shape (6,)
-        RMS velocity per DOF on the fit data (m/s, rad/s).
+        RMS velocity through the water per DOF on the fit data where the DOF moves
+        beyond 3 times its noise (m/s, rad/s): the speed at which the damping force is
+        judged.
     damping_rel : dict
         DOF -> relative 95 % half-width of the damping force at ``speed_rms``.
     mass : float
@@ -364,6 +372,7 @@ class IdentificationResult:
     dof_status: dict
     current: np.ndarray
     current_stderr: np.ndarray
+    current_blocks: np.ndarray
     residual_rms: np.ndarray
     nrmse: dict
     holdout: dict
@@ -391,6 +400,7 @@ class IdentificationResult:
                                for kk, vv in s.items()} for k, s in self.dof_status.items()},
             'current_ned_mps': [float(v) for v in self.current],
             'current_stderr_mps': [_jnum(v) for v in self.current_stderr],
+            'current_blocks_ned_mps': [[float(x) for x in b] for b in self.current_blocks],
             'residual_rms': [float(v) for v in self.residual_rms],
             'heldout_nrmse': {k: _jnum(v) for k, v in self.nrmse.items()},
             'speed_rms': [float(v) for v in self.speed_rms],
@@ -474,10 +484,14 @@ def _check_run(i, t, q, nu, tau, window):
     return t, q, nu, tau
 
 
-def _prepare(run, dt, window, segment, holdout_every, step, edge):
+def _prepare(run, dt, window, segment, holdout_every, step, edge, current_block):
     """Resample and smooth one run; choose its fit rows and held-out segments."""
     t, q, nu, tau = run
     tg, nug, taug, qg = resample(t, dt, nu, tau, quaternion=q)
+    # current blocks of about current_block s (a short last block joins the one before)
+    n_blocks = max(1, int(round((tg[-1] - tg[0]) / current_block)))
+    block = np.minimum(((tg - tg[0]) / (tg[-1] - tg[0] + dt) * n_blocks).astype(int),
+                       n_blocks - 1)
     nu_s = smooth(nug, dt, window)
     held = _segments(tg, tg[0], segment, holdout_every)
     inner = (np.arange(len(tg)) >= edge) & (np.arange(len(tg)) < len(tg) - edge)
@@ -485,13 +499,14 @@ def _prepare(run, dt, window, segment, holdout_every, step, edge):
     segments = [np.flatnonzero((seg_id == k) & inner) for k in np.unique(seg_id[held])]
     return {'t': tg, 'q': qg, 'nu': nug, 'tau': taug, 'nu_s': nu_s,
             'nu_dot': smooth(nug, dt, window, deriv=1), 'tau_s': smooth(taug, dt, window),
-            'noise': np.std(nug - nu_s, axis=0),
+            'noise': np.std(nug - nu_s, axis=0), 'block': block, 'n_blocks': n_blocks,
             'fit': np.flatnonzero(~held & inner)[::step], 'segments': segments}
 
 
 def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0,
              rate=None, segment=10.0, holdout_every=4, fit_rate=10.0,
-             min_excitation=MIN_EXCITATION, max_condition=MAX_CONDITION, compensate=True):
+             min_excitation=MIN_EXCITATION, max_condition=MAX_CONDITION, compensate=True,
+             current_block=60.0):
     """
     Identify a vehicle model from measured attitude, velocity and applied wrench.
 
@@ -530,6 +545,10 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     compensate : bool
         Compensate the bias of the velocity noise in the regressors (bias-compensated
         least squares; see ``_Fit._compensated``).
+    current_block : float
+        The current is estimated as constant over blocks of about this length (s): a
+        slowly varying current (a Gauss-Markov process, a tide) is followed instead of
+        being averaged into the damping.
 
     Returns
     -------
@@ -554,7 +573,12 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     step = max(1, int(round(rate / fit_rate)))
     edge = int(round(window / dt))
     gain = _savgol_gain(dt, window)
-    prep = [_prepare(run, dt, window, segment, holdout_every, step, edge) for run in runs]
+    prep = [_prepare(run, dt, window, segment, holdout_every, step, edge, current_block)
+            for run in runs]
+    offset = 0
+    for r in prep:      # blocks numbered across the runs
+        r['block'] = r['block'] + offset
+        offset += r['n_blocks']
     fit_rows = sum(len(r['fit']) for r in prep)
     if fit_rows < 60:
         raise IdentificationError(f'too short: {fit_rows} usable samples after '
@@ -574,13 +598,26 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     model = _Model(prior_m)
     qf, nuf, nudf, tauf = (np.vstack([r[key][r['fit']] for r in prep])
                            for key in ('q', 'nu_s', 'nu_dot', 'tau_s'))
-    speed_rms = np.sqrt(np.mean(nuf ** 2, axis=0))
+    blocks = np.concatenate([r['block'][r['fit']] for r in prep])
+    used = np.unique(blocks)                 # renumber: blocks with fit rows only
+    blocks = np.searchsorted(used, blocks)
+    def relative_speeds(vc):
+        # RMS speed through the water per DOF, over the samples where the DOF moves
+        # (beyond 3 x its noise): the speed at which the damping force is judged
+        rows = np.asarray(vc, dtype=float).reshape(-1, 2)[blocks]
+        nu_r = nuf.copy()
+        nu_r[:, :3] -= _body_current(qf, np.column_stack([rows, np.zeros(len(rows))]))
+        moving = np.abs(nuf) > 3.0 * smoothed_noise
+        return np.array([
+            math.sqrt(float(np.mean(nu_r[moving[:, i], i] ** 2))) if moving[:, i].sum() > 10
+            else math.sqrt(float(np.mean(nu_r[:, i] ** 2))) for i in range(6)])
 
     vc_fixed = None
     if not estimate_current:
-        vc_fixed = (0.0, 0.0)
+        vc_fixed = (0.0, 0.0) * len(used)
     if 'current.north' in fixed or 'current.east' in fixed:
-        vc_fixed = (fixed.get('current.north', 0.0), fixed.get('current.east', 0.0))
+        vc_fixed = ((fixed.get('current.north', 0.0), fixed.get('current.east', 0.0))
+                    * len(used))
 
     # excitation and conditioning per DOF
     status = {}
@@ -605,12 +642,21 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         if not status[d]['identified']:
             for name in dof_params[d]:
                 frozen.setdefault(name, pvals[name])
+    # the restoring moments act in roll (y component, and z with pitch) and pitch (x, z):
+    # estimated beside the prior's wrong roll/pitch inertia they would absorb its error
+    if not status['roll']['identified']:
+        frozen.setdefault('restoring_moment.y', pvals['restoring_moment.y'])
+    if not status['pitch']['identified']:
+        frozen.setdefault('restoring_moment.x', pvals['restoring_moment.x'])
+    if not (status['roll']['identified'] or status['pitch']['identified']):
+        frozen.setdefault('restoring_moment.z', pvals['restoring_moment.z'])
 
     lags = max(2, int(round(2.0 * window * rate / step)))
     fit = _Fit(model, qf, nuf, nudf, tauf, pvals, prior_m, lags,
                (noise / math.sqrt(max(1.0 - gain * gain, 1e-6)), gain,
-                _savgol_gain(dt, window, deriv=1)) if compensate else None)
+                _savgol_gain(dt, window, deriv=1)) if compensate else None, blocks)
     sol = fit.solve(frozen, vc_fixed)
+    speed_rms = relative_speeds(sol['vc'])
     # values whose interval is wider than themselves (and than 5 % of the DOF's forces)
     # are not identified: keep the prior, refit
     tau_rms = np.sqrt(np.mean(tauf ** 2, axis=0)) + 1e-9
@@ -643,6 +689,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
             changed = True
     if changed:
         sol = fit.solve(frozen, vc_fixed)
+        speed_rms = relative_speeds(sol['vc'])
 
     values, stderr, source = {}, {}, {}
     for name in PARAMETER_NAMES:
@@ -658,8 +705,11 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     eff = {d: float(vehicle.M[i, i]) for i, d in enumerate(DOFS)}
     damping_rel = {d: (_damping_rel(sol, d, speed_rms[i]) if status[d]['identified']
                        else math.nan) for i, d in enumerate(DOFS)}
-    v_c = np.array([sol['vc'][0], sol['vc'][1], 0.0])
-    vc_se = np.array([sol['vc_se'][0], sol['vc_se'][1], math.nan])
+    vc_blocks = np.asarray(sol['vc'], dtype=float).reshape(-1, 2)
+    vc_block_se = np.asarray(sol['vc_se'], dtype=float).reshape(-1, 2)
+    weights = np.bincount(blocks, minlength=len(vc_blocks)) / len(blocks)
+    v_c = np.r_[weights @ vc_blocks, 0.0]
+    vc_se = np.r_[np.sqrt(weights ** 2 @ vc_block_se ** 2), math.nan]
 
     # held-out validation: simulate the velocity on each held-out segment
     nrmse = {d: math.nan for d in DOFS}
@@ -668,10 +718,13 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     length = int(math.floor(segment * rate + 1e-9))
     segs = [(r, ix) for r in prep for ix in r['segments'] if len(ix) == length]
     if segs:
-        tg, qg, taug, nu_s, nu_dot, nug = (
+        tg, qg, taug, nu_s, nu_dot, nug, blk = (
             np.array([r[key][ix] for r, ix in segs])
-            for key in ('t', 'q', 'tau', 'nu_s', 'nu_dot', 'nu'))
-        sim = simulate_velocity(vehicle, tg, qg, taug, nu_s, nu_dot, v_c)
+            for key in ('t', 'q', 'tau', 'nu_s', 'nu_dot', 'nu', 'block'))
+        # a held-out segment takes the current of its block (or of the nearest one)
+        idx = np.clip(np.searchsorted(used, blk), 0, len(used) - 1)
+        seg_current = np.concatenate([vc_blocks[idx], np.zeros(idx.shape + (1,))], axis=-1)
+        sim = simulate_velocity(vehicle, tg, qg, taug, nu_s, nu_dot, seg_current)
         hold = {'t': tg.reshape(-1), 'measured': nug.reshape(-1, 6),
                 'smoothed': nu_s.reshape(-1, 6), 'simulated': sim.reshape(-1, 6),
                 'segments': len(segs)}
@@ -685,7 +738,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         notes.append('constant horizontal current estimated as a parameter')
     return IdentificationResult(
         values=values, stderr=stderr, source=source, effective_inertia=eff,
-        dof_status=status, current=v_c, current_stderr=vc_se,
+        dof_status=status, current=v_c, current_stderr=vc_se, current_blocks=vc_blocks,
         residual_rms=sol['residual_rms'], nrmse=nrmse, holdout=hold, vehicle=vehicle,
         speed_rms=speed_rms, damping_rel=damping_rel, mass=float(prior_m.mass),
         samples=int(fit_rows), fixed=dict(user_fixed), notes=notes)
@@ -708,9 +761,13 @@ def _damping_rel(sol, d, u):
 class _Fit:
     """Weighted, bounded linear least squares with the current by variable projection."""
 
-    def __init__(self, model, q, nu, nu_dot, tau, pvals, prior, lags, noise=None):
+    def __init__(self, model, q, nu, nu_dot, tau, pvals, prior, lags, noise=None,
+                 blocks=None):
         self.model = model
         self.lags = lags
+        #: current block of each row (the current is constant within a block)
+        self.blocks = np.zeros(len(nu), dtype=int) if blocks is None else blocks
+        self.n_blocks = int(self.blocks.max()) + 1
         #: (velocity noise std (6,), smoothing gain, derivative gain) for the bias
         #: compensation, or None
         self.noise = noise
@@ -721,7 +778,9 @@ class _Fit:
         self.lower[6:18] = 0.0                          # damping magnitudes >= 0
 
     def _system(self, vc, frozen):
-        y, Phi = self.model.regressor(self.q, self.nu, self.nu_dot, vc)
+        vc = np.asarray(vc, dtype=float).reshape(-1, 2)
+        rows = vc[self.blocks] if len(vc) > 1 else vc[0]
+        y, Phi = self.model.regressor(self.q, self.nu, self.nu_dot, rows)
         y = self.tau + y
         free = [j for j, n in enumerate(PARAMETER_NAMES) if n not in frozen]
         for j, n in enumerate(PARAMETER_NAMES):
@@ -785,7 +844,8 @@ class _Fit:
     def solve(self, frozen, vc_fixed):
         from scipy.optimize import least_squares, lsq_linear
         w = np.ones(6)
-        vc = np.zeros(2) if vc_fixed is None else np.asarray(vc_fixed, dtype=float)
+        vc = (np.zeros(2 * self.n_blocks) if vc_fixed is None
+              else np.asarray(vc_fixed, dtype=float))
         for _ in range(2):
             if vc_fixed is None:
                 def resid(v, w=w):
@@ -815,8 +875,8 @@ class _Fit:
         if vc_fixed is None:
             # Jacobian of the model output w.r.t. the current, by finite differences
             cols = []
-            for k in range(2):
-                dv = np.zeros(2)
+            for k in range(len(vc)):
+                dv = np.zeros(len(vc))
                 dv[k] = 1e-3
                 y2, Phi2, _ = self._system(vc + dv, frozen)
                 cols.append((((y2 - Phi2 @ theta) - r) / 1e-3 * wc).reshape(-1))
@@ -836,7 +896,7 @@ class _Fit:
         se = {n: math.nan for n in PARAMETER_NAMES}
         se.update({n: math.sqrt(max(cov_full[j, j], 0.0)) for j, n in enumerate(names)})
         vc_se = (np.sqrt(np.maximum(np.diag(cov_full)[len(free):], 0.0))
-                 if vc_fixed is None else np.full(2, math.nan))
+                 if vc_fixed is None else np.full(len(vc), math.nan))
         return {'theta': theta_d, 'se': se, 'cov': cov_full[:len(free), :len(free)],
                 'index': {n: j for j, n in enumerate(names)}, 'vc': vc, 'vc_se': vc_se,
                 'residual_rms': np.sqrt(np.mean(r ** 2, axis=0))}
@@ -890,8 +950,8 @@ def simulate_velocity(vehicle, t, q, tau, nu, nu_dot, current=(0.0, 0.0, 0.0)):
         Applied wrench.
     nu, nu_dot : array_like, shape (S, L, 6)
         Measured (smoothed) velocity and its derivative.
-    current : array_like, shape (3,)
-        World current (NED, m/s).
+    current : array_like, shape (3,) or (S, L, 3)
+        World current (NED, m/s), constant or per sample.
 
     Returns
     -------
@@ -909,7 +969,7 @@ def simulate_velocity(vehicle, t, q, tau, nu, nu_dot, current=(0.0, 0.0, 0.0)):
     W, B = vehicle.weight, vehicle.buoyancy
     mvec = W * np.asarray(vehicle.r_g) - B * np.asarray(vehicle.r_b)
     eye = np.eye(6, dtype=bool)
-    cur = np.asarray(current, dtype=float)
+    cur = np.broadcast_to(np.asarray(current, dtype=float), (S, L, 3))
     out = np.full((S, L, 6), math.nan)
     X = np.array(nu[:, 0, :], dtype=float)       # (S, 6): run i integrates component i
     out[:, 0] = X
@@ -922,7 +982,7 @@ def simulate_velocity(vehicle, t, q, tau, nu, nu_dot, current=(0.0, 0.0, 0.0)):
         NU = np.repeat(num[:, None, :], 6, axis=1)                          # (S, 6, 6)
         NU[:, eye] = X
         qk = q[:, k]
-        vc_b = _body_current(qk, cur)                                       # (S, 3)
+        vc_b = _body_current(qk, cur[:, k])                                 # (S, 3)
         flat = NU.reshape(-1, 6)
         NUr = flat.copy()
         NUr[:, :3] -= np.repeat(vc_b, 6, axis=0)

@@ -20,7 +20,9 @@ noise) against the sliding mode controller, whose nominal model is the *other* p
 parameter set (Wu 2018) so the robustness is real, on a helix reference; it records
 everything to a rosbag2, then evaluates the bag (metrics table, JSON, plots). With
 ``--compare`` it runs the three controller types on the same seeded scenario and
-evaluates them side by side.
+evaluates them side by side; with ``--identify`` it identifies the vehicle from an
+excitation run first and flies the SMC on the identified model and on the wrong one
+(:mod:`uuv_smc.tools.identify_demo`).
 """
 
 import argparse
@@ -71,6 +73,10 @@ def build_parser():
                         help='simulated seconds per run')
     parser.add_argument('--compare', action='store_true',
                         help='run smc, inverse_dynamics and pid on the same scenario')
+    parser.add_argument('--identify', action='store_true',
+                        help='record excitation runs (PID; calm water and current), '
+                        'identify the vehicle from the wrong prior, then fly the helix with '
+                        'smc on the prior and on the identified models, side by side')
     parser.add_argument('--controller', choices=CONTROLLER_TYPES, default=None,
                         help='controller type of a single run (default: as in the file, smc)')
     parser.add_argument('--vehicle', choices=sorted(VEHICLES), default='bluerov2_heavy',
@@ -104,6 +110,9 @@ def main(argv=None):
         print(f'uuv_smc_demo: output folder {out} exists and is not empty', file=sys.stderr)
         return 2
     out.mkdir(parents=True, exist_ok=True)
+    if args.identify:
+        from uuv_smc.tools import identify_demo
+        return identify_demo.run(args, out)
     plant_config, controller_config = VEHICLES[args.vehicle]
     plant_config = args.plant or plant_config
     types = CONTROLLER_TYPES if args.compare else (args.controller,)

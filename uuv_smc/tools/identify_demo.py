@@ -37,12 +37,8 @@ from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.identification import DOFS
 
-#: vehicle -> (plant file of the demo's sea, controller file, identification prior)
-VEHICLES = {
-    'bluerov2_heavy': ('plant_bluerov2_heavy_current', 'smc_bluerov2_heavy',
-                       'bluerov2_heavy_wu'),
-    'rexrov': ('plant_rexrov_current', 'smc_rexrov', 'rexrov_rough'),
-}
+#: vehicle -> the identification prior (a realistic wrong model of it)
+PRIORS = {'bluerov2_heavy': 'bluerov2_heavy_wu', 'rexrov': 'rexrov_rough'}
 #: Excitation limits of the RexROV (a 1.9 t vehicle accelerates less).
 REXROV_LIMITS = {'limits.max_accel': 0.3, 'limits.max_yaw_rate': 0.5,
                  'limits.max_yaw_accel': 0.5}
@@ -80,7 +76,9 @@ def run(args, out):
     from uuv_smc.tools import evaluate_bag
     from uuv_smc.tools import identify_vehicle
     from uuv_smc.tools.scenario import Scenario
-    plant_config, controller_config, prior = VEHICLES[args.vehicle]
+    from uuv_smc.tools.demo import VEHICLES
+    plant_config, controller_config = VEHICLES[args.vehicle]
+    prior = PRIORS[args.vehicle]
     plant_config = args.plant or plant_config
     truth = load_vehicle(read_ros_params(resolve_config(plant_config),
                                          'plant_simulator')['vehicle_config'])
@@ -199,9 +197,10 @@ def format_report(vehicle, prior_name, truth, prior, results, labels, metrics, d
                  'motion (simulator ground truth) ==')
     lines.append(f'{"nominal model":36} {"pos. RMSE":>10} {"pos. max":>9} {"att. RMS":>9} '
                  f'{"chattering":>11} {"vs prior":>9}')
+    lines.append(f'{"":36} {"":>10} {"":>9} {"":>9} {"(N/step)":>11}')
     base = metrics[0]['position_rmse_m'] if metrics else math.nan
     for label, m in zip(labels, metrics):
         lines.append(f'{label:36} {m["position_rmse_m"]:8.4f} m {m["position_max_m"]:7.3f} m '
-                     f'{m["attitude_rmse_deg"]:6.2f} deg {m["chattering"]:11.2f} '
+                     f'{m["attitude_rmse_deg"]:6.2f} deg {m["chattering_mean"]:11.2f} '
                      f'{m["position_rmse_m"] / base:8.2f}x')
     return '\n'.join(lines)

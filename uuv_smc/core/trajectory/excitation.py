@@ -30,8 +30,8 @@ start and end at rest with zero acceleration (``w``, ``w'`` and ``w''`` vanish a
 ends), so the segments join with a continuous acceleration. ``A`` is the largest amplitude
 for which the sampled speed, acceleration and excursion stay within ``amplitude`` times
 the limits (``max_speed``/``max_accel`` for translation, ``max_yaw_rate``/
-``max_yaw_accel`` for rotation, ``max_excursion`` metres and ``max_tilt`` radians of
-roll/pitch). In the joint segment each DOF has its own frequencies (scaled by
+``max_yaw_accel`` for rotation, ``max_excursion`` metres, ``max_tilt`` radians of
+roll/pitch and :data:`YAW_EXCURSION` radians of yaw). In the joint segment each DOF has its own frequencies (scaled by
 ``1 + 0.11 i``) so the channels are uncorrelated, and each channel has ``1/sqrt(3)`` of
 the budget of its 3-block.
 """
@@ -48,6 +48,9 @@ from uuv_smc.core.trajectory.quintic import Limits
 __all__ = ['ExcitationTrajectory', 'EXCITATION_DOFS', 'EXCITATION_DEFAULTS']
 
 EXCITATION_DOFS = ('surge', 'sway', 'heave', 'roll', 'pitch', 'yaw')
+#: Largest yaw excursion from the start heading (rad): slow yaw components need room to
+#: reach speeds at which the (mostly quadratic) yaw damping is measurable.
+YAW_EXCURSION = 3.0
 
 #: Defaults of the pattern's parameters (SI units, rad).
 EXCITATION_DEFAULTS = {
@@ -193,7 +196,7 @@ class ExcitationTrajectory:
                 if d in ('roll', 'pitch'):
                     A = min(A, frac * self.options['max_tilt'] / px)
                 else:
-                    A = min(A, frac * 1.5 / px)
+                    A = min(A, frac * YAW_EXCURSION / px)
             # the attitude composition couples the rates a little: keep 10 % margin
             out[d] = (f, A * (1.0 if d in ('surge', 'sway', 'heave') else 0.9))
         return out
