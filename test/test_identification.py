@@ -56,14 +56,18 @@ def _run(vehicle, duration, dofs=range(6), current=None, seed=0):
     return t, q, nu, cmd, delivered
 
 
+#: The simulated truth ([VB]) and the wrong prior ([WU]).
+VB, WU = load_vehicle('bluerov2_heavy'), load_vehicle('bluerov2_heavy_wu')
+
+
 @pytest.fixture(scope='module')
 def vb():
-    return load_vehicle('bluerov2_heavy')
+    return VB
 
 
 @pytest.fixture(scope='module')
 def wu():
-    return load_vehicle('bluerov2_heavy_wu')
+    return WU
 
 
 @pytest.fixture(scope='module')

@@ -601,6 +601,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     blocks = np.concatenate([r['block'][r['fit']] for r in prep])
     used = np.unique(blocks)                 # renumber: blocks with fit rows only
     blocks = np.searchsorted(used, blocks)
+
     def relative_speeds(vc):
         # RMS speed through the water per DOF, over the samples where the DOF moves
         # (beyond 3 x its noise): the speed at which the damping force is judged

@@ -15,7 +15,8 @@
 """
 ``uuv_smc_demo --identify``: identify the vehicle, then fly the SMC on the new model.
 
-1. Fly ``config/trajectory_excitation.yaml`` with the PID (model free) on the simulator
+1. Fly ``config/trajectory_excitation.yaml`` with the PID (model free; its restoring
+   feed-forward from the prior) on the simulator
    (the demo's odometry noise), once in calm water and once in the demo's 0.3 m/s
    current, recorded (lockstep, deterministic).
 2. ``identify_vehicle`` on each bag, from the wrong prior ([WU] for the BlueROV2 Heavy,
@@ -96,7 +97,8 @@ def run(args, out):
                 duration=duration, plant_config=plant_config,
                 controller_config=controller_config, trajectory_config='trajectory_excitation',
                 controller_type='pid', plant_overrides=dict(plant, **overrides),
-                trajectory_overrides=traj, recorder_overrides=topics,
+                controller_overrides={'vehicle_config': prior}, trajectory_overrides=traj,
+                recorder_overrides=topics,
                 storage=args.storage), out / f'bag_excitation_{sea}', args,
                 f'excitation, {sea}')
             vehicle_file = out / f'identified_{sea}.yaml'

@@ -31,9 +31,9 @@ ends), so the segments join with a continuous acceleration. ``A`` is the largest
 for which the sampled speed, acceleration and excursion stay within ``amplitude`` times
 the limits (``max_speed``/``max_accel`` for translation, ``max_yaw_rate``/
 ``max_yaw_accel`` for rotation, ``max_excursion`` metres, ``max_tilt`` radians of
-roll/pitch and :data:`YAW_EXCURSION` radians of yaw). In the joint segment each DOF has its own frequencies (scaled by
-``1 + 0.11 i``) so the channels are uncorrelated, and each channel has ``1/sqrt(3)`` of
-the budget of its 3-block.
+roll/pitch and :data:`YAW_EXCURSION` radians of yaw). In the joint segment each DOF has
+its own frequencies (scaled by ``1 + 0.11 i``) so the channels are uncorrelated, and each
+channel has ``1/sqrt(3)`` of the budget of its 3-block.
 """
 
 import math
@@ -260,4 +260,3 @@ class ExcitationTrajectory:
         from uuv_smc.core.trajectory.plan import plan_trajectory
         return plan_trajectory(pattern, params, self.sample(t_now),
                                self.limits if limits is None else limits, t_start=t_now)
-
