@@ -21,8 +21,8 @@ from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.errors import TrajectoryError
 from uuv_smc.core.rotations import quat_from_euler, quat_multiply, quat_to_euler
-from uuv_smc.core.trajectory.excitation import EXCITATION_DOFS, ExcitationTrajectory
 from uuv_smc.core.state import DesiredState
+from uuv_smc.core.trajectory.excitation import EXCITATION_DOFS, ExcitationTrajectory
 
 LIMITS = {'max_speed': 0.8, 'max_accel': 0.5, 'max_yaw_rate': 0.8, 'max_yaw_accel': 1.0}
 START = DesiredState(p=[1.0, -2.0, 5.0], q=quat_from_euler(0.0, 0.0, 0.7))
