@@ -90,6 +90,9 @@ def _parser():
                         "the prior's thruster saturation and first-order lag)")
     p.add_argument('--calm-water', action='store_true',
                    help='assume no current (default: estimate a constant horizontal current)')
+    p.add_argument('--current-block', type=float, default=60.0, metavar='S',
+                   help='the current is estimated as constant over blocks of about S seconds '
+                        '(default 60)')
     p.add_argument('--window', type=float, default=1.0, metavar='S',
                    help='Savitzky-Golay smoothing window (s) (default 1.0)')
     p.add_argument('--name', help='vehicle name in the file (default: the --out stem)')
@@ -287,7 +290,8 @@ def run(args):
     runs, infos = _read(args, prior)
     result = identify([r[0] for r in runs], [r[1] for r in runs], [r[2] for r in runs],
                       [r[3] for r in runs], prior, fixed=fixed,
-                      estimate_current=not args.calm_water, window=args.window)
+                      estimate_current=not args.calm_water, window=args.window,
+                      current_block=args.current_block)
     out = Path(args.out)
     bounds = Path(args.bounds) if args.bounds else out.with_name(out.stem + '_bounds.yaml')
     bags = [Path(b).resolve().name for b in args.bags]
@@ -319,9 +323,10 @@ def main(argv=None):
 
     """
     args = _parser().parse_args(argv)
-    if not args.window > 0.0:
-        _error(f'--window: must be positive, got {args.window}')
-        return 2
+    for name in ('window', 'current_block'):
+        if not getattr(args, name) > 0.0:
+            _error(f'--{name.replace("_", "-")}: must be positive, got {getattr(args, name)}')
+            return 2
     try:
         result, report = run(args)
     except IdentificationError as exc:
