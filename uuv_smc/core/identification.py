@@ -337,6 +337,8 @@ class IdentificationResult:
     current_stderr : ndarray, shape (3,)
     current_blocks : ndarray, shape (B, 2)
         The current (north, east) of each block of about ``current_block`` s.
+    current_runs : ndarray, shape (R, 2)
+        The mean current (north, east) of each run.
     residual_rms : ndarray, shape (6,)
         RMS equation residual per DOF on the fit data (N, N m).
     nrmse : dict
@@ -373,6 +375,7 @@ class IdentificationResult:
     current: np.ndarray
     current_stderr: np.ndarray
     current_blocks: np.ndarray
+    current_runs: np.ndarray
     residual_rms: np.ndarray
     nrmse: dict
     holdout: dict
@@ -401,6 +404,7 @@ class IdentificationResult:
             'current_ned_mps': [float(v) for v in self.current],
             'current_stderr_mps': [_jnum(v) for v in self.current_stderr],
             'current_blocks_ned_mps': [[float(x) for x in b] for b in self.current_blocks],
+            'current_runs_ned_mps': [[float(x) for x in b] for b in self.current_runs],
             'residual_rms': [float(v) for v in self.residual_rms],
             'heldout_nrmse': {k: _jnum(v) for k, v in self.nrmse.items()},
             'speed_rms': [float(v) for v in self.speed_rms],
@@ -711,6 +715,11 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     weights = np.bincount(blocks, minlength=len(vc_blocks)) / len(blocks)
     v_c = np.r_[weights @ vc_blocks, 0.0]
     vc_se = np.r_[np.sqrt(weights ** 2 @ vc_block_se ** 2), math.nan]
+    # mean current of each run (its blocks, weighted by their fit rows)
+    counts = np.bincount(blocks, minlength=len(vc_blocks)).astype(float)
+    run_of = np.concatenate([np.full(r['n_blocks'], k) for k, r in enumerate(prep)])[used]
+    vc_runs = np.array([counts[run_of == k] @ vc_blocks[run_of == k]
+                        / max(counts[run_of == k].sum(), 1.0) for k in range(len(prep))])
 
     # held-out validation: simulate the velocity on each held-out segment
     nrmse = {d: math.nan for d in DOFS}
@@ -740,6 +749,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     return IdentificationResult(
         values=values, stderr=stderr, source=source, effective_inertia=eff,
         dof_status=status, current=v_c, current_stderr=vc_se, current_blocks=vc_blocks,
+        current_runs=vc_runs,
         residual_rms=sol['residual_rms'], nrmse=nrmse, holdout=hold, vehicle=vehicle,
         speed_rms=speed_rms, damping_rel=damping_rel, mass=float(prior_m.mass),
         samples=int(fit_rows), fixed=dict(user_fixed), notes=notes)

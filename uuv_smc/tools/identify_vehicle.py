@@ -255,8 +255,12 @@ def format_table(result, truth=None):
     lines.append(line)
     c = result.current
     if math.isfinite(result.current_stderr[0]):
-        lines.append(f'current (NED): {c[0]:.3f}, {c[1]:.3f} m/s +- '
-                     f'{Z95 * result.current_stderr[0]:.2g}, {Z95 * result.current_stderr[1]:.2g}')
+        lines.append(f'current (NED, mean): {c[0]:.3f}, {c[1]:.3f} m/s +- '
+                     f'{Z95 * result.current_stderr[0]:.2g}, {Z95 * result.current_stderr[1]:.2g}'
+                     f' ({len(result.current_blocks)} blocks)')
+        if len(result.current_runs) > 1:
+            lines.append('current per run (NED): ' + '; '.join(
+                f'{n:.3f}, {e:.3f} m/s' for n, e in result.current_runs))
     else:
         lines.append('current: not estimated (calm water or fixed)')
     lines.append('NRMSE: RMS error of the velocity simulated by the model on held-out '
@@ -296,11 +300,12 @@ def run(args):
     bounds = Path(args.bounds) if args.bounds else out.with_name(out.stem + '_bounds.yaml')
     bags = [Path(b).resolve().name for b in args.bags]
     date = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
-    notes = [f'Applied wrench: {infos[0]["actuators"]}.', f'Input: {infos[0]["input"]}.']
+    notes = [f'Applied wrench: {a}.' for a in dict.fromkeys(i['actuators'] for i in infos)]
+    notes += [f'Input of {Path(i["bag"]).name}: {i["input"]}.' for i in infos]
     if not args.calm_water:
-        c = result.current
-        notes.append(f'A constant current was estimated as a parameter: {c[0]:.3f} N, '
-                     f'{c[1]:.3f} E m/s.')
+        runs = '; '.join(f'{n:.3f} N, {e:.3f} E' for n, e in result.current_runs)
+        notes.append(f'The current was estimated as a parameter (constant over blocks of '
+                     f'about {args.current_block:g} s), mean per bag (m/s): {runs}.')
     name = args.name or out.stem
     out.parent.mkdir(parents=True, exist_ok=True)
     out.write_text(vehicle_yaml(result, prior, name, bags, date, prior_label=args.prior,
