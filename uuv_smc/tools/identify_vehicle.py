@@ -73,13 +73,14 @@ def _parser():
     p.add_argument('--fix', action='append', default=[], metavar='NAME=VALUE',
                    help='a known value (repeatable), e.g. mass=13.5 after weighing')
     p.add_argument('--odom-topic', default='odom', metavar='NAME',
-                   help="basename of the odometry topic (default 'odom'; 'ground_truth' "
-                        "for the simulator's noise-free state)")
+                   help="odometry topic: full name, suffix or basename (default 'odom'; "
+                        "'ground_truth' for the simulator's noise-free state)")
     p.add_argument('--wrench-topic', default='cmd_wrench', metavar='NAME',
-                   help="basename of the commanded wrench topic (default 'cmd_wrench')")
+                   help="commanded wrench topic, matched as --odom-topic (default "
+                        "'cmd_wrench')")
     p.add_argument('--thrust-topic', default='thruster_cmd', metavar='NAME',
-                   help='basename of the thruster command topic, used when there is no '
-                        "wrench topic (default 'thruster_cmd')")
+                   help='thruster command topic, used when there is no wrench topic '
+                        "(default 'thruster_cmd')")
     p.add_argument('--namespace', default='',
                    help='only use topics under this prefix when a bag holds several vehicles')
     p.add_argument('--frame-convention', choices=frames.CONVENTIONS,
@@ -164,6 +165,8 @@ def load_run(data, prior, convention=None, actuator_model=True):
     q = frames.quat_to_ned_frd(odom.q / qn[:, None], convention)
     nu = frames.twist_to_frd(odom.nu, convention)
     info = {'convention': f'{convention} ({how})'}
+    if getattr(odom, 'twist_source', 'message') != 'message':
+        info['convention'] += f'; velocity: {odom.twist_source}'
     thrusters = prior.thrusters
     if data.wrench is not None and len(data.wrench.t):
         cmd = data.wrench.tau
@@ -171,9 +174,16 @@ def load_run(data, prior, convention=None, actuator_model=True):
             raise IdentificationError(f'{data.path}: {data.topics["cmd_wrench"]} holds '
                                       'non-finite values')
         cmd = frames.wrench_to_frd(cmd, convention)
-        t_cmd = data.wrench.t
         kind = 'wrench'
-        info['input'] = f'{data.topics["cmd_wrench"]} (WrenchStamped, {len(t_cmd)} msgs)'
+        if getattr(data.wrench, 'stamped', True):
+            t_cmd = data.wrench.t
+            info['input'] = f'{data.topics["cmd_wrench"]} (WrenchStamped, {len(t_cmd)} msgs)'
+        else:   # geometry_msgs/Wrench: no stamp, it answers the last odometry received
+            idx = np.searchsorted(odom.log_t, data.wrench.log_t, side='right') - 1
+            keep = idx >= 0
+            t_cmd, cmd = odom.t[idx[keep]], cmd[keep]
+            info['input'] = (f'{data.topics["cmd_wrench"]} (Wrench, {len(t_cmd)} msgs, '
+                             'stamped by the odometry they answer)')
     elif getattr(data, 'thruster_cmd', None) is not None and len(data.thruster_cmd.log_t):
         if not thrusters:
             raise IdentificationError(f'{data.path}: thruster commands need a prior with a '
@@ -276,7 +286,7 @@ def _read(args, prior):
         progress = None if args.no_progress else ProgressBar(Path(bag).name, min_total=20000)
         data = read_bag(bag, namespace=args.namespace, progress=progress,
                         odom_topic=args.odom_topic, wrench_topic=args.wrench_topic,
-                        thrust_topic=args.thrust_topic, require_trajectory=False)
+                        thrust_topic=args.thrust_topic, require=('odom',))
         t, q, nu, tau, info = load_run(data, prior, args.frame_convention,
                                        not args.no_actuator_model)
         runs.append((t, q, nu, tau))
