@@ -50,6 +50,7 @@ import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.rotations import quat_conjugate_many, quat_rotate_many
+from uuv_smc.core.smoothing import continuous_quaternions
 
 __all__ = ['IdentificationError', 'IdentificationResult', 'DOFS', 'PARAMETER_NAMES',
            'FIXABLE_NAMES', 'identify', 'applied_wrench', 'smooth', 'resample',
@@ -106,9 +107,7 @@ def resample(t, dt, *series, quaternion=None):
         s = np.asarray(s, dtype=float)
         out.append(np.column_stack([np.interp(grid, t, s[:, j]) for j in range(s.shape[1])]))
     if quaternion is not None:
-        q = np.array(quaternion, dtype=float)
-        flip = np.cumprod(np.where(np.sum(q[1:] * q[:-1], axis=1) < 0.0, -1.0, 1.0))
-        q[1:] *= flip[:, None]
+        q = continuous_quaternions(quaternion)
         qi = np.column_stack([np.interp(grid, t, q[:, j]) for j in range(4)])
         out.append(qi / np.linalg.norm(qi, axis=1)[:, None])
     return tuple(out)

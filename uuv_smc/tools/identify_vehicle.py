@@ -76,7 +76,7 @@ def _parser():
                    help="odometry topic: full name, suffix or basename (default 'odom'; "
                         "'ground_truth' for the simulator's noise-free state)")
     p.add_argument('--wrench-topic', default='cmd_wrench', metavar='NAME',
-                   help="commanded wrench topic, matched as --odom-topic (default "
+                   help='commanded wrench topic, matched as --odom-topic (default '
                         "'cmd_wrench')")
     p.add_argument('--thrust-topic', default='thruster_cmd', metavar='NAME',
                    help='thruster command topic, used when there is no wrench topic '
