@@ -646,14 +646,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         if not status[d]['identified']:
             for name in dof_params[d]:
                 frozen.setdefault(name, pvals[name])
-    # the restoring moments act in roll (y component, and z with pitch) and pitch (x, z):
-    # estimated beside the prior's wrong roll/pitch inertia they would absorb its error
-    if not status['roll']['identified']:
-        frozen.setdefault('restoring_moment.y', pvals['restoring_moment.y'])
-    if not status['pitch']['identified']:
-        frozen.setdefault('restoring_moment.x', pvals['restoring_moment.x'])
-    if not (status['roll']['identified'] or status['pitch']['identified']):
-        frozen.setdefault('restoring_moment.z', pvals['restoring_moment.z'])
+    _freeze_restoring(status, frozen, pvals)
 
     lags = max(2, int(round(2.0 * window * rate / step)))
     fit = _Fit(model, qf, nuf, nudf, tauf, pvals, prior_m, lags,
@@ -682,6 +675,8 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
             changed = True
             for name in dof_params[d]:
                 frozen.setdefault(name, pvals[name])
+    if changed:
+        _freeze_restoring(status, frozen, pvals)
     dof_of = {'net_weight': 2, 'restoring_moment.x': 4, 'restoring_moment.y': 3,
               'restoring_moment.z': 3}
     for name, i in dof_of.items():
@@ -752,6 +747,21 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         residual_rms=sol['residual_rms'], nrmse=nrmse, holdout=hold, vehicle=vehicle,
         speed_rms=speed_rms, damping_rel=damping_rel, mass=float(prior_m.mass),
         samples=int(fit_rows), fixed=dict(user_fixed), notes=notes)
+
+
+def _freeze_restoring(status, frozen, pvals):
+    """
+    Keep the prior's restoring moments that act only in DOFs that are not identified.
+
+    ``W r_g - B r_b`` acts in roll (its y and z components) and pitch (x and z): estimated
+    beside the prior's wrong roll/pitch inertia and damping it would absorb their error.
+    """
+    if not status['roll']['identified']:
+        frozen.setdefault('restoring_moment.y', pvals['restoring_moment.y'])
+    if not status['pitch']['identified']:
+        frozen.setdefault('restoring_moment.x', pvals['restoring_moment.x'])
+    if not (status['roll']['identified'] or status['pitch']['identified']):
+        frozen.setdefault('restoring_moment.z', pvals['restoring_moment.z'])
 
 
 def _damping_rel(sol, d, u):
