@@ -36,6 +36,8 @@ setup(
     license='Apache-2.0',
     extras_require={
         'test': ['pytest', 'hypothesis'],
+        # uuv_smc_study --scheduler ADDRESS (Dask distributed cluster)
+        'study': ['dask[distributed]'],
     },
     entry_points={
         'console_scripts': [
@@ -45,6 +47,7 @@ setup(
             'bag_recorder = uuv_smc.nodes.bag_recorder:main',
             'evaluate_bag = uuv_smc.tools.evaluate_bag:main',
             'uuv_smc_demo = uuv_smc.tools.demo:main',
+            'uuv_smc_study = uuv_smc.tools.study:main',
         ],
     },
 )

@@ -1,0 +1,537 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+``uuv_smc_study``: a Monte Carlo robustness study of the controllers (no ROS needed).
+
+::
+
+    uuv_smc_study --params config/smc_bluerov2_heavy.yaml [--plant-vehicle FILE]
+                  [--cases N] [--seed S] [--scenarios helix,lawnmower,station]
+                  [--controllers smc,inverse_dynamics,pid] [--spread spread.yaml]
+                  [--workers N | --scheduler ADDRESS] --out DIR [--no-progress]
+
+Cases are drawn and flown by :mod:`uuv_smc.core.study`; this module runs them on a
+``concurrent.futures`` executor (a process pool, or the executor of a Dask distributed
+client: the same code), and writes in ``DIR``: ``cases.jsonl`` (one line per run),
+``summary.json``, ``report.md`` and ``plots/``.
+
+Exit status: 0 when the study ran (failed runs are recorded in the output, not an
+error), 2 for invalid input (one line on stderr), 1 when the executor cannot be reached
+or a worker is lost.
+"""
+
+import argparse
+import concurrent.futures as cf
+import json
+import math
+import os
+from pathlib import Path
+import shlex
+import sys
+import time
+
+import numpy as np
+
+from uuv_smc.core import study as st
+from uuv_smc.core.errors import UuvSmcError
+
+DEFAULT_SPREAD = 'study_spread'
+SWEEP_GAINS = ('boundary_layer', 'rho', 'k', 'lambda', 'sta_k1', 'sta_k2')
+
+
+class _Progress:
+    """Cases done on one stderr line, at most once a second."""
+
+    def __init__(self, total, enabled):
+        self.total = total
+        self.enabled = enabled
+        self.start = time.monotonic()
+        self.last = -math.inf
+
+    def update(self, done, force=False):
+        now = time.monotonic()
+        if not self.enabled or (not force and now - self.last < 1.0):
+            return
+        self.last = now
+        bar = '#' * int(30 * done / max(1, self.total))
+        sys.stderr.write(f'\r[study] |{bar:<30}| {done}/{self.total} cases, '
+                         f'{now - self.start:6.0f} s')
+        if force:
+            sys.stderr.write('\n')
+        sys.stderr.flush()
+
+
+def _parser():
+    p = argparse.ArgumentParser(
+        prog='uuv_smc_study',
+        description='Monte Carlo robustness study of the controllers on the core closed '
+                    'loop: every controller flies the same sampled plants and seas.',
+        formatter_class=argparse.ArgumentDefaultsHelpFormatter)
+    p.add_argument('--params', required=True,
+                   help='smc_controller parameters file (gains, nominal vehicle_config)')
+    p.add_argument('--plant-vehicle', default=None,
+                   help='vehicle file the plants are drawn from (default: the nominal)')
+    p.add_argument('--cases', type=int, default=100, help='number of cases')
+    p.add_argument('--first-case', type=int, default=0,
+                   help='index of the first case (cases are seeded by (seed, index))')
+    p.add_argument('--seed', type=int, default=0, help='study seed')
+    p.add_argument('--scenarios', default='helix,lawnmower,station',
+                   help=f'comma-separated, of {", ".join(st.SCENARIOS)}')
+    p.add_argument('--controllers', default='smc,inverse_dynamics,pid',
+                   help=f'comma-separated, of {", ".join(st.VARIANTS)}')
+    p.add_argument('--sweep', action='append', default=[], metavar='GAIN=F1,F2,...',
+                   help='also fly every controller with smc.GAIN scaled by each factor '
+                        f'(GAIN of {", ".join(SWEEP_GAINS)}); repeatable')
+    p.add_argument('--spread', default=DEFAULT_SPREAD,
+                   help='spread YAML (a path or a name in the package config/)')
+    p.add_argument('--duration', type=float, default=60.0, help='simulated s per run')
+    p.add_argument('--settle', type=float, default=10.0,
+                   help='end of the start-up transient (s); steady metrics after it')
+    group = p.add_mutually_exclusive_group()
+    group.add_argument('--workers', type=int, default=None,
+                       help='process pool size (default: all cores)')
+    group.add_argument('--scheduler', default=None, metavar='ADDRESS',
+                       help='Dask distributed scheduler (tcp://host:8786); needs the '
+                            "'study' extra: pip install 'uuv_smc[study]'")
+    p.add_argument('--out', required=True, help='output directory')
+    p.add_argument('--no-plots', action='store_true', help='skip the plots')
+    p.add_argument('--no-progress', action='store_true', help='no progress line')
+    return p
+
+
+def _split(text, known, what):
+    names = [n.strip() for n in text.split(',') if n.strip()]
+    if not names:
+        raise st.StudyError(f'--{what}: empty list')
+    bad = [n for n in names if n not in known]
+    if bad:
+        raise st.StudyError(f'--{what}: unknown {", ".join(bad)} (known: {", ".join(known)})')
+    if len(set(names)) != len(names):
+        raise st.StudyError(f'--{what}: a name is repeated in {text!r}')
+    return names
+
+
+def _sweeps(items):
+    out = []
+    for item in items:
+        gain, _, factors = item.partition('=')
+        if gain not in SWEEP_GAINS or not factors:
+            raise st.StudyError(f'--sweep {item!r}: expected GAIN=F1,F2 with GAIN of '
+                                f'{", ".join(SWEEP_GAINS)}')
+        try:
+            fs = [float(f) for f in factors.split(',')]
+        except ValueError:
+            raise st.StudyError(f'--sweep {item!r}: factors must be numbers') from None
+        if not all(f > 0.0 and math.isfinite(f) for f in fs):
+            raise st.StudyError(f'--sweep {item!r}: factors must be positive')
+        out.append((gain, fs))
+    return out
+
+
+def _scaled(flat, gain, factor):
+    from uuv_smc.core.control import default_gains
+    key = 'smc.' + gain
+    base = flat.get(key, default_gains('smc')[gain])
+    return dict(flat, **{key: [float(v) * factor for v in base]})
+
+
+def _read_spread(name):
+    import yaml
+    from uuv_smc.config import resolve_config
+    path = resolve_config(name)
+    try:
+        doc = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
+    except (OSError, yaml.YAMLError) as exc:
+        raise st.StudyError(f'--spread {name}: cannot read: {exc}'.splitlines()[0]) from None
+    if not isinstance(doc, dict) or not isinstance(doc.get('spread'), dict) \
+            or set(doc) != {'spread'}:
+        raise st.StudyError(f'--spread {path}: expected one top-level mapping "spread:"')
+    return doc['spread'], str(path)
+
+
+def build_spec(args):
+    """
+    Return ``(StudySpec, description dict)`` from parsed arguments.
+
+    Raises
+    ------
+    UuvSmcError
+        Invalid input (files, names, counts, spread), with a one-line reason.
+
+    """
+    from uuv_smc.config import read_ros_params
+    from uuv_smc.config import resolve_config
+    from uuv_smc.core.vehicle import load_vehicle
+    if args.cases < 1:
+        raise st.StudyError(f'--cases: must be a positive integer, got {args.cases}')
+    if args.first_case < 0:
+        raise st.StudyError(f'--first-case: must be >= 0, got {args.first_case}')
+    if args.workers is not None and args.workers < 1:
+        raise st.StudyError(f'--workers: must be a positive integer, got {args.workers}')
+    if not (args.duration > 0.0 and 0.0 <= args.settle < args.duration):
+        raise st.StudyError('--duration must be positive and --settle in [0, duration)')
+    params_path = resolve_config(args.params)
+    flat = read_ros_params(params_path)
+    scenarios = _split(args.scenarios, st.SCENARIOS, 'scenarios')
+    names = _split(args.controllers, st.VARIANTS, 'controllers')
+    controllers = [(n, st.variant_params(flat, n)) for n in names]
+    for gain, factors in _sweeps(args.sweep):
+        for n in names:
+            for f in factors:
+                controllers.append((f'{n}:{gain}x{f:g}',
+                                    _scaled(st.variant_params(flat, n), gain, f)))
+    nominal = None
+    for name, cflat in controllers:     # validate every controller before any case runs
+        try:
+            _, nominal, _ = st.build_controller(cflat)
+        except UuvSmcError as exc:
+            raise st.StudyError(f'controller {name} from {params_path}: {exc}') from None
+    base = load_vehicle(args.plant_vehicle) if args.plant_vehicle else nominal
+    raw, spread_path = _read_spread(args.spread)
+    spread = st.parse_spread(raw, base)
+    spec = st.StudySpec(plant_base=base, controllers=tuple(controllers),
+                        scenarios=tuple(scenarios), spread=spread, seed=args.seed,
+                        duration=args.duration, settle=args.settle)
+    info = {'params': str(params_path), 'nominal': nominal.name,
+            'plant_vehicle': base.name, 'spread_file': spread_path, 'spread': spread,
+            'cases': args.cases, 'first_case': args.first_case, 'seed': args.seed,
+            'scenarios': scenarios, 'controllers': [c for c, _ in controllers],
+            'duration_s': args.duration, 'settle_s': args.settle}
+    return spec, info
+
+
+def run_study(spec, cases, executor, progress=None):
+    """
+    Run ``cases`` (indices) of ``spec`` on ``executor`` and return the records in order.
+
+    ``executor`` is any ``concurrent.futures.Executor`` (a process pool, a Dask
+    ``Client.get_executor()``); the records are sorted by case, scenario and controller,
+    so the result does not depend on the executor or on the order of completion.
+    """
+    futures = [executor.submit(st.run_case, spec, c) for c in cases]
+    done = 0
+    by_case = {}
+    for fut in cf.as_completed(futures):
+        recs = fut.result()
+        by_case[recs[0]['case']] = recs
+        done += 1
+        if progress is not None:
+            progress.update(done)
+    if progress is not None:
+        progress.update(done, force=True)
+    return [r for c in sorted(by_case) for r in by_case[c]]
+
+
+def _jsonable(obj):
+    if isinstance(obj, dict):
+        return {str(k): _jsonable(v) for k, v in obj.items()}
+    if isinstance(obj, (list, tuple)):
+        return [_jsonable(v) for v in obj]
+    if isinstance(obj, (float, np.floating)):
+        x = float(obj)
+        return x if math.isfinite(x) else ('inf' if x > 0 else '-inf' if x < 0 else None)
+    if isinstance(obj, np.integer):
+        return int(obj)
+    if isinstance(obj, np.bool_):
+        return bool(obj)
+    return obj
+
+
+# -- report ------------------------------------------------------------------------------
+def _fmt(x, scale=1.0, digits=3):
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return 'n/a'
+    if isinstance(x, str) or math.isinf(x):
+        return 'failed'
+    return f'{x * scale:.{digits}g}'
+
+
+_REPORT_COLUMNS = (
+    ('position RMSE (mm) median / p95 / worst', 'position_rmse_m', 1e3),
+    ('max error (mm) median / p95 / worst', 'position_max_m', 1e3),
+    ('att. RMSE (deg) median / p95', 'attitude_rmse_deg', 1.0),
+    ('force RMS (N) median', 'effort_force_rms_n', 1.0),
+    ('chattering (N/step) median / p95', 'chattering_mean', 1.0),
+    ('time at saturation (%) median / p95', 'saturation_fraction', 100.0),
+)
+
+
+def _cell(stats, key, scale, columns):
+    s = stats[key]
+    parts = ('median', 'p95', 'worst')[:columns]
+    return ' / '.join(_fmt(s[p], scale) for p in parts)
+
+
+def report_markdown(info, summary, goals, timing, command):
+    """Return the Markdown report of a study."""
+    lines = [f'# Robustness study: {Path(info["params"]).name}', '',
+             f'Command: `{command}`', '',
+             f'Nominal model `{info["nominal"]}`, plants drawn from `{info["plant_vehicle"]}` '
+             f'with the spread `{info["spread_file"]}`; {info["cases"]} cases from index '
+             f'{info["first_case"]}, seed {info["seed"]}, {info["duration_s"]:g} s per run, '
+             f'steady phase after {info["settle_s"]:g} s. Statistics are nearest-rank; a '
+             'failed run counts as an infinite error (shown as "failed"), never dropped. '
+             '"Saturated" cases are those whose reference needs more thrust than the '
+             "plant's thrusters give (feedforward of the case's plant in its mean current) "
+             f'more than {100 * st.SATURATED_FRACTION:g} % of the steady phase: they show '
+             "the vehicle's limit, not the law's; the `followable` rows leave them out. "
+             '"Time at saturation" is the controller\'s own.',
+             '',
+             f'{timing["runs"]} runs in {timing["wall_s"]:.0f} s on {timing["workers"]} '
+             f'workers: {timing["runs_per_minute_per_core"]:.1f} runs per minute per core, '
+             f'{timing["real_time_factor_per_core"]:.0f}x real time per core.', '']
+    for scenario, by_ctrl in summary.items():
+        lines += [f'## {scenario}', '',
+                  '| controller | runs | failed | saturated | within 0.1 m | '
+                  + ' | '.join(c[0] for c in _REPORT_COLUMNS) + ' | transient max (mm) '
+                  'median / p95 / worst |',
+                  '|' + '---|' * (5 + len(_REPORT_COLUMNS) + 1)]
+        for ctrl, e in by_ctrl.items():
+            for label, stats in (('', e['all']), (' (followable)', e['followable'])):
+                if label and e['saturated'] == 0:
+                    continue
+                cells = [_cell(stats, key, scale, 3 if 'worst' in head else 2
+                               if 'p95' in head else 1)
+                         for head, key, scale in _REPORT_COLUMNS]
+                runs = e['runs'] - (e['saturated'] if label else 0)
+                lines.append(
+                    f'| {ctrl}{label} | {runs} | {e["failed"]} | {e["saturated"]} | '
+                    f'{100 * e["within_fraction"]:.0f} % | ' + ' | '.join(cells) +
+                    f' | {_cell(stats, "transient_position_max_m", 1e3, 3)} |')
+        lines.append('')
+        first = next(iter(by_ctrl))
+        sens = by_ctrl[first]['sensitivity']
+        if sens:
+            top = sorted(sens.items(), key=lambda kv: -abs(kv[1]))[:4]
+            lines += [f'Which uncertainty hurts `{first}` (Spearman rank correlation of '
+                      'its steady position RMSE with each perturbation): '
+                      + ', '.join(f'{k} {v:+.2f}' for k, v in top) + '.', '']
+    if goals:
+        lines += ['## Goals', '', '| goal | scenario | value | target | met | '
+                  'largest correlate of the smc error |', '|---|---|---|---|---|---|']
+        for g in goals:
+            lines.append(f'| {g["goal"]} | {g["scenario"]} | {_fmt(g["value"], 1.0, 4)} | '
+                         f'{_fmt(g["target"], 1.0, 4)} | {"yes" if g["met"] else "**no**"} | '
+                         f'{g["cause"] if not g["met"] else ""} |')
+        lines.append('')
+    lines += ['## Plots', '', '- `plots/box.png`: steady RMSE and max error per controller '
+              'and scenario (log scale; red crosses: thrust-saturated runs).',
+              '- `plots/sensitivity_<scenario>.png`: steady RMSE against each perturbed '
+              'parameter (crosses: saturated).',
+              '- `plots/worst_case.png`: the worst run of the first controller, re-flown '
+              'from its case seed.', '']
+    return '\n'.join(lines)
+
+
+# -- plots -------------------------------------------------------------------------------
+def _pyplot():
+    from uuv_smc.tools.plotting import _pyplot as pyplot
+    return pyplot()
+
+
+def plot_boxes(records, scenarios, controllers, path):
+    """Box plots of the steady RMSE and max error, per scenario and controller."""
+    plt = _pyplot()
+    fig, axes = plt.subplots(2, len(scenarios), figsize=(4.5 * len(scenarios), 7),
+                             squeeze=False)
+    for j, scen in enumerate(scenarios):
+        for i, key in enumerate(('position_rmse_m', 'position_max_m')):
+            ax = axes[i][j]
+            data, labels = [], []
+            for k, ctrl in enumerate(controllers):
+                recs = [r for r in records if r['scenario'] == scen and r['controller'] == ctrl]
+                ok = [r for r in recs if r['status'] == 'ok']
+                data.append([r[key] for r in ok] or [math.nan])
+                nf = len(recs) - len(ok)
+                labels.append(ctrl + (f'\n({nf} failed)' if nf else ''))
+                sat = [r[key] for r in ok if r['saturated']]
+                ax.plot([k + 1] * len(sat), sat, 'x', color='red', ms=5,
+                        label='thrust-saturated' if sat and k == 0 else None)
+            ax.boxplot(data, whis=(5, 95), showfliers=True)
+            ax.set_xticks(range(1, len(labels) + 1), labels, rotation=30, fontsize=7)
+            ax.set_yscale('log')
+            ax.set_title(f'{scen}: steady {"RMSE" if "rmse" in key else "max"} position '
+                         'error', fontsize=9)
+            ax.set_ylabel('m')
+            ax.grid(True, which='both', alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_sensitivity(records, scenario, controllers, keys, path):
+    """Steady RMSE against each perturbed parameter, saturated runs marked."""
+    from uuv_smc.tools.plotting import _colors
+    plt = _pyplot()
+    n = len(keys)
+    cols = min(4, n)
+    rows = -(-n // cols)
+    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.8 * rows), squeeze=False)
+    colors = _colors(len(controllers))
+    for idx, key in enumerate(keys):
+        ax = axes[idx // cols][idx % cols]
+        for c, ctrl in enumerate(controllers):
+            ok = [r for r in records if r['scenario'] == scenario and r['controller'] == ctrl
+                  and r['status'] == 'ok']
+            for sat, marker in ((False, '.'), (True, 'x')):
+                pts = [(r['params'][key], r['position_rmse_m']) for r in ok
+                       if r['saturated'] == sat]
+                if pts:
+                    x, y = zip(*pts)
+                    ax.plot(x, y, marker, color=colors[c], ms=4, alpha=0.6,
+                            label=(ctrl if not sat else f'{ctrl} saturated')
+                            if idx == 0 else None)
+        ax.set_yscale('log')
+        ax.set_xlabel(key, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    for idx in range(n, rows * cols):
+        axes[idx // cols][idx % cols].axis('off')
+    axes[0][0].set_ylabel(f'{scenario} RMSE (m)')
+    fig.legend(loc='lower right', fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_worst(spec, record, path):
+    """Re-fly the worst run from its case seed and plot its path and error."""
+    plt = _pyplot()
+    flat = dict(spec.controllers)[record['controller']]
+    _, plant, out = st.simulate_run(spec, record['case'], record['scenario'], flat)
+    sat = st.thrust_saturation(out, plant)
+    ep = np.linalg.norm(out['p_d'] - out['p'], axis=1)
+    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
+    a1.plot(out['p_d'][:, 1], out['p_d'][:, 0], 'k--', lw=1, label='reference')
+    a1.plot(out['p'][:, 1], out['p'][:, 0], lw=1.2, label='vehicle')
+    a1.plot(out['p'][sat, 1], out['p'][sat, 0], '.', color='red', ms=2,
+            label='thrust-saturated')
+    a1.set_xlabel('east (m)')
+    a1.set_ylabel('north (m)')
+    a1.axis('equal')
+    a1.legend(fontsize=8)
+    a2.plot(out['t'], ep * 1e3, lw=1)
+    a2.plot(out['t'][sat], ep[sat] * 1e3, '.', color='red', ms=2)
+    a2.axvline(spec.settle, color='grey', ls=':', lw=1)
+    a2.set_xlabel('t (s)')
+    a2.set_ylabel('position error (mm)')
+    a2.grid(True, alpha=0.3)
+    fig.suptitle(f'worst run: {record["controller"]} on {record["scenario"]}, case '
+                 f'{record["case"]} (max {record["position_max_m"] * 1e3:.0f} mm)', fontsize=10)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
+    """Write ``cases.jsonl``, ``summary.json``, ``report.md`` and ``plots/``."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    with open(out / 'cases.jsonl', 'w', encoding='utf-8') as stream:
+        for r in records:
+            stream.write(json.dumps(_jsonable(r), sort_keys=True) + '\n')
+    summary = st.summarise(records)
+    goals = st.goal_checks(records, summary)
+    doc = {'command': command, 'study': info, 'timing': timing, 'summary': summary,
+           'goals': goals}
+    (out / 'summary.json').write_text(json.dumps(_jsonable(doc), indent=1) + '\n',
+                                      encoding='utf-8')
+    (out / 'report.md').write_text(report_markdown(info, summary, goals, timing, command),
+                                   encoding='utf-8')
+    if plots:
+        pdir = out / 'plots'
+        pdir.mkdir(exist_ok=True)
+        ctrls = [c for c, _ in spec.controllers]
+        plot_boxes(records, list(spec.scenarios), ctrls, pdir / 'box.png')
+        keys = [k for k in st.SPREAD_KEYS
+                if len({r['params'][k] for r in records}) > 1]
+        for scen in spec.scenarios:
+            if keys:
+                plot_sensitivity(records, scen, ctrls, keys, pdir / f'sensitivity_{scen}.png')
+        ok = [r for r in records if r['status'] == 'ok' and r['controller'] == ctrls[0]]
+        if ok:
+            plot_worst(spec, max(ok, key=lambda r: r['position_max_m']),
+                       pdir / 'worst_case.png')
+    return summary, goals
+
+
+def _error(msg):
+    sys.stderr.write(f'uuv_smc_study: error: {msg}\n')
+
+
+def _executor(args):
+    if args.scheduler:
+        try:
+            from distributed import Client
+        except ImportError:
+            raise st.StudyError("--scheduler needs Dask: pip install 'uuv_smc[study]'") \
+                from None
+        client = Client(args.scheduler, timeout=30)
+        return client.get_executor(), client, int(sum(
+            client.nthreads().values()))
+    workers = args.workers or os.cpu_count() or 1
+    return cf.ProcessPoolExecutor(max_workers=workers), None, workers
+
+
+def main(argv=None):
+    """
+    Run the ``uuv_smc_study`` command line.
+
+    Returns
+    -------
+    int
+        0 when the study ran (failed runs are recorded), 2 for invalid input, 1 when the
+        executor failed.
+
+    """
+    argv = sys.argv[1:] if argv is None else list(argv)
+    args = _parser().parse_args(argv)
+    try:
+        spec, info = build_spec(args)
+    except (UuvSmcError, OSError) as exc:
+        _error(str(exc).splitlines()[0])
+        return 2
+    command = 'uuv_smc_study ' + ' '.join(shlex.quote(a) for a in argv)
+    cases = range(args.first_case, args.first_case + args.cases)
+    t0 = time.monotonic()
+    client = None
+    try:
+        executor, client, workers = _executor(args)
+        with executor:
+            records = run_study(spec, cases, executor,
+                                _Progress(args.cases, not args.no_progress))
+    except UuvSmcError as exc:
+        _error(str(exc).splitlines()[0])
+        return 2
+    except (OSError, TimeoutError, cf.process.BrokenProcessPool) as exc:
+        _error(f'executor failed: {str(exc).splitlines()[0] if str(exc) else type(exc)}')
+        return 1
+    finally:
+        if client is not None:
+            client.close()
+    wall = time.monotonic() - t0
+    sim = len(records) * spec.duration
+    timing = {'wall_s': wall, 'runs': len(records), 'cases': args.cases, 'workers': workers,
+              'runs_per_minute_per_core': len(records) / (wall / 60.0) / workers,
+              'real_time_factor_per_core': sim / wall / workers}
+    write_outputs(args.out, spec, info, records, timing, command, plots=not args.no_plots)
+    failed = sum(1 for r in records if r['status'] != 'ok')
+    print(f'{len(records)} runs ({failed} failed) in {wall:.1f} s: '
+          f'{timing["runs_per_minute_per_core"]:.1f} runs/min/core; report in '
+          f'{Path(args.out) / "report.md"}')
+    return 0
+
+
+if __name__ == '__main__':
+    sys.exit(main())
