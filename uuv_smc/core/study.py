@@ -144,9 +144,9 @@ def _numbers(value, n, where):
     return arr
 
 
-def _support(name, dist):
+def _support(dist):
     """Return ``(lo, hi)`` of the values distribution ``dist`` can draw."""
-    (kind, arg), = dist.items()
+    (kind, arg), = ((k, v) for k, v in dist.items() if k != 'clip')
     if kind == 'fixed':
         return arg, arg
     if kind == 'choice':
@@ -226,7 +226,7 @@ def parse_spread(spread, nominal=None):
     out = {}
     for name, (kind, _) in SPREAD_KEYS.items():
         dist = _parse_dist(name, spread.get(name, DEFAULT_SPREAD[name]))
-        lo, hi = _support(name, dist)
+        lo, hi = _support(dist)
         if kind == 'relative' and not 1.0 + lo > 0.0:
             raise StudyError(f'spread {name}: the lower end {lo} of the support makes the '
                              f'{name.replace("_", " ")} non-positive (1 + x must stay > 0; '
@@ -238,7 +238,7 @@ def parse_spread(spread, nominal=None):
             raise StudyError(f'spread {name}: must be > 0 over its support, got the lower '
                              f'end {lo}')
         if kind == 'fraction' and nominal is not None:
-            w_min = nominal.weight * (1.0 + _support('mass', out['mass'])[0])
+            w_min = nominal.weight * (1.0 + _support(out['mass'])[0])
             if not w_min * (1.0 + lo) + nominal.buoyancy - nominal.weight > 0.0:
                 raise StudyError(f'spread {name}: the lower end {lo} makes the displaced '
                                  'volume non-positive')
@@ -615,12 +615,12 @@ def run_case(spec, case):
                 if not finite or not worst <= DIVERGED_M:
                     raise FloatingPointError(
                         f'diverged: position error {worst:.3g} m > {DIVERGED_M:g} m'
-                        if finite else 'diverged: non-finite metrics')
+                        if finite else 'diverged: the plant state became non-finite')
                 rec.update(metrics)
             except (ValueError, FloatingPointError, OverflowError, ArithmeticError) as exc:
                 rec['status'] = 'failed'
                 rec['reason'] = f'{type(exc).__name__}: {exc}'.splitlines()[0][:200]
-                rec.update({k: None for k in METRICS})
+                rec.update(dict.fromkeys(METRICS))
             records.append(rec)
     return records
 
@@ -628,7 +628,7 @@ def run_case(spec, case):
 # -- statistics --------------------------------------------------------------------------
 def percentile(values, q):
     """
-    Return the nearest-rank ``q``-th percentile (``inf`` counts, so failures stay in).
+    Return the nearest-rank percentile ``q`` (``inf`` counts, so failures stay in).
 
     ``None`` (a failed run) is taken as ``+inf``; an empty list gives ``nan``.
     """

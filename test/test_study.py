@@ -1,0 +1,172 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""The Monte Carlo study: case sampling, executors, bad input, failed cases, outputs."""
+
+import concurrent.futures as cf
+import json
+import math
+
+import numpy as np
+from numpy.testing import assert_allclose
+import pytest
+from uuv_smc.config import read_ros_params
+from uuv_smc.config import resolve_config
+from uuv_smc.core import study as st
+from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.tools import study as cli
+import yaml
+
+
+@pytest.fixture(scope='module')
+def flat():
+    return read_ros_params(resolve_config('smc_bluerov2_heavy'))
+
+
+def _spec(flat, controllers=('smc', 'pid'), scenarios=('station',), spread=None,
+          duration=3.0):
+    base = load_vehicle('bluerov2_heavy')
+    return st.StudySpec(plant_base=base,
+                        controllers=tuple((c, st.variant_params(flat, c)) for c in controllers),
+                        scenarios=tuple(scenarios), spread=st.parse_spread(spread, base),
+                        seed=7, duration=duration, settle=1.0)
+
+
+def test_cases_are_seeded_per_case_and_per_key():
+    spread = st.parse_spread(None)
+    a = st.draw_case(spread, 3, 5)
+    assert a == st.draw_case(spread, 3, 5)
+    assert a != st.draw_case(spread, 3, 6)
+    assert a != st.draw_case(spread, 4, 5)
+    # the spread's support is respected
+    assert -0.3 <= a['mass'] <= 0.3 and 0.03 <= a['thruster_lag'] <= 0.08
+    assert a['control_rate'] in (20.0, 50.0, 100.0)
+    # another distribution for one key leaves every other draw unchanged
+    b = st.draw_case(st.parse_spread({'mass': {'normal': [0.0, 0.1], 'clip': [-0.2, 0.2]}}),
+                     3, 5)
+    assert b['mass'] != a['mass']
+    assert {k: v for k, v in b.items() if k != 'mass'} == \
+        {k: v for k, v in a.items() if k != 'mass'}
+
+
+def test_perturbed_plant_follows_the_draw():
+    base = load_vehicle('bluerov2_heavy')
+    values = st.draw_case(st.parse_spread(None), 0, 1)
+    plant = st.perturb_vehicle(base, values)
+    assert_allclose(plant.mass, base.mass * (1.0 + values['mass']), rtol=1e-12)
+    # net buoyancy moved by x W of the new weight (tolerance: rounding)
+    assert_allclose(plant.buoyancy - plant.weight,
+                    base.buoyancy - base.weight + values['net_buoyancy'] * plant.weight,
+                    rtol=1e-9, atol=1e-9)
+    assert_allclose(plant.r_b - base.r_b,
+                    values['cob_offset'] * np.array(values['cob_direction']),
+                    atol=1e-15)
+    assert all(t.time_constant == values['thruster_lag'] for t in plant.thrusters)
+
+
+@pytest.mark.parametrize('spread, words', [
+    ({'mas': 0.1}, 'unknown key'),
+    ({'mass': {'uniform': [-1.2, 0.3]}}, 'non-positive'),
+    ({'mass': {'normal': [0.0, 0.5]}}, 'non-positive'),
+    ({'inertia': {'gamma': [1, 2]}}, 'expected one of'),
+    ({'mass': {'uniform': [0.3, -0.3]}}, 'low <= high'),
+    ({'thruster_lag': {'uniform': [-0.01, 0.05]}}, '>= 0'),
+    ({'control_rate': {'choice': [0.0, 50.0]}}, '> 0'),
+    ({'net_buoyancy': {'fixed': -2.0}}, 'volume'),
+])
+def test_invalid_spreads_are_refused(spread, words):
+    with pytest.raises(st.StudyError, match=words):
+        st.parse_spread(spread, load_vehicle('bluerov2_heavy'))
+
+
+def _write_spread(tmp_path, spread):
+    path = tmp_path / 'spread.yaml'
+    path.write_text(yaml.safe_dump({'spread': spread}), encoding='utf-8')
+    return str(path)
+
+
+@pytest.mark.parametrize('extra, words', [
+    (['--controllers', 'smc,lqr'], 'unknown lqr'),
+    (['--scenarios', 'helix,spiral'], 'unknown spiral'),
+    (['--cases', '0'], 'positive'),
+    (['--cases', '-3'], 'positive'),
+    (['--spread', {'mass': 0.1, 'hull': 1.0}], 'unknown key'),
+    (['--spread', {'mass': {'uniform': [-1.5, 0.0]}}], 'non-positive'),
+    (['--sweep', 'boundary_layer=0,1'], 'positive'),
+    (['--params', 'no_such_file'], 'no_such_file'),
+])
+def test_bad_input_one_line_and_exit_2(tmp_path, capsys, extra, words):
+    argv = ['--params', 'smc_bluerov2_heavy', '--out', str(tmp_path / 'out'), '--cases', '2']
+    extra = [_write_spread(tmp_path, e) if isinstance(e, dict) else e for e in extra]
+    assert cli.main(argv + extra) == 2
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and 'Traceback' not in err
+    assert words in err
+    assert not (tmp_path / 'out').exists()
+
+
+def test_process_pool_and_dask_give_identical_cases(flat):
+    from distributed import Client
+    from distributed import LocalCluster
+    spec = _spec(flat)
+    cases = range(3)
+    with cf.ProcessPoolExecutor(max_workers=2) as pool:
+        pooled = cli.run_study(spec, cases, pool)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
+                      dashboard_address=None) as cluster, Client(cluster) as client:
+        dasked = cli.run_study(spec, cases, client.get_executor())
+    assert len(pooled) == 3 * 2 and all(r['status'] == 'ok' for r in pooled)
+    assert json.dumps(pooled, sort_keys=True) == json.dumps(dasked, sort_keys=True)
+    # the same case alone, in this process, gives the same records (seeded per case)
+    assert json.dumps(st.run_case(spec, 2), sort_keys=True) == \
+        json.dumps(pooled[4:], sort_keys=True)
+
+
+def test_diverging_cases_are_recorded_not_dropped(flat):
+    # a rotational inertia so small that the fixed RK4 substep is unstable
+    spec = _spec(flat, controllers=('smc',), spread={'inertia': -0.999, 'added_mass': -0.999})
+    recs = st.run_case(spec, 0) + st.run_case(spec, 1)
+    assert [r['status'] for r in recs] == ['failed', 'failed']
+    assert all('diverged' in r['reason'] and r['position_rmse_m'] is None for r in recs)
+    summary = st.summarise(recs)['station']['smc']
+    assert summary['runs'] == 2 and summary['failed'] == 2
+    assert math.isinf(summary['all']['position_rmse_m']['median'])
+
+
+def test_percentile_counts_failures_as_infinite():
+    assert st.percentile([3.0, 1.0, 2.0], 50) == 2.0
+    assert st.percentile([1.0, None, 2.0, 3.0], 100) == math.inf
+    assert st.percentile([1.0, 2.0, 3.0, 4.0, None], 50) == 3.0
+    assert math.isnan(st.percentile([], 50))
+
+
+def test_study_writes_cases_summary_report_and_plots(tmp_path):
+    out = tmp_path / 'study'
+    argv = ['--params', 'smc_bluerov2_heavy', '--plant-vehicle', 'bluerov2_heavy',
+            '--cases', '2', '--scenarios', 'station', '--controllers', 'smc,pid',
+            '--duration', '3', '--settle', '1', '--workers', '1', '--out', str(out),
+            '--no-progress']
+    assert cli.main(argv) == 0
+    lines = (out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()
+    recs = [json.loads(line) for line in lines]
+    assert [(r['case'], r['controller']) for r in recs] == \
+        [(0, 'smc'), (0, 'pid'), (1, 'smc'), (1, 'pid')]
+    summary = json.loads((out / 'summary.json').read_text(encoding='utf-8'))
+    assert summary['summary']['station']['smc']['runs'] == 2
+    assert summary['timing']['runs'] == 4
+    assert {g['goal'] for g in summary['goals']} >= {'smc median RMSE <= 0.5 x pid'}
+    report = (out / 'report.md').read_text(encoding='utf-8')
+    assert '## station' in report and '| smc |' in report
+    for name in ('box.png', 'sensitivity_station.png', 'worst_case.png'):
+        assert (out / 'plots' / name).stat().st_size > 1000
