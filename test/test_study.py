@@ -170,3 +170,29 @@ def test_study_writes_cases_summary_report_and_plots(tmp_path):
     assert '## station' in report and '| smc |' in report
     for name in ('box.png', 'sensitivity_station.png', 'worst_case.png'):
         assert (out / 'plots' / name).stat().st_size > 1000
+
+
+def test_ultimate_bound_of_the_first_order_law(flat):
+    # integral surface, unit vector: |e_i| <= 2 / (e lambda_i) * eta_i / (K_i + rho_i / eps_i)
+    f = dict(st.variant_params(flat, 'integral'), **{
+        'smc.lambda': [1.0, 2.0, 0.5, 1.0, 1.0, 1.0], 'smc.k': [1.0] * 6,
+        'smc.rho': [0.5] * 6, 'smc.boundary_layer': [0.25] * 6})
+    eta = [0.3, 0.6, 0.15, 9.0, 9.0, 9.0]
+    per_axis = [2.0 / math.e * e / (lam * 3.0) for e, lam in zip(eta, (1.0, 2.0, 0.5))]
+    assert_allclose(st.ultimate_bound(f, eta), np.linalg.norm(per_axis), rtol=1e-12)
+    plain = dict(f, **{'smc.surface': 'plain'})
+    assert_allclose(st.ultimate_bound(plain, eta),
+                    np.linalg.norm(per_axis) * math.e / 2.0, rtol=1e-12)
+    assert math.isnan(st.ultimate_bound(st.variant_params(flat, 'smc'), eta))
+
+
+def test_tradeoff_curves_group_the_sweeps():
+    recs = [{'controller': c, 'chattering_mean': ch, 'position_max_m': e,
+             'position_rmse_m': e / 2.0, 'ultimate_bound_m': 10.0 * e}
+            for c, ch, e in (('integral', 4.0, 0.02), ('integral:rhox2', 6.0, 0.01),
+                             ('integral:rhox0.5', 3.0, 0.04),
+                             ('integral:boundary_layerx2', 3.5, 0.03))]
+    curves = cli.tradeoff_points(recs)
+    assert [p['factor'] for p in curves[('integral', 'rho')]] == [0.5, 1.0, 2.0]
+    assert [p['chattering_mean'] for p in curves[('integral', 'rho')]] == [3.0, 4.0, 6.0]
+    assert [p['factor'] for p in curves[('integral', 'boundary_layer')]] == [1.0, 2.0]

@@ -456,6 +456,9 @@ class StudySpec:
         Simulated time per run (s).
     settle : float
         End of the start-up transient (s); steady metrics are taken after it.
+    uncertainty : bool
+        Also record ``eta_p95`` (:func:`uncertainty_p95`) and ``ultimate_bound_m``
+        (:func:`ultimate_bound`) per run (the trade-off curves).
 
     """
 
@@ -466,6 +469,7 @@ class StudySpec:
     seed: int = 0
     duration: float = 60.0
     settle: float = 10.0
+    uncertainty: bool = False
 
 
 def _slice(out, mask):
@@ -522,6 +526,48 @@ def demand_saturation(plant, reference, values, duration, settle, step=0.1):
         f = alloc.T_pinv @ tau
         over += bool(np.any((f > alloc.f_max) | (f < alloc.f_min)))
     return over / max(1, len(ts))
+
+
+def uncertainty_p95(out, nominal, settle, rate=10.0):
+    """
+    Return the 95th percentile of ``|eta_unc|`` per DOF along a run (theory eq. 3.5).
+
+    ``eta_unc = M_hat^-1 (tau - C_hat nu - D_hat nu - g_hat) - nu_dot``: what the nominal
+    model fails to predict of the true acceleration (model error, current, thruster lag),
+    from the true states of the run (``nu_dot`` by differences over one control period),
+    sampled at ``rate`` Hz in the steady phase (m/s^2, rad/s^2).
+    """
+    from uuv_smc.core.dynamics import VehicleModel
+    model = VehicleModel(nominal)
+    t = out['t']
+    dt = t[1] - t[0]
+    stride = max(1, int(round(1.0 / (rate * dt))))
+    idx = [k for k in range(0, len(t) - 1, stride) if t[k] >= settle]
+    eta = np.empty((len(idx), 6))
+    for j, k in enumerate(idx):
+        acc = model.M_inv @ (out['tau'][k] - model.forces(out['q'][k], out['nu'][k]))
+        eta[j] = acc - (out['nu'][k + 1] - out['nu'][k]) / dt
+    return np.percentile(np.abs(eta), 95, axis=0).tolist()
+
+
+def ultimate_bound(flat, eta):
+    """
+    Return the theory's ultimate bound of the position error (m) for a first-order law.
+
+    Inside the boundary layer the unit-vector and saturation terms are linear, so (theory
+    sec. 5) ``|s_i| <= eta_i / (K_i + rho_i / eps_i)``; the surface then bounds the pose
+    error: ``|e_i| <= |s_i| / lambda_i`` (plain) or ``|e_i| <= 2 |s_i| / (e lambda_i)``
+    (integral surface: the L1 norm of the impulse response of ``p / (p + lambda)^2``).
+    The bound is the norm of the three translational ones; ``nan`` for super-twisting.
+    """
+    from uuv_smc.core.control import validate_gains
+    g = validate_gains('smc', {k[4:]: v for k, v in flat.items() if k.startswith('smc.')})
+    if flat.get('controller_type') != 'smc' or g['robust_term'] == 'super_twisting':
+        return math.nan
+    c = 1.0 if g['surface'] == 'plain' else 2.0 / math.e
+    b = [c * eta[i] / (g['lambda'][i] * (g['k'][i] + g['rho'][i] / g['boundary_layer'][i]))
+         for i in range(3)]
+    return math.sqrt(sum(x * x for x in b))
 
 
 def _run_metrics(out, sat, settle):
@@ -617,6 +663,10 @@ def run_case(spec, case):
                         f'diverged: position error {worst:.3g} m > {DIVERGED_M:g} m'
                         if finite else 'diverged: the plant state became non-finite')
                 rec.update(metrics)
+                if spec.uncertainty:
+                    eta = uncertainty_p95(out, build_controller(flat)[1], spec.settle)
+                    rec['eta_p95'] = eta
+                    rec['ultimate_bound_m'] = ultimate_bound(flat, eta)
             except (ValueError, FloatingPointError, OverflowError, ArithmeticError) as exc:
                 rec['status'] = 'failed'
                 rec['reason'] = f'{type(exc).__name__}: {exc}'.splitlines()[0][:200]

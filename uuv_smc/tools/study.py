@@ -203,7 +203,8 @@ def build_spec(args):
     spread = st.parse_spread(raw, base)
     spec = st.StudySpec(plant_base=base, controllers=tuple(controllers),
                         scenarios=tuple(scenarios), spread=spread, seed=args.seed,
-                        duration=args.duration, settle=args.settle)
+                        duration=args.duration, settle=args.settle,
+                        uncertainty=bool(args.sweep))
     info = {'params': str(params_path), 'nominal': nominal.name,
             'plant_vehicle': base.name, 'spread_file': spread_path, 'spread': spread,
             'cases': args.cases, 'first_case': args.first_case, 'seed': args.seed,
@@ -434,6 +435,65 @@ def plot_worst(spec, record, path):
     plt.close(fig)
 
 
+def tradeoff_points(records):
+    """
+    Return the trade-off curves of swept controllers: ``{(base, gain): [point, ...]}``.
+
+    Each point (one controller, sorted by factor) holds ``factor`` and the medians over
+    its runs of the steady ``chattering``, ``position_max_m``, ``position_rmse_m`` and
+    ``ultimate_bound_m`` (failed runs count as infinite); the unswept ``base`` is the
+    point of factor 1 of every curve.
+    """
+    names = []
+    for r in records:
+        if r['controller'] not in names:
+            names.append(r['controller'])
+    curves = {}
+    for name in names:
+        if ':' in name:
+            base, _, rest = name.partition(':')
+            gain, _, factor = rest.rpartition('x')
+            curves.setdefault((base, gain), {})[float(factor)] = name
+    for (base, _), pts in curves.items():
+        if base in names:
+            pts.setdefault(1.0, base)
+    out = {}
+    for key, pts in curves.items():
+        out[key] = []
+        for factor in sorted(pts):
+            recs = [r for r in records if r['controller'] == pts[factor]]
+            med = {k: st.percentile([r.get(k) for r in recs], 50)
+                   for k in ('chattering_mean', 'position_max_m', 'position_rmse_m',
+                             'ultimate_bound_m')}
+            out[key].append(dict(factor=factor, **med))
+    return out
+
+
+def plot_tradeoff(curves, path):
+    """Tracking error against chattering along each sweep, with the theory's bound."""
+    from uuv_smc.tools.plotting import _colors
+    plt = _pyplot()
+    fig, ax = plt.subplots(figsize=(7, 4.8))
+    for color, ((base, gain), pts) in zip(_colors(len(curves)), curves.items()):
+        x = [p['chattering_mean'] for p in pts]
+        ax.plot(x, [p['position_max_m'] for p in pts], 'o-', color=color,
+                label=f'{base}: {gain} swept, median steady max error')
+        for p in pts:
+            ax.annotate(f'x{p["factor"]:g}', (p['chattering_mean'], p['position_max_m']),
+                        fontsize=7, textcoords='offset points', xytext=(3, 3))
+        bound = [p['ultimate_bound_m'] for p in pts]
+        if all(math.isfinite(b) for b in bound):
+            ax.plot(x, bound, '--', color=color, label=f'{base}: {gain}, ultimate bound')
+    ax.set_xlabel('median chattering (N/step)')
+    ax.set_ylabel('position error (m)')
+    ax.set_yscale('log')
+    ax.grid(True, which='both', alpha=0.3)
+    ax.legend(fontsize=7)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
     """Write ``cases.jsonl``, ``summary.json``, ``report.md`` and ``plots/``."""
     out = Path(out_dir)
@@ -447,8 +507,20 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
            'goals': goals}
     (out / 'summary.json').write_text(json.dumps(_jsonable(doc), indent=1) + '\n',
                                       encoding='utf-8')
-    (out / 'report.md').write_text(report_markdown(info, summary, goals, timing, command),
-                                   encoding='utf-8')
+    report = report_markdown(info, summary, goals, timing, command)
+    curves = tradeoff_points(records) if spec.uncertainty else {}
+    if curves:
+        doc['tradeoff'] = {f'{b}:{g}': pts for (b, g), pts in curves.items()}
+        (out / 'summary.json').write_text(json.dumps(_jsonable(doc), indent=1) + '\n',
+                                          encoding='utf-8')
+        report += '\n## Trade-off (medians over the cases)\n\n| sweep | factor | chattering ' \
+            '(N/step) | max error (mm) | RMSE (mm) | ultimate bound (mm) |\n' \
+            '|---|---|---|---|---|---|\n' + ''.join(
+                f'| {b}: {g} | {p["factor"]:g} | {_fmt(p["chattering_mean"])} | '
+                f'{_fmt(p["position_max_m"], 1e3)} | {_fmt(p["position_rmse_m"], 1e3)} | '
+                f'{_fmt(p["ultimate_bound_m"], 1e3)} |\n'
+                for (b, g), pts in curves.items() for p in pts)
+    (out / 'report.md').write_text(report, encoding='utf-8')
     if plots:
         pdir = out / 'plots'
         pdir.mkdir(exist_ok=True)
@@ -459,6 +531,8 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
         for scen in spec.scenarios:
             if keys:
                 plot_sensitivity(records, scen, ctrls, keys, pdir / f'sensitivity_{scen}.png')
+        if curves:
+            plot_tradeoff(curves, pdir / 'tradeoff.png')
         ok = [r for r in records if r['status'] == 'ok' and r['controller'] == ctrls[0]]
         if ok:
             plot_worst(spec, max(ok, key=lambda r: r['position_max_m']),
