@@ -170,6 +170,15 @@ def test_study_writes_cases_summary_report_and_plots(tmp_path):
     assert '## station' in report and '| smc |' in report
     for name in ('box.png', 'sensitivity_station.png', 'worst_case.png'):
         assert (out / 'plots' / name).stat().st_size > 1000
+    # --resume keeps the runs there and flies only the missing case
+    assert cli.main(argv[:5] + ['3'] + argv[6:] + ['--resume', '--no-plots']) == 0
+    again = [json.loads(line) for line in
+             (out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()]
+    assert again[:4] == recs and [r['case'] for r in again[4:]] == [2, 2]
+    summary = json.loads((out / 'summary.json').read_text(encoding='utf-8'))
+    assert summary['timing']['runs'] == 2 and summary['timing']['runs_kept'] == 4
+    # another study in the same directory is refused
+    assert cli.main(argv + ['--seed', '1', '--resume']) == 2
 
 
 def test_ultimate_bound_of_the_first_order_law(flat):

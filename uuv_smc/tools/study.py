@@ -106,6 +106,9 @@ def _parser():
                        help='Dask distributed scheduler (tcp://host:8786); needs the '
                             "'study' extra: pip install 'uuv_smc[study]'")
     p.add_argument('--out', required=True, help='output directory')
+    p.add_argument('--resume', action='store_true',
+                   help='keep the runs of the cases already in DIR/cases.jsonl (the same '
+                        'study otherwise) and run only the missing cases')
     p.add_argument('--no-plots', action='store_true', help='skip the plots')
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     return p
@@ -290,7 +293,8 @@ def report_markdown(info, summary, goals, timing, command):
              "the vehicle's limit, not the law's; the `followable` rows leave them out. "
              '"Time at saturation" is the controller\'s own.',
              '',
-             f'{timing["runs"]} runs in {timing["wall_s"]:.0f} s on {timing["workers"]} '
+             f'{timing["runs"]} runs (this invocation) in {timing["wall_s"]:.0f} s on '
+             f'{timing["workers"]} '
              f'workers: {timing["runs_per_minute_per_core"]:.1f} runs per minute per core, '
              f'{timing["real_time_factor_per_core"]:.0f}x real time per core.', '']
     for scenario, by_ctrl in summary.items():
@@ -540,6 +544,37 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
     return summary, goals
 
 
+_SAME_STUDY = ('params', 'nominal', 'plant_vehicle', 'spread', 'seed', 'scenarios',
+               'controllers', 'duration_s', 'settle_s')
+
+
+def load_previous(out_dir, info, cases):
+    """
+    Return the records of ``cases`` already in ``out_dir`` from the same study (``--resume``).
+
+    Raises
+    ------
+    StudyError
+        ``out_dir`` holds another study (a different spec), or unreadable output.
+
+    """
+    out = Path(out_dir)
+    if not (out / 'cases.jsonl').exists():
+        return []
+    try:
+        prev = json.loads((out / 'summary.json').read_text(encoding='utf-8'))['study']
+        lines = (out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()
+        records = [json.loads(line) for line in lines if line.strip()]
+    except (OSError, ValueError, KeyError) as exc:
+        raise st.StudyError(f'--resume: cannot read the study in {out}: {exc}') from None
+    now = _jsonable(info)
+    diff = [k for k in _SAME_STUDY if prev.get(k) != now.get(k)]
+    if diff:
+        raise st.StudyError(f'--resume: {out} holds another study ({", ".join(diff)} differ)')
+    wanted = set(cases)
+    return [r for r in records if r['case'] in wanted]
+
+
 def _error(msg):
     sys.stderr.write(f'uuv_smc_study: error: {msg}\n')
 
@@ -581,10 +616,14 @@ def main(argv=None):
     t0 = time.monotonic()
     client = None
     try:
+        kept = load_previous(args.out, info, cases) if args.resume else []
+        done = {r['case'] for r in kept}
+        todo = [c for c in cases if c not in done]
         executor, client, workers = _executor(args)
         with executor:
-            records = run_study(spec, cases, executor,
-                                _Progress(args.cases, not args.no_progress))
+            records = run_study(spec, todo, executor,
+                                _Progress(len(todo), not args.no_progress))
+        records = sorted(kept + records, key=lambda r: r['case'])
     except UuvSmcError as exc:
         _error(str(exc).splitlines()[0])
         return 2
@@ -595,13 +634,14 @@ def main(argv=None):
         if client is not None:
             client.close()
     wall = time.monotonic() - t0
-    sim = len(records) * spec.duration
-    timing = {'wall_s': wall, 'runs': len(records), 'cases': args.cases, 'workers': workers,
-              'runs_per_minute_per_core': len(records) / (wall / 60.0) / workers,
-              'real_time_factor_per_core': sim / wall / workers}
+    ran = len(records) - len(kept)
+    timing = {'wall_s': wall, 'runs': ran, 'runs_kept': len(kept), 'cases': args.cases,
+              'workers': workers,
+              'runs_per_minute_per_core': ran / (wall / 60.0) / workers,
+              'real_time_factor_per_core': ran * spec.duration / wall / workers}
     write_outputs(args.out, spec, info, records, timing, command, plots=not args.no_plots)
     failed = sum(1 for r in records if r['status'] != 'ok')
-    print(f'{len(records)} runs ({failed} failed) in {wall:.1f} s: '
+    print(f'{len(records)} runs ({failed} failed, {ran} run now) in {wall:.1f} s: '
           f'{timing["runs_per_minute_per_core"]:.1f} runs/min/core; report in '
           f'{Path(args.out) / "report.md"}')
     return 0
