@@ -59,8 +59,8 @@ def run(args):
     env = bench_env(args.domain)
     cfg = os.path.join(ROOT, 'config')
     nodes = {
-        'plant_simulator': [os.path.join(BIN, 'plant_simulator'), '--ros-args',
-                            '--params-file', os.path.join(cfg, 'plant_bluerov2_heavy_current.yaml'),
+        'plant_simulator': [os.path.join(BIN, 'plant_simulator'), '--ros-args', '--params-file',
+                            os.path.join(cfg, 'plant_bluerov2_heavy_current.yaml'),
                             '-p', 'mode:=lockstep', '--log-level', 'warn'],
         'smc_controller': [os.path.join(BIN, 'smc_controller'), '--ros-args',
                            '--params-file', os.path.join(cfg, 'smc_bluerov2_heavy.yaml'),
