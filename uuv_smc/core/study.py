@@ -721,6 +721,11 @@ def _stats(records, key):
             'worst': percentile(vals, 100)}
 
 
+def _within(records, limit):
+    ok = sum(1 for r in records if r['status'] == 'ok' and r['position_max_m'] <= limit)
+    return ok / max(1, len(records))
+
+
 def summarise(records, within_m=0.1):
     """
     Return the statistics of a study per scenario and controller.
@@ -744,8 +749,8 @@ def summarise(records, within_m=0.1):
             entry = {
                 'runs': len(recs), 'failed': len(recs) - len(ok),
                 'saturated': sum(1 for r in recs if r['saturated']),
-                'within_fraction': sum(1 for r in ok if r['position_max_m'] <= within_m) /
-                max(1, len(recs)),
+                'within_fraction': _within(recs, within_m),
+                'within_fraction_followable': _within(follow, within_m),
                 'all': {k: _stats(recs, k) for k in METRICS},
                 'followable': {k: _stats(follow, k) for k in METRICS},
                 'sensitivity': {},

@@ -210,6 +210,7 @@ def build_spec(args):
                         uncertainty=bool(args.sweep))
     info = {'params': str(params_path), 'nominal': nominal.name,
             'plant_vehicle': base.name, 'spread_file': spread_path, 'spread': spread,
+            'controller_params': dict(controllers),
             'cases': args.cases, 'first_case': args.first_case, 'seed': args.seed,
             'scenarios': scenarios, 'controllers': [c for c, _ in controllers],
             'duration_s': args.duration, 'settle_s': args.settle}
@@ -311,9 +312,10 @@ def report_markdown(info, summary, goals, timing, command):
                                if 'p95' in head else 1)
                          for head, key, scale in _REPORT_COLUMNS]
                 runs = e['runs'] - (e['saturated'] if label else 0)
+                within = e['within_fraction_followable' if label else 'within_fraction']
                 lines.append(
                     f'| {ctrl}{label} | {runs} | {e["failed"]} | {e["saturated"]} | '
-                    f'{100 * e["within_fraction"]:.0f} % | ' + ' | '.join(cells) +
+                    f'{100 * within:.0f} % | ' + ' | '.join(cells) +
                     f' | {_cell(stats, "transient_position_max_m", 1e3, 3)} |')
         lines.append('')
         first = next(iter(by_ctrl))
@@ -544,8 +546,8 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
     return summary, goals
 
 
-_SAME_STUDY = ('params', 'nominal', 'plant_vehicle', 'spread', 'seed', 'scenarios',
-               'controllers', 'duration_s', 'settle_s')
+_SAME_STUDY = ('params', 'controller_params', 'nominal', 'plant_vehicle', 'spread', 'seed',
+               'scenarios', 'controllers', 'duration_s', 'settle_s')
 
 
 def load_previous(out_dir, info, cases):
