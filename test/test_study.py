@@ -177,6 +177,21 @@ def test_study_writes_cases_summary_report_and_plots(tmp_path):
     assert again[:4] == recs and [r['case'] for r in again[4:]] == [2, 2]
     summary = json.loads((out / 'summary.json').read_text(encoding='utf-8'))
     assert summary['timing']['runs'] == 2 and summary['timing']['runs_kept'] == 4
+    # a retuned controller is flown again, the other one kept
+    argv3 = argv[:5] + ['3'] + argv[6:] + ['--resume', '--no-plots']
+    params = tmp_path / 'retuned.yaml'
+    doc = yaml.safe_load(resolve_config('smc_bluerov2_heavy').read_text(encoding='utf-8'))
+    doc['/**']['ros__parameters']['pid']['kp'] = [150.0] * 6
+    params.write_text(yaml.safe_dump(doc), encoding='utf-8')
+    assert cli.main(['--params', str(params)] + argv3[2:]) == 0
+    third = [json.loads(line) for line in
+             (out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()]
+    assert [r for r in third if r['controller'] == 'smc'] == \
+        [r for r in again if r['controller'] == 'smc']
+    assert [r for r in third if r['controller'] == 'pid'] != \
+        [r for r in again if r['controller'] == 'pid']
+    summary = json.loads((out / 'summary.json').read_text(encoding='utf-8'))
+    assert summary['timing']['runs'] == 3 and summary['timing']['runs_kept'] == 3
     # another study in the same directory is refused
     assert cli.main(argv + ['--seed', '1', '--resume']) == 2
 

@@ -380,6 +380,9 @@ def variant_params(flat, variant):
     """
     Return the flat controller parameters of ``variant`` from a parameter file's.
 
+    Only the gains the variant uses are kept (``pid.*`` for ``pid``, ``smc.*`` for the
+    others), so that a variant's parameters identify its runs.
+
     Parameters
     ----------
     flat : dict
@@ -396,7 +399,9 @@ def variant_params(flat, variant):
     if variant not in VARIANTS:
         raise StudyError(f'unknown controller {variant!r} (known: {", ".join(VARIANTS)})')
     ctype, overrides = VARIANTS[variant]
-    out = dict(flat, controller_type=ctype)
+    other = 'smc.' if ctype == 'pid' else 'pid.'
+    out = {k: v for k, v in flat.items() if not k.startswith(other)}
+    out['controller_type'] = ctype
     for name, value in overrides.items():
         out['smc.' + name] = value
     if overrides.get('robust_term') == 'unit_vector' and not any(out.get('smc.rho') or []):

@@ -107,8 +107,8 @@ def _parser():
                             "'study' extra: pip install 'uuv_smc[study]'")
     p.add_argument('--out', required=True, help='output directory')
     p.add_argument('--resume', action='store_true',
-                   help='keep the runs of the cases already in DIR/cases.jsonl (the same '
-                        'study otherwise) and run only the missing cases')
+                   help='keep the runs already in DIR/cases.jsonl of the same study and '
+                        'controller parameters; fly only the missing cases and controllers')
     p.add_argument('--no-plots', action='store_true', help='skip the plots')
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     return p
@@ -217,26 +217,39 @@ def build_spec(args):
     return spec, info
 
 
+def _order(spec):
+    scen = {n: i for i, n in enumerate(spec.scenarios)}
+    ctrl = {n: i for i, (n, _) in enumerate(spec.controllers)}
+    return lambda r: (r['case'], scen[r['scenario']], ctrl[r['controller']])
+
+
 def run_study(spec, cases, executor, progress=None):
     """
-    Run ``cases`` (indices) of ``spec`` on ``executor`` and return the records in order.
+    Run ``cases`` of ``spec`` on ``executor`` and return the records in order.
 
-    ``executor`` is any ``concurrent.futures.Executor`` (a process pool, a Dask
-    ``Client.get_executor()``); the records are sorted by case, scenario and controller,
-    so the result does not depend on the executor or on the order of completion.
+    ``cases`` holds case indices, or ``(index, controller names)`` to fly only some of
+    the controllers on that case. ``executor`` is any ``concurrent.futures.Executor`` (a
+    process pool, a Dask ``Client.get_executor()``); the records are sorted by case,
+    scenario and controller, so the result does not depend on the executor or on the
+    order of completion.
     """
-    futures = [executor.submit(st.run_case, spec, c) for c in cases]
+    from dataclasses import replace
+    futures = []
+    for item in cases:
+        case, names = (item, None) if isinstance(item, int) else item
+        task = spec if names is None else replace(
+            spec, controllers=tuple(c for c in spec.controllers if c[0] in names))
+        futures.append(executor.submit(st.run_case, task, case))
     done = 0
-    by_case = {}
+    records = []
     for fut in cf.as_completed(futures):
-        recs = fut.result()
-        by_case[recs[0]['case']] = recs
+        records += fut.result()
         done += 1
         if progress is not None:
             progress.update(done)
     if progress is not None:
         progress.update(done, force=True)
-    return [r for c in sorted(by_case) for r in by_case[c]]
+    return sorted(records, key=_order(spec))
 
 
 def _jsonable(obj):
@@ -546,18 +559,22 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
     return summary, goals
 
 
-_SAME_STUDY = ('params', 'controller_params', 'nominal', 'plant_vehicle', 'spread', 'seed',
-               'scenarios', 'controllers', 'duration_s', 'settle_s')
+_SAME_STUDY = ('nominal', 'plant_vehicle', 'spread', 'seed', 'scenarios', 'duration_s',
+               'settle_s')
 
 
 def load_previous(out_dir, info, cases):
     """
-    Return the records of ``cases`` already in ``out_dir`` from the same study (``--resume``).
+    Return the runs already in ``out_dir`` that this study can keep (``--resume``).
+
+    A run is kept when its case is in ``cases``, its controller is flown with the same
+    parameters, and the rest of the study (vehicles, spread, seed, scenarios, duration)
+    is the same; a controller that was retuned is flown again.
 
     Raises
     ------
     StudyError
-        ``out_dir`` holds another study (a different spec), or unreadable output.
+        ``out_dir`` holds another study, or unreadable output.
 
     """
     out = Path(out_dir)
@@ -574,7 +591,26 @@ def load_previous(out_dir, info, cases):
     if diff:
         raise st.StudyError(f'--resume: {out} holds another study ({", ".join(diff)} differ)')
     wanted = set(cases)
-    return [r for r in records if r['case'] in wanted]
+    same = {name for name, params in now['controller_params'].items()
+            if prev.get('controller_params', {}).get(name) == params}
+    kept = [r for r in records if r['case'] in wanted and r['controller'] in same]
+    count = {}
+    for r in kept:
+        count[(r['case'], r['controller'])] = count.get((r['case'], r['controller']), 0) + 1
+    return [r for r in kept if count[(r['case'], r['controller'])] == len(now['scenarios'])]
+
+
+def _missing(spec, cases, kept):
+    names = [n for n, _ in spec.controllers]
+    have = {}
+    for r in kept:
+        have.setdefault(r['case'], set()).add(r['controller'])
+    todo = []
+    for c in cases:
+        miss = [n for n in names if n not in have.get(c, ())]
+        if miss:
+            todo.append(c if len(miss) == len(names) else (c, tuple(miss)))
+    return todo
 
 
 def _error(msg):
@@ -619,13 +655,12 @@ def main(argv=None):
     client = None
     try:
         kept = load_previous(args.out, info, cases) if args.resume else []
-        done = {r['case'] for r in kept}
-        todo = [c for c in cases if c not in done]
+        todo = _missing(spec, cases, kept)
         executor, client, workers = _executor(args)
         with executor:
             records = run_study(spec, todo, executor,
                                 _Progress(len(todo), not args.no_progress))
-        records = sorted(kept + records, key=lambda r: r['case'])
+        records = sorted(kept + records, key=_order(spec))
     except UuvSmcError as exc:
         _error(str(exc).splitlines()[0])
         return 2
