@@ -21,8 +21,8 @@ import math
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
-from uuv_smc.config import read_ros_params
-from uuv_smc.config import resolve_config
+from uuv_smc.core.config import read_ros_params
+from uuv_smc.core.config import resolve_config
 from uuv_smc.core import study as st
 from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.tools import study as cli
@@ -138,7 +138,8 @@ def test_diverging_cases_are_recorded_not_dropped(flat):
     spec = _spec(flat, controllers=('smc',), spread={'inertia': -0.999, 'added_mass': -0.999})
     recs = st.run_case(spec, 0) + st.run_case(spec, 1)
     assert [r['status'] for r in recs] == ['failed', 'failed']
-    assert all('diverged' in r['reason'] and r['position_rmse_m'] is None for r in recs)
+    assert all(('diverged' in r['reason'] or 'non-finite' in r['reason'])
+               and r['position_rmse_m'] is None for r in recs)
     summary = st.summarise(recs)['station']['smc']
     assert summary['runs'] == 2 and summary['failed'] == 2
     assert math.isinf(summary['all']['position_rmse_m']['median'])

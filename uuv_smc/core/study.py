@@ -38,6 +38,7 @@ import math
 import numpy as np
 
 from uuv_smc.core import closed_loop as cl
+from uuv_smc.core.builder import build_controller
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.state import DesiredState
 
@@ -368,9 +369,9 @@ def make_reference(scenario, duration, control_rate):
     """
     if scenario not in SCENARIOS:
         raise StudyError(f'unknown scenario {scenario!r} (known: {", ".join(SCENARIOS)})')
-    from uuv_smc.core.trajectory import make_trajectory
+    from uuv_smc.core.trajectory import plan_trajectory
     pattern, params, limits = SCENARIOS[scenario]
-    plan = make_trajectory(pattern, dict(params), START, dict(limits) or None)
+    plan = plan_trajectory(pattern, dict(params), START, dict(limits) or None)
     n = int(round(duration * control_rate))
     return _SampledReference(plan, 1.0 / control_rate, n)
 
@@ -411,32 +412,6 @@ def variant_params(flat, variant):
         out['smc.rho'] = [round(k1 * math.sqrt(eps), 4)
                           for k1, eps in zip(g['sta_k1'], g['boundary_layer'])]
     return out
-
-
-def build_controller(flat):
-    """
-    Build ``(controller, nominal vehicle, wrench limits)`` from flat controller parameters.
-
-    ``vehicle_config`` names the nominal vehicle, ``vehicle.*`` override its fields,
-    ``controller_type`` and the ``smc.*`` / ``pid.*`` gains configure the law; the wrench
-    limits are those of the nominal thrusters.
-    """
-    from uuv_smc.core.control import make_controller
-    from uuv_smc.core.control import validate_gains
-    from uuv_smc.core.thrusters import ThrusterAllocator
-    from uuv_smc.core.vehicle import load_vehicle
-    from uuv_smc.core.vehicle import vehicle_changes
-    nominal = load_vehicle(flat.get('vehicle_config') or 'bluerov2_heavy')
-    changes = vehicle_changes({k[8:]: v for k, v in flat.items() if k.startswith('vehicle.')})
-    if changes:
-        nominal = nominal.replace(**changes)
-    ctype = flat.get('controller_type', 'smc')
-    group = 'pid' if ctype == 'pid' else 'smc'
-    gains = validate_gains(group, {k[len(group) + 1:]: v for k, v in flat.items()
-                                   if k.startswith(group + '.')})
-    limits = ThrusterAllocator(nominal.thrusters).wrench_limits if nominal.thrusters \
-        else None
-    return make_controller(ctype, nominal, gains, limits), nominal, limits
 
 
 # -- runs --------------------------------------------------------------------------------
@@ -616,12 +591,12 @@ def simulate_run(spec, case, scenario, flat, values=None):
     plant = perturb_vehicle(spec.plant_base, values)
     current, noise = case_sea(values)
     rate = values['control_rate']
-    controller, nominal, _ = build_controller(flat)
+    built = build_controller(flat)
     ref = make_reference(scenario, spec.duration, rate)
     with np.errstate(over='raise', invalid='raise'):
-        out = cl.simulate(plant, nominal, None, None, ref, spec.duration, control_rate=rate,
-                          current=current, noise=noise, seed=values['sim_seed'],
-                          controller=controller)
+        out = cl.simulate(plant, built.vehicle, None, None, ref, spec.duration,
+                          control_rate=rate, current=current, noise=noise,
+                          seed=values['sim_seed'], controller=built.controller)
     return values, plant, out
 
 
@@ -669,7 +644,7 @@ def run_case(spec, case):
                         if finite else 'diverged: the plant state became non-finite')
                 rec.update(metrics)
                 if spec.uncertainty:
-                    eta = uncertainty_p95(out, build_controller(flat)[1], spec.settle)
+                    eta = uncertainty_p95(out, build_controller(flat).vehicle, spec.settle)
                     rec['eta_p95'] = eta
                     rec['ultimate_bound_m'] = ultimate_bound(flat, eta)
             except (ValueError, FloatingPointError, OverflowError, ArithmeticError) as exc:

@@ -45,32 +45,16 @@ import time
 import numpy as np
 
 from uuv_smc.core import study as st
+from uuv_smc.core.builder import build_controller
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.progress import ProgressBar
 
 DEFAULT_SPREAD = 'study_spread'
 SWEEP_GAINS = ('boundary_layer', 'rho', 'k', 'lambda', 'sta_k1', 'sta_k2')
 
 
-class _Progress:
-    """Cases done on one stderr line, at most once a second."""
-
-    def __init__(self, total, enabled):
-        self.total = total
-        self.enabled = enabled
-        self.start = time.monotonic()
-        self.last = -math.inf
-
-    def update(self, done, force=False):
-        now = time.monotonic()
-        if not self.enabled or (not force and now - self.last < 1.0):
-            return
-        self.last = now
-        bar = '#' * int(30 * done / max(1, self.total))
-        sys.stderr.write(f'\r[study] |{bar:<30}| {done}/{self.total} cases, '
-                         f'{now - self.start:6.0f} s')
-        if force:
-            sys.stderr.write('\n')
-        sys.stderr.flush()
+def _cases_detail(done, total, elapsed):
+    return f'{done:.0f}/{total:.0f} cases {elapsed:.0f} s'
 
 
 def _parser():
@@ -152,7 +136,7 @@ def _scaled(flat, gain, factor):
 
 def _read_spread(name):
     import yaml
-    from uuv_smc.config import resolve_config
+    from uuv_smc.core.config import resolve_config
     path = resolve_config(name)
     try:
         doc = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
@@ -174,8 +158,8 @@ def build_spec(args):
         Invalid input (files, names, counts, spread), with a one-line reason.
 
     """
-    from uuv_smc.config import read_ros_params
-    from uuv_smc.config import resolve_config
+    from uuv_smc.core.config import read_ros_params
+    from uuv_smc.core.config import resolve_config
     from uuv_smc.core.vehicle import load_vehicle
     if args.cases < 1:
         raise st.StudyError(f'--cases: must be a positive integer, got {args.cases}')
@@ -198,7 +182,7 @@ def build_spec(args):
     nominal = None
     for name, cflat in controllers:     # validate every controller before any case runs
         try:
-            _, nominal, _ = st.build_controller(cflat)
+            nominal = build_controller(cflat).vehicle
         except UuvSmcError as exc:
             raise st.StudyError(f'controller {name} from {params_path}: {exc}') from None
     base = load_vehicle(args.plant_vehicle) if args.plant_vehicle else nominal
@@ -659,7 +643,8 @@ def main(argv=None):
         executor, client, workers = _executor(args)
         with executor:
             records = run_study(spec, todo, executor,
-                                _Progress(len(todo), not args.no_progress))
+                                ProgressBar('study', len(todo), detail=_cases_detail,
+                                            period=1.0, enabled=not args.no_progress))
         records = sorted(kept + records, key=_order(spec))
     except UuvSmcError as exc:
         _error(str(exc).splitlines()[0])
