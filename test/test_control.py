@@ -333,3 +333,47 @@ def test_config_with_a_bad_gain_names_file_and_gain(tmp_path):
     path.write_text('just: a vehicle file\n')
     with pytest.raises(ControllerConfigError, match='ros__parameters'):
         load_controller_config(path)
+
+
+
+@pytest.mark.parametrize('name', ['smc_bluerov2_heavy', 'smc_rexrov'])
+def test_start_estimate_reduces_the_transient_of_a_heavier_plant(name):
+    from uuv_smc.core import closed_loop as cl
+    from uuv_smc.core.builder import build_controller
+    from uuv_smc.core.config import read_ros_params
+    from uuv_smc.core.config import resolve_config
+    flat = read_ros_params(resolve_config(name))
+    shipped = flat['smc.start_estimate']
+    assert shipped > 0.0
+    peak = {}
+    for window in (0.0, shipped):
+        built = build_controller(dict(flat, **{'smc.start_estimate': window}))
+        nominal = built.vehicle
+        plant = nominal.replace(mass=nominal.mass * 1.1)   # 10 % heavier, the same volume
+        out = cl.simulate(plant, nominal, None, None, cl.StationKeeping(), 4.0,
+                          controller=built.controller)
+        peak[window] = np.linalg.norm(out['p_d'] - out['p'], axis=1).max()
+    # the start-up sinking is at least 40 % smaller with the shipped window
+    assert peak[shipped] < 0.6 * peak[0.0]
+
+
+def test_start_estimate_hands_the_unmodelled_force_to_v_once(vb):
+    # sta_k2 = 0: v changes only by the hand-over, so it can be read afterwards
+    ctrl = make_controller('smc', vb, {'start_estimate': 0.1, 'sta_k2': [0.0] * 6})
+    model = ctrl.nominal
+    q = np.array([1.0, 0.0, 0.0, 0.0])
+    p = np.array([0.0, 0.0, 1.0])
+    desired = DesiredState.hold(p, q)
+    extra = np.array([0.0, 0.0, 0.05, 0.0, 0.0, 0.01])  # unmodelled acceleration
+    dt = 0.02
+    nu = np.zeros(6)
+    done = []
+    for k in range(10):
+        out = ctrl.update(k * dt, p, q, nu, desired, dt)
+        done.append(ctrl._est is None)
+        n_hat = model.coriolis_forces(nu) + model.damping_forces(nu) + model.g(q)
+        nu = nu + (np.linalg.solve(model.M, out.tau - n_hat) + extra) * dt
+    # handed over at t = 0.1 s (the sixth sample), then the estimator is gone
+    assert done == [False] * 5 + [True] * 5
+    # the momentum balance is exact for this Euler plant: v = -M^-1 d = -extra
+    assert_allclose(ctrl._v, -extra, atol=1e-9)

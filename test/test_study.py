@@ -105,6 +105,8 @@ def _write_spread(tmp_path, spread):
     (['--spread', {'mass': {'uniform': [-1.5, 0.0]}}], 'non-positive'),
     (['--sweep', 'boundary_layer=0,1'], 'positive'),
     (['--params', 'no_such_file'], 'no_such_file'),
+    (['--set', 'smc.k'], 'NAME=VALUE'),
+    (['--set', 'smc.k=-1'], 'smc.k'),
 ])
 def test_bad_input_one_line_and_exit_2(tmp_path, capsys, extra, words):
     argv = ['--params', 'smc_bluerov2_heavy', '--out', str(tmp_path / 'out'), '--cases', '2']

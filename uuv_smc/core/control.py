@@ -139,6 +139,11 @@ _SMC_SPECS = (
              'relative bound on the restoring force error (-)'),
     GainSpec('disturbance_bound', _f6(5.0, 5.0, 5.0, 1.0, 1.0, 1.0), 'float6', 0.0, 1e7,
              'bound on the external disturbance wrench per DOF (N, N m)'),
+    GainSpec('start_estimate', 0.0, 'float', 0.0, 10.0,
+             'start-up offset estimate window T_w (s): over the first T_w after an integral '
+             'reset the constant unmodelled wrench (e.g. a weight or buoyancy error) is '
+             'estimated from the momentum balance and handed to the super-twisting integral '
+             '(theory eq. 6.4); 0 = off'),
 )
 
 _PID_SPECS = (
@@ -386,6 +391,40 @@ def _block_unit(sigma, rho):
     return rho * out
 
 
+class _StartEstimate:
+    """
+    Least-squares estimate of a constant unmodelled wrench after a reset (theory eq. 6.4).
+
+    The momentum residual ``r(t) = M_hat (nu(t) - nu(0)) - int (tau - C_hat nu - D_hat nu
+    - g_hat) dt`` grows as ``d t``; ``d_hat = sum t_k r_k / sum t_k^2`` over the window.
+    """
+
+    def __init__(self, window):
+        self.window = float(window)
+        self.t = 0.0
+        self.nu0 = None
+        self.impulse = np.zeros(6)
+        self._tr = np.zeros(6)
+        self._tt = 0.0
+
+    def observe(self, M, nu):
+        """Add the residual at the current sample; return ``d_hat`` once the window is full."""
+        if self.nu0 is None:
+            self.nu0 = np.array(nu, dtype=float)
+        r = M @ (nu - self.nu0) - self.impulse
+        self._tr += self.t * r
+        self._tt += self.t * self.t
+        if self.t >= self.window - 1e-9 and self._tt > 0.0:
+            d = self._tr / self._tt
+            return d if np.all(np.isfinite(d)) else np.zeros(6)
+        return None
+
+    def integrate(self, tau_net, dt):
+        """Accumulate ``(tau - n_hat(nu, q)) dt`` held over the next period ``dt``."""
+        self.impulse += tau_net * dt
+        self.t += dt
+
+
 class SlidingModeController(Controller):
     """
     Sliding mode controller on the nominal inverse dynamics (theory sections 3-6).
@@ -424,6 +463,7 @@ class SlidingModeController(Controller):
         self._beta = (float(g['mass_uncertainty']), float(g['damping_uncertainty']),
                       float(g['restoring_uncertainty']))
         self._dist = _f64(g['disturbance_bound'])
+        self._start_window = float(g['start_estimate'])
         if hasattr(self, '_z'):
             np.clip(self._z, -self._z_lim, self._z_lim, out=self._z)
             np.clip(self._v, -self._v_lim, self._v_lim, out=self._v)
@@ -437,9 +477,12 @@ class SlidingModeController(Controller):
         self.reset_integral()
 
     def reset_integral(self):
-        """Clear ``z`` (integral of ``e``) and the super-twisting state ``v``."""
+        """Clear ``z`` and ``v``; restart the start-up offset estimate (if enabled)."""
         self._z = np.zeros(6)
         self._v = np.zeros(6)
+        self._est = _StartEstimate(self._start_window) if (
+            self._start_window > 0.0 and self._robust
+            and self._term == 'super_twisting') else None
 
     @property
     def integral_state(self):
@@ -488,6 +531,13 @@ class SlidingModeController(Controller):
         res = model.g(q)
         m_a = model.M @ a_eq
         tau_eq = m_a + cor + dmp + res
+        est = self._est
+        if est is not None:
+            d_hat = est.observe(model.M, nu)
+            if d_hat is not None:
+                # hand the estimate to the super-twisting integral (theory eq. 6.4)
+                self._v = np.clip(-(model.M_inv @ d_hat), -self._v_lim, self._v_lim)
+                self._est = est = None
         sigma = s * self._inv_eps
         if self._robust:
             rho = self._rho0 * self._kappa6 if self._adaptive else self._rho0
@@ -507,6 +557,8 @@ class SlidingModeController(Controller):
         else:
             tau_robust = np.zeros(6)
         tau, saturated = self._saturate(tau_eq + tau_robust)
+        if est is not None and 0.0 < dt < math.inf:
+            est.integrate(tau - (cor + dmp + res), dt)
         if 0.0 < dt < math.inf and not saturated:
             self._integrate(e, s, sigma, dt)
         elif 0.0 < dt < math.inf and self._adaptive:

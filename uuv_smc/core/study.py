@@ -121,6 +121,12 @@ VARIANTS = {
     'super_twisting': ('smc', {'surface': 'integral', 'robust_term': 'super_twisting'}),
 }
 
+#: ``smc.*`` gains of the robust term only (``inverse_dynamics`` does not use them).
+ROBUST_TERM_GAINS = ('robust_term', 'rho', 'adaptive', 'adapt_rate', 'adapt_leakage',
+                     'adapt_max', 'sta_k1', 'sta_k2', 'sta_v_limit', 'rho_mode',
+                     'mass_uncertainty', 'damping_uncertainty', 'restoring_uncertainty',
+                     'disturbance_bound', 'start_estimate')
+
 #: Per-run metrics (steady phase ``t >= settle`` unless prefixed ``transient_``).
 METRICS = ('position_rmse_m', 'position_max_m', 'attitude_rmse_deg', 'attitude_max_deg',
            'effort_force_rms_n', 'effort_moment_rms_nm', 'chattering_mean',
@@ -382,7 +388,8 @@ def variant_params(flat, variant):
     Return the flat controller parameters of ``variant`` from a parameter file's.
 
     Only the gains the variant uses are kept (``pid.*`` for ``pid``, ``smc.*`` for the
-    others), so that a variant's parameters identify its runs.
+    others, without the robust term's for ``inverse_dynamics``), so that a variant's
+    parameters identify its runs.
 
     Parameters
     ----------
@@ -401,7 +408,8 @@ def variant_params(flat, variant):
         raise StudyError(f'unknown controller {variant!r} (known: {", ".join(VARIANTS)})')
     ctype, overrides = VARIANTS[variant]
     other = 'smc.' if ctype == 'pid' else 'pid.'
-    out = {k: v for k, v in flat.items() if not k.startswith(other)}
+    out = {k: v for k, v in flat.items() if not k.startswith(other)
+           and not (ctype == 'inverse_dynamics' and k[4:] in ROBUST_TERM_GAINS)}
     out['controller_type'] = ctype
     for name, value in overrides.items():
         out['smc.' + name] = value

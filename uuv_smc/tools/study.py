@@ -78,6 +78,9 @@ def _parser():
     p.add_argument('--sweep', action='append', default=[], metavar='GAIN=F1,F2,...',
                    help='also fly every controller with smc.GAIN scaled by each factor '
                         f'(GAIN of {", ".join(SWEEP_GAINS)}); repeatable')
+    p.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                   help='override a parameter of --params (YAML value, e.g. '
+                        'smc.start_estimate=0); repeatable')
     p.add_argument('--spread', default=DEFAULT_SPREAD,
                    help='spread YAML (a path or a name in the package config/)')
     p.add_argument('--duration', type=float, default=60.0, help='simulated s per run')
@@ -127,6 +130,21 @@ def _sweeps(items):
     return out
 
 
+def _overrides(items, flat):
+    import yaml
+    out = {}
+    for item in items:
+        name, sep, text = item.partition('=')
+        if not sep or name not in flat and not name.startswith(('smc.', 'pid.', 'vehicle.')):
+            raise st.StudyError(f'--set {item!r}: expected NAME=VALUE with NAME a parameter '
+                                'of --params (or smc.*, pid.*, vehicle.*)')
+        try:
+            out[name] = yaml.safe_load(text)
+        except yaml.YAMLError:
+            raise st.StudyError(f'--set {item!r}: VALUE is not YAML') from None
+    return out
+
+
 def _scaled(flat, gain, factor):
     from uuv_smc.core.control import default_gains
     key = 'smc.' + gain
@@ -171,6 +189,7 @@ def build_spec(args):
         raise st.StudyError('--duration must be positive and --settle in [0, duration)')
     params_path = resolve_config(args.params)
     flat = read_ros_params(params_path)
+    flat.update(_overrides(args.set, flat))
     scenarios = _split(args.scenarios, st.SCENARIOS, 'scenarios')
     names = _split(args.controllers, st.VARIANTS, 'controllers')
     controllers = [(n, st.variant_params(flat, n)) for n in names]
@@ -192,7 +211,7 @@ def build_spec(args):
                         scenarios=tuple(scenarios), spread=spread, seed=args.seed,
                         duration=args.duration, settle=args.settle,
                         uncertainty=bool(args.sweep))
-    info = {'params': str(params_path), 'nominal': nominal.name,
+    info = {'params': str(params_path), 'set': list(args.set), 'nominal': nominal.name,
             'plant_vehicle': base.name, 'spread_file': spread_path, 'spread': spread,
             'controller_params': dict(controllers),
             'cases': args.cases, 'first_case': args.first_case, 'seed': args.seed,
