@@ -335,7 +335,6 @@ def test_config_with_a_bad_gain_names_file_and_gain(tmp_path):
         load_controller_config(path)
 
 
-
 @pytest.mark.parametrize('name', ['smc_bluerov2_heavy', 'smc_rexrov'])
 def test_start_estimate_reduces_the_transient_of_a_heavier_plant(name):
     from uuv_smc.core import closed_loop as cl

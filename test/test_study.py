@@ -21,9 +21,9 @@ import math
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
+from uuv_smc.core import study as st
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core import study as st
 from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.tools import study as cli
 import yaml
