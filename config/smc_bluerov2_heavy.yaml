@@ -31,7 +31,6 @@
       damping_uncertainty: 0.5
       restoring_uncertainty: 0.5
       disturbance_bound: [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]  # N, N m
-      start_estimate: 0.1               # s: estimate a weight/buoyancy error at start (0 = off)
     pid:
       kp: [168.0, 168.0, 168.0, 49.0, 49.0, 36.8]     # N/m, N m/rad
       ki: [343.0, 343.0, 343.0, 43.9, 43.9, 32.9]     # N/(m s), N m/(rad s)

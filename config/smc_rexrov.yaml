@@ -33,6 +33,7 @@
       restoring_uncertainty: 0.5
       disturbance_bound: [500.0, 500.0, 500.0, 200.0, 200.0, 200.0]  # N, N m
       start_estimate: 0.3               # s: estimate a weight/buoyancy error at start (0 = off)
+                                        # (theory eq. 6.4; a window of >= 5 thruster lags)
     pid:
       kp: [6000.0, 6000.0, 6000.0, 4000.0, 4000.0, 4000.0]    # N/m, N m/rad
       ki: [1500.0, 1500.0, 1500.0, 800.0, 800.0, 800.0]       # N/(m s), N m/(rad s)

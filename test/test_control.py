@@ -335,7 +335,7 @@ def test_config_with_a_bad_gain_names_file_and_gain(tmp_path):
         load_controller_config(path)
 
 
-@pytest.mark.parametrize('name', ['smc_bluerov2_heavy', 'smc_rexrov'])
+@pytest.mark.parametrize('name', ['smc_rexrov'])
 def test_start_estimate_reduces_the_transient_of_a_heavier_plant(name):
     from uuv_smc.core import closed_loop as cl
     from uuv_smc.core.builder import build_controller
@@ -363,7 +363,7 @@ def test_start_estimate_hands_the_unmodelled_force_to_v_once(vb):
     q = np.array([1.0, 0.0, 0.0, 0.0])
     p = np.array([0.0, 0.0, 1.0])
     desired = DesiredState.hold(p, q)
-    extra = np.array([0.0, 0.0, 0.05, 0.0, 0.0, 0.01])  # unmodelled acceleration
+    extra = np.array([0.01, 0.0, 0.05, 0.0, 0.0, 0.01])  # unmodelled acceleration
     dt = 0.02
     nu = np.zeros(6)
     done = []
@@ -374,5 +374,24 @@ def test_start_estimate_hands_the_unmodelled_force_to_v_once(vb):
         nu = nu + (np.linalg.solve(model.M, out.tau - n_hat) + extra) * dt
     # handed over at t = 0.1 s (the sixth sample), then the estimator is gone
     assert done == [False] * 5 + [True] * 5
-    # the momentum balance is exact for this Euler plant: v = -M^-1 d = -extra
-    assert_allclose(ctrl._v, -extra, atol=1e-9)
+    # the momentum balance is exact for this Euler plant: v = -M^-1 d = -extra, in the
+    # force block only (a moment estimate is left to the integrals)
+    assert_allclose(ctrl._v, np.concatenate((-extra[:3], np.zeros(3))), atol=1e-9)
+
+
+def test_start_estimate_is_not_fooled_by_the_thruster_lag(vb):
+    # From a 20 deg roll the first commands are large and the thrusters lag them; with
+    # the exact model and weak rotational gains without a super-twisting integral (so
+    # nothing would unlearn a wrong v) the vehicle must recover as it does without the
+    # estimate.
+    from uuv_smc.core import closed_loop as cl
+    from uuv_smc.core.rotations import quat_angle
+    from uuv_smc.core.rotations import quat_from_axis_angle
+    q0 = quat_from_axis_angle([1.0, 0.0, 0.0], math.radians(20.0))
+    x0 = np.concatenate(([0.0, 0.0, 2.0], q0, np.zeros(6)))
+    weak = {'start_estimate': 0.3, 'lambda': [1.0, 1.0, 1.0, 0.3, 0.3, 0.3],
+            'k': [2.0, 2.0, 2.0, 0.1, 0.1, 0.1], 'sta_k1': [0.7, 0.7, 0.7, 0.0, 0.0, 0.0],
+            'sta_k2': [3.92, 3.92, 3.92, 0.0, 0.0, 0.0]}
+    out = cl.simulate(vb, vb, 'smc', weak, cl.StationKeeping(), 20.0, x0=x0)
+    tilt = np.degrees([quat_angle(a, b) for a, b in zip(out['q'], out['q_d'])])
+    assert np.max(tilt) < 25.0 and tilt[-1] < 5.0

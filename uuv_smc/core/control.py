@@ -141,9 +141,9 @@ _SMC_SPECS = (
              'bound on the external disturbance wrench per DOF (N, N m)'),
     GainSpec('start_estimate', 0.0, 'float', 0.0, 10.0,
              'start-up offset estimate window T_w (s): over the first T_w after an integral '
-             'reset the constant unmodelled wrench (e.g. a weight or buoyancy error) is '
+             'reset the constant unmodelled force (e.g. a weight or buoyancy error) is '
              'estimated from the momentum balance and handed to the super-twisting integral '
-             '(theory eq. 6.4); 0 = off'),
+             '(theory eq. 6.4; not while the wrench saturates); 0 = off'),
 )
 
 _PID_SPECS = (
@@ -396,7 +396,10 @@ class _StartEstimate:
     Least-squares estimate of a constant unmodelled wrench after a reset (theory eq. 6.4).
 
     The momentum residual ``r(t) = M_hat (nu(t) - nu(0)) - int (tau - C_hat nu - D_hat nu
-    - g_hat) dt`` grows as ``d t``; ``d_hat = sum t_k r_k / sum t_k^2`` over the window.
+    - g_hat) dt`` grows as ``d t + c``; ``d_hat`` is the least-squares slope over the
+    window. The intercept ``c`` takes up the wrench the lagging thrusters have not yet
+    delivered (about ``-tau T_lag`` after a step of the command), which would otherwise
+    bias the estimate after a start with a large error.
     """
 
     def __init__(self, window):
@@ -404,6 +407,9 @@ class _StartEstimate:
         self.t = 0.0
         self.nu0 = None
         self.impulse = np.zeros(6)
+        self._n = 0
+        self._st = 0.0
+        self._sr = np.zeros(6)
         self._tr = np.zeros(6)
         self._tt = 0.0
 
@@ -412,10 +418,14 @@ class _StartEstimate:
         if self.nu0 is None:
             self.nu0 = np.array(nu, dtype=float)
         r = M @ (nu - self.nu0) - self.impulse
+        self._n += 1
+        self._st += self.t
+        self._sr += r
         self._tr += self.t * r
         self._tt += self.t * self.t
-        if self.t >= self.window - 1e-9 and self._tt > 0.0:
-            d = self._tr / self._tt
+        if self.t >= self.window - 1e-9 and self._n >= 3:
+            var = self._tt - self._st * self._st / self._n
+            d = (self._tr - self._st * self._sr / self._n) / var
             return d if np.all(np.isfinite(d)) else np.zeros(6)
         return None
 
@@ -535,8 +545,9 @@ class SlidingModeController(Controller):
         if est is not None:
             d_hat = est.observe(model.M, nu)
             if d_hat is not None:
-                # hand the estimate to the super-twisting integral (theory eq. 6.4)
-                self._v = np.clip(-(model.M_inv @ d_hat), -self._v_lim, self._v_lim)
+                # hand the force estimate to the super-twisting integral (theory eq. 6.4)
+                v = np.clip(-(model.M_inv @ d_hat), -self._v_lim, self._v_lim)
+                self._v[:3] = v[:3]
                 self._est = est = None
         sigma = s * self._inv_eps
         if self._robust:
@@ -557,7 +568,9 @@ class SlidingModeController(Controller):
         else:
             tau_robust = np.zeros(6)
         tau, saturated = self._saturate(tau_eq + tau_robust)
-        if est is not None and 0.0 < dt < math.inf:
+        if est is not None and saturated:
+            self._est = None        # the applied wrench is unknown: no estimate
+        elif est is not None and 0.0 < dt < math.inf:
             est.integrate(tau - (cor + dmp + res), dt)
         if 0.0 < dt < math.inf and not saturated:
             self._integrate(e, s, sigma, dt)
