@@ -37,6 +37,8 @@ setup(
     license='Apache-2.0',
     extras_require={
         'test': ['pytest', 'hypothesis'],
+        # uuv_smc_study --scheduler ADDRESS (Dask distributed cluster)
+        'study': ['dask[distributed]'],
     },
     entry_points={
         'console_scripts': [
@@ -47,6 +49,7 @@ setup(
             'evaluate_bag = uuv_smc.tools.evaluate_bag:main',
             'identify_vehicle = uuv_smc.tools.identify_vehicle:main',
             'uuv_smc_demo = uuv_smc.tools.demo:main',
+            'uuv_smc_study = uuv_smc.tools.study:main',
         ],
     },
 )

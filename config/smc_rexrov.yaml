@@ -36,6 +36,8 @@
       damping_uncertainty: 0.5
       restoring_uncertainty: 0.5
       disturbance_bound: [500.0, 500.0, 500.0, 200.0, 200.0, 200.0]  # N, N m
+      start_estimate: 0.3               # s: estimate a weight/buoyancy error at start (0 = off)
+                                        # (theory eq. 6.4; a window of >= 5 thruster lags)
     pid:
       kp: [16800.0, 16800.0, 16800.0, 7840.0, 7840.0, 7840.0]  # N/m, N m/rad
       ki: [8230.0, 8230.0, 8230.0, 4390.0, 4390.0, 4390.0]    # N/(m s), N m/(rad s)
