@@ -308,7 +308,11 @@ def main(args=None):
             print('usage: bag_recorder --reindex DIR', file=sys.stderr)
             return 2
         return reindex_main(argv[1])
-    return run_node(BagRecorder, args=args)
+    # The EventsExecutor runs callbacks in arrival order, across topics (and /clock): a
+    # recorder that falls behind on a loaded machine still logs every message in the order
+    # and at the (sim) time it arrived, which the evaluator's "trajectory in force" relies
+    # on. The SingleThreadedExecutor would take a late backlog in wait-set order.
+    return run_node(BagRecorder, args=args, executor='events')
 
 
 if __name__ == '__main__':  # pragma: no cover

@@ -197,6 +197,12 @@ _DRAIN_CALLBACKS = 2000
 
 def _drain(executor, limit=_DRAIN_CALLBACKS):
     """Run the callbacks that are ready now, up to ``limit``; return when none is left."""
+    if not hasattr(executor, 'wait_for_ready_callbacks'):
+        # The EventsExecutor has no wait set to ask: each zero-timeout spin runs at most
+        # one queued event and returns at once when the queue is empty.
+        for _ in range(limit):
+            executor.spin_once(timeout_sec=0.0)
+        return
     for _ in range(limit):
         try:
             handler, _, _ = executor.wait_for_ready_callbacks(timeout_sec=0.0)
