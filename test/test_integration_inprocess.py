@@ -30,6 +30,8 @@ import numpy as np
 import pytest
 
 from uuv_smc.bag.reader import read_bag
+from uuv_smc.core.config import read_ros_params
+from uuv_smc.core.config import resolve_config
 from uuv_smc.tools import evaluate_bag
 from uuv_smc.tools.scenario import run_scenario
 from uuv_smc.tools.scenario import Scenario
@@ -75,23 +77,47 @@ def test_smc_tracks_the_helix_through_the_ros_stack_and_beats_pid(domain_id, tmp
     assert smc['chattering'] < 1.3 * pid['chattering'], (smc, pid)
 
 
+# The RexROV files ship smc.start_estimate on (0.3 s, theory eq. 6.4); the BlueROV2
+# files have it off. Both demo vehicles are covered (RexROV over 12 s: the estimate acts
+# in the first 0.3 s, the first rolling-horizon republication arrives after 10 s).
+DETERMINISM_CASES = {
+    'bluerov2_heavy': (dict(SCENARIO), 15.0),
+    'rexrov': ({'plant_config': 'plant_rexrov_current', 'controller_config': 'smc_rexrov',
+                'trajectory_config': 'trajectory_helix'}, 12.0),
+}
+
+
 @pytest.mark.slow
-def test_lockstep_closed_loop_is_bit_for_bit_deterministic(domain_id, tmp_path):
+@pytest.mark.parametrize('vehicle', sorted(DETERMINISM_CASES))
+def test_lockstep_closed_loop_is_bit_for_bit_deterministic(vehicle, domain_id, tmp_path):
     # Same seed, same files: the whole loop (generator, controller, simulator) repeats
     # exactly -- the contract's promise for lockstep mode -- and does not depend on the
     # executor either (the demo runs on rclpy's EventsExecutor, twice as fast).
+    files, duration = DETERMINISM_CASES[vehicle]
+    if vehicle == 'rexrov':
+        params = read_ros_params(resolve_config(files['controller_config']))
+        assert params['smc.start_estimate'] > 0.0  # the case exists to cover the estimate
+    # The promise holds while every answer arrives within lockstep_timeout (wall s): a
+    # longer stall of the process on a loaded machine lets the simulator continue with
+    # the last input, and the controller's steady-clock watchdog records a zero wrench
+    # (measured: a 1.5 s SIGSTOP with the shipped 1 s / 0.5 s changed the run from
+    # t = 10.2 s on). Both timeouts are raised here, which changes nothing else: with
+    # them a run stopped for 1.5 s repeats the undisturbed one bit for bit.
+    stall_proof = {'plant_overrides': {'lockstep_timeout': 120.0},
+                   'controller_overrides': {'odom_timeout': 120.0}}
     series = []
     for executor in ('single_threaded', 'events'):
         bag = tmp_path / f'bag_{executor}'
-        run_scenario(Scenario(duration=15.0, **SCENARIO), bag, domain_id=domain_id,
-                     progress=False, executor=executor)
+        run_scenario(Scenario(duration=duration, **files, **stall_proof), bag,
+                     domain_id=domain_id, progress=False, executor=executor)
         series.append(read_bag(bag))
     a, b = series
     n = min(len(a.odom.t), len(b.odom.t))
-    assert n >= 0.95 * 15.0 * 50
+    assert n >= 0.95 * duration * 50
     for key in ('t', 'p', 'q', 'nu'):
         assert np.array_equal(getattr(a.odom, key)[:n], getattr(b.odom, key)[:n]), key
     m = min(len(a.wrench.t), len(b.wrench.t))
+    assert m >= n - 1
     assert np.array_equal(a.wrench.tau[:m], b.wrench.tau[:m])
 
 
