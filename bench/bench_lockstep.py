@@ -33,6 +33,7 @@ import time
 
 from benchlib import bench_env
 from benchlib import run_on_domain
+from benchlib import stop_processes
 
 HERE = os.path.abspath(__file__)
 ECHO = os.path.join(os.path.dirname(HERE), 'echo_node.py')
@@ -80,13 +81,7 @@ def measure(env, controller_cmd, rate, seconds, warmup=1.0):
         spin_for(seconds)
         sim1, wall1 = last[0], time.monotonic()
     finally:
-        for p in (ctrl, plant):
-            p.send_signal(2)
-        for p in (ctrl, plant):
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes((ctrl, plant))
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()

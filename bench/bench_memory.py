@@ -32,6 +32,7 @@ import time
 
 from benchlib import bench_env
 from benchlib import run_on_domain
+from benchlib import stop_processes
 
 BIN = os.path.dirname(sys.executable)
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
@@ -93,13 +94,7 @@ def run(args):
         wall = time.monotonic() - t0
         end = {name: rss_mib(p.pid) for name, p in procs.items()}
     finally:
-        for p in procs.values():
-            p.send_signal(2)
-        for p in procs.values():
-            try:
-                p.wait(timeout=10)
-            except subprocess.TimeoutExpired:
-                p.kill()
+        stop_processes(procs.values())
         executor.shutdown()
         node.destroy_node()
         context.try_shutdown()
