@@ -107,6 +107,8 @@ def _write_spread(tmp_path, spread):
     (['--params', 'no_such_file'], 'no_such_file'),
     (['--set', 'smc.k'], 'NAME=VALUE'),
     (['--set', 'smc.k=-1'], 'smc.k'),
+    (['--substep', '0'], 'positive'),
+    (['--substep', 'nan'], 'positive'),
 ])
 def test_bad_input_one_line_and_exit_2(tmp_path, capsys, extra, words):
     argv = ['--params', 'smc_bluerov2_heavy', '--out', str(tmp_path / 'out'), '--cases', '2']
@@ -133,6 +135,22 @@ def test_process_pool_and_dask_give_identical_cases(flat):
     # the same case alone, in this process, gives the same records (seeded per case)
     assert json.dumps(st.run_case(spec, 2), sort_keys=True) == \
         json.dumps(pooled[4:], sort_keys=True)
+
+
+def test_study_substep_keeps_the_metrics(flat):
+    # the coarsest case for the fixed substep: 20 Hz control (5 substeps per period),
+    # the shortest thruster lag of the spread, the faster scenario
+    from dataclasses import replace
+    spread = {'control_rate': 20.0, 'thruster_lag': 0.03, 'current_speed': 0.4}
+    coarse = _spec(flat, controllers=('smc', 'pid'), scenarios=('helix',), spread=spread,
+                   duration=8.0)
+    fine = replace(coarse, substep=0.0025)
+    assert coarse.substep == st.STUDY_SUBSTEP > fine.substep
+    for a, b in zip(st.run_case(coarse, 4), st.run_case(fine, 4)):
+        assert a['status'] == b['status'] == 'ok'
+        for key in ('position_rmse_m', 'position_max_m', 'chattering_mean',
+                    'transient_position_max_m'):
+            assert_allclose(a[key], b[key], rtol=1e-3, err_msg=key)
 
 
 def test_diverging_cases_are_recorded_not_dropped(flat):

@@ -101,14 +101,15 @@ def _build_current(current, seed):
                         time_constant=current.get('time_constant', 10.0), seed=seed)
 
 
-def _build_plant(params, current, ideal_actuators, x0):
-    from uuv_smc.core.dynamics import Plant
-    return Plant(params, ideal_actuators=ideal_actuators, current=current, x0=x0)
+def _build_plant(params, current, ideal_actuators, x0, substep=None):
+    from uuv_smc.core.dynamics import DEFAULT_SUBSTEP, Plant
+    return Plant(params, substep=DEFAULT_SUBSTEP if substep is None else substep,
+                 ideal_actuators=ideal_actuators, current=current, x0=x0)
 
 
 def simulate(plant_params, nominal_params, controller_type, gains, reference, duration,
              control_rate=50.0, current=None, noise=None, seed=0, x0=None,
-             ideal_actuators=False, wrench_limits='auto', controller=None):
+             ideal_actuators=False, wrench_limits='auto', controller=None, substep=None):
     """
     Run one closed-loop simulation and return the time histories.
 
@@ -145,6 +146,9 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
         has them (:func:`uuv_smc.core.builder.wrench_limits`).
     controller : Controller, optional
         Use this controller instead of building one (its gains are kept).
+    substep : float, optional
+        The plant's RK4 substep (s); default
+        :data:`~uuv_smc.core.dynamics.DEFAULT_SUBSTEP`, the plant node's.
 
     Returns
     -------
@@ -167,7 +171,7 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
         Rt = quat_to_rotmat(d0.q).T
         x0 = np.concatenate((d0.p, d0.q, Rt @ d0.v, Rt @ d0.w))
     plant = _build_plant(plant_params, _build_current(current, seed + 1), ideal_actuators,
-                         np.asarray(x0, dtype=float))
+                         np.asarray(x0, dtype=float), substep)
     noise = dict(noise or {})
     sensor = OdometryNoise(noise.get('position', 0.0), noise.get('attitude', 0.0),
                            noise.get('linear_velocity', 0.0),

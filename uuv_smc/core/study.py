@@ -33,6 +33,7 @@ Pure numpy (no ROS); the command line, report and plots are in
 """
 
 from dataclasses import dataclass
+import functools
 import math
 
 import numpy as np
@@ -45,7 +46,8 @@ from uuv_smc.core.state import DesiredState
 __all__ = [
     'StudyError', 'SPREAD_KEYS', 'DEFAULT_SPREAD', 'SCENARIOS', 'VARIANTS', 'METRICS',
     'parse_spread', 'draw_case', 'perturb_vehicle', 'make_reference', 'StudySpec',
-    'run_case', 'simulate_run', 'summarise', 'percentile', 'spearman', 'goal_checks',
+    'run_case', 'simulate_run', 'STUDY_SUBSTEP', 'summarise', 'percentile', 'spearman',
+    'goal_checks',
 ]
 
 
@@ -132,6 +134,15 @@ METRICS = ('position_rmse_m', 'position_max_m', 'attitude_rmse_deg', 'attitude_m
            'effort_force_rms_n', 'effort_moment_rms_nm', 'chattering_mean',
            'saturation_fraction', 'transient_position_rmse_m', 'transient_position_max_m',
            'transient_chattering_mean')
+
+#: Default RK4 substep of the study's plants (s): four times the plant node's
+#: :data:`~uuv_smc.core.dynamics.DEFAULT_SUBSTEP` (chosen there for 1e-6 m of position
+#: accuracy), which halves the study's wall time. Against 2.5 ms, on the BlueROV2 Heavy
+#: helix (20 s, smc and pid), the position RMSE and max error move by at most 4e-5
+#: relative and the chattering and attitude error by at most 4.3e-4 relative in the
+#: coarsest corner of the spread (20 Hz control, 30 ms thruster lag); 4e-6 at 50 Hz.
+#: That is far below what 500 cases resolve (``test_study.py`` checks 1e-3).
+STUDY_SUBSTEP = 0.01
 
 #: A run whose position error exceeds this (m) or whose state is not finite diverged.
 DIVERGED_M = 10.0
@@ -347,11 +358,11 @@ def case_sea(values):
 class _SampledReference:
     """A plan sampled once on the control grid (``sample(k dt)`` is a lookup)."""
 
-    def __init__(self, plan, dt, n):
+    def __init__(self, samples, dt, n, duration):
         self._dt = dt
         self._n = n
-        self._out = plan.sample_many(np.arange(n + 1) * dt)
-        self.duration = plan.duration
+        self._out = samples
+        self.duration = duration
 
     def sample(self, t):
         k = min(max(int(round(t / self._dt)), 0), self._n)
@@ -363,9 +374,25 @@ class _SampledReference:
 START = DesiredState.hold((0.0, 0.0, 2.0), (1.0, 0.0, 0.0, 0.0))
 
 
+@functools.lru_cache(maxsize=32)
+def _sampled_plan(scenario, duration, control_rate):
+    from uuv_smc.core.trajectory import plan_trajectory
+    pattern, params, limits = SCENARIOS[scenario]
+    plan = plan_trajectory(pattern, dict(params), START, dict(limits) or None)
+    n = int(round(duration * control_rate))
+    samples = plan.sample_many(np.arange(n + 1) * (1.0 / control_rate))
+    for arr in samples.values():
+        if isinstance(arr, np.ndarray):
+            arr.flags.writeable = False     # shared by every run of the worker
+    return samples, n, plan.duration
+
+
 def make_reference(scenario, duration, control_rate):
     """
     Return the reference of ``scenario`` sampled every ``1 / control_rate`` s.
+
+    The samples are computed once per worker process and ``(scenario, duration,
+    control_rate)`` and shared read-only by the runs (the plan is deterministic).
 
     Raises
     ------
@@ -375,11 +402,8 @@ def make_reference(scenario, duration, control_rate):
     """
     if scenario not in SCENARIOS:
         raise StudyError(f'unknown scenario {scenario!r} (known: {", ".join(SCENARIOS)})')
-    from uuv_smc.core.trajectory import plan_trajectory
-    pattern, params, limits = SCENARIOS[scenario]
-    plan = plan_trajectory(pattern, dict(params), START, dict(limits) or None)
-    n = int(round(duration * control_rate))
-    return _SampledReference(plan, 1.0 / control_rate, n)
+    samples, n, plan_duration = _sampled_plan(scenario, float(duration), float(control_rate))
+    return _SampledReference(samples, 1.0 / control_rate, n, plan_duration)
 
 
 # -- controllers -------------------------------------------------------------------------
@@ -447,6 +471,9 @@ class StudySpec:
     uncertainty : bool
         Also record ``eta_p95`` (:func:`uncertainty_p95`) and ``ultimate_bound_m``
         (:func:`ultimate_bound`) per run (the trade-off curves).
+    substep : float
+        The plants' RK4 substep (s), at most a third of the case's thruster lag
+        (:data:`STUDY_SUBSTEP` by default).
 
     """
 
@@ -458,6 +485,7 @@ class StudySpec:
     duration: float = 60.0
     settle: float = 10.0
     uncertainty: bool = False
+    substep: float = STUDY_SUBSTEP
 
 
 def _slice(out, mask):
@@ -601,10 +629,13 @@ def simulate_run(spec, case, scenario, flat, values=None):
     rate = values['control_rate']
     built = build_controller(flat)
     ref = make_reference(scenario, spec.duration, rate)
+    lag = values['thruster_lag']
+    substep = min(spec.substep, lag / 3.0) if lag > 0.0 else spec.substep
     with np.errstate(over='raise', invalid='raise'):
         out = cl.simulate(plant, built.vehicle, None, None, ref, spec.duration,
                           control_rate=rate, current=current, noise=noise,
-                          seed=values['sim_seed'], controller=built.controller)
+                          seed=values['sim_seed'], controller=built.controller,
+                          substep=substep)
     return values, plant, out
 
 

@@ -86,6 +86,9 @@ def _parser():
     p.add_argument('--duration', type=float, default=60.0, help='simulated s per run')
     p.add_argument('--settle', type=float, default=10.0,
                    help='end of the start-up transient (s); steady metrics after it')
+    p.add_argument('--substep', type=float, default=st.STUDY_SUBSTEP,
+                   help='RK4 substep of the plants (s), at most a third of the thruster '
+                        'lag (the plant node integrates at 0.0025 s)')
     group = p.add_mutually_exclusive_group()
     group.add_argument('--workers', type=int, default=None,
                        help='process pool size (default: all cores)')
@@ -187,6 +190,9 @@ def build_spec(args):
         raise st.StudyError(f'--workers: must be a positive integer, got {args.workers}')
     if not (args.duration > 0.0 and 0.0 <= args.settle < args.duration):
         raise st.StudyError('--duration must be positive and --settle in [0, duration)')
+    if not (math.isfinite(args.substep) and args.substep > 0.0):
+        raise st.StudyError(f'--substep: must be a positive number of seconds, got '
+                            f'{args.substep}')
     params_path = resolve_config(args.params)
     flat = read_ros_params(params_path)
     flat.update(_overrides(args.set, flat))
@@ -210,13 +216,13 @@ def build_spec(args):
     spec = st.StudySpec(plant_base=base, controllers=tuple(controllers),
                         scenarios=tuple(scenarios), spread=spread, seed=args.seed,
                         duration=args.duration, settle=args.settle,
-                        uncertainty=bool(args.sweep))
+                        uncertainty=bool(args.sweep), substep=args.substep)
     info = {'params': str(params_path), 'set': list(args.set), 'nominal': nominal.name,
             'plant_vehicle': base.name, 'spread_file': spread_path, 'spread': spread,
             'controller_params': dict(controllers),
             'cases': args.cases, 'first_case': args.first_case, 'seed': args.seed,
             'scenarios': scenarios, 'controllers': [c for c, _ in controllers],
-            'duration_s': args.duration, 'settle_s': args.settle}
+            'duration_s': args.duration, 'settle_s': args.settle, 'substep_s': args.substep}
     return spec, info
 
 
@@ -563,7 +569,7 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
 
 
 _SAME_STUDY = ('nominal', 'plant_vehicle', 'spread', 'seed', 'scenarios', 'duration_s',
-               'settle_s')
+               'settle_s', 'substep_s')
 
 
 def load_previous(out_dir, info, cases):
