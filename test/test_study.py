@@ -241,3 +241,32 @@ def test_tradeoff_curves_group_the_sweeps():
     assert [p['factor'] for p in curves[('integral', 'rho')]] == [0.5, 1.0, 2.0]
     assert [p['chattering_mean'] for p in curves[('integral', 'rho')]] == [3.0, 4.0, 6.0]
     assert [p['factor'] for p in curves[('integral', 'boundary_layer')]] == [1.0, 2.0]
+
+
+def test_ratio_breakdown_finds_what_decides_a_comparison():
+    # synthetic records: smc is 0.3x pid at 50 and 100 Hz and 1.2x at 20 Hz; every other
+    # perturbation is drawn independently of the ratio
+    rng = np.random.default_rng(3)
+    records = []
+    for case in range(60):
+        params = {k: float(rng.uniform(-0.3, 0.3)) for k in st.SPREAD_KEYS}
+        params['control_rate'] = (20.0, 50.0, 100.0)[case % 3]
+        pid = float(rng.uniform(4e-3, 6e-3))
+        for ctrl, rmse in (('pid', pid), ('smc', pid * (1.2 if case % 3 == 0 else 0.3))):
+            records.append({'case': case, 'scenario': 'station', 'controller': ctrl,
+                            'status': 'ok', 'params': params, 'position_rmse_m': rmse})
+    bd = st.ratio_breakdown(records, 'station', 'smc', 'pid')
+    assert bd['cause'] == 'control_rate' and bd['rho'] < -0.5
+    assert [g['label'] for g in bd['groups']] == ['20', '50', '100']
+    assert [g['cases'] for g in bd['groups']] == [20, 20, 20]
+    for g, factor in zip(bd['groups'], (1.2, 0.3, 0.3)):
+        assert_allclose(g['num'] / g['den'], factor, rtol=0.25)
+    # a continuous cause is split in terciles
+    for r in records:
+        r['params'] = dict(r['params'], control_rate=50.0,
+                           mass=0.1 * (r['case'] % 3 == 0) + 1e-4 * r['case'])
+    bd = st.ratio_breakdown(records, 'station', 'smc', 'pid')
+    assert bd['cause'] == 'mass' and len(bd['groups']) == 3
+    assert sum(g['cases'] for g in bd['groups']) == 60
+    # too few common cases: no explanation
+    assert st.ratio_breakdown(records[:4], 'station', 'smc', 'pid') is None

@@ -47,7 +47,7 @@ __all__ = [
     'StudyError', 'SPREAD_KEYS', 'DEFAULT_SPREAD', 'SCENARIOS', 'VARIANTS', 'METRICS',
     'parse_spread', 'draw_case', 'perturb_vehicle', 'make_reference', 'StudySpec',
     'run_case', 'simulate_run', 'STUDY_SUBSTEP', 'summarise', 'percentile', 'spearman',
-    'goal_checks',
+    'goal_checks', 'ratio_breakdown',
 ]
 
 
@@ -788,6 +788,56 @@ def _cases_of(records, scenario, ctrl):
             if r['scenario'] == scenario and r['controller'] == ctrl}
 
 
+def ratio_breakdown(records, scenario, num, den, metric='position_rmse_m'):
+    """
+    Explain the ratio of two controllers' ``metric`` over the cases both flew.
+
+    The perturbation whose rank correlation with the per-case ratio ``num / den`` is the
+    largest in magnitude is the *cause*; the cases are then grouped by it (each value of
+    a parameter with at most four distinct values, terciles otherwise) and the medians
+    of both controllers are given per group: where the goal holds and where it does not.
+
+    Returns
+    -------
+    dict or None
+        ``metric``, ``cause``, ``rho`` (its rank correlation with the ratio) and
+        ``groups``: a list
+        of ``dict(label, cases, num, den)`` (medians of ``metric``); ``None`` when fewer
+        than three cases were flown by both without failure.
+
+    """
+    a = _cases_of(records, scenario, num)
+    b = _cases_of(records, scenario, den)
+    common = [c for c in sorted(a) if c in b and a[c]['status'] == b[c]['status'] == 'ok'
+              and b[c][metric] > 0.0]
+    if len(common) < 3:
+        return None
+    ratio = [a[c][metric] / b[c][metric] for c in common]
+    rhos = {}
+    for key in SPREAD_KEYS:
+        rho = spearman([a[c]['params'][key] for c in common], ratio)
+        if math.isfinite(rho):
+            rhos[key] = rho
+    if not rhos:
+        return None
+    cause = max(rhos, key=lambda k: abs(rhos[k]))
+    x = np.array([a[c]['params'][cause] for c in common])
+    values = np.unique(x)
+    if len(values) <= 4:
+        groups = [(f'{v:g}', x == v) for v in values]
+    else:
+        t1, t2 = np.quantile(x, [1.0 / 3.0, 2.0 / 3.0])
+        groups = [(f'<= {t1:.3g}', x <= t1), (f'{t1:.3g} - {t2:.3g}', (x > t1) & (x <= t2)),
+                  (f'> {t2:.3g}', x > t2)]
+    out = []
+    for label, mask in groups:
+        idx = np.flatnonzero(mask)
+        out.append({'label': label, 'cases': int(len(idx)),
+                    'num': percentile([a[common[i]][metric] for i in idx], 50),
+                    'den': percentile([b[common[i]][metric] for i in idx], 50)})
+    return {'metric': metric, 'cause': cause, 'rho': rhos[cause], 'groups': out}
+
+
 def goal_checks(records, summary):
     """
     Evaluate the goals of the study (issue 10) where their controllers were flown.
@@ -795,8 +845,11 @@ def goal_checks(records, summary):
     Returns
     -------
     list of dict
-        ``goal``, ``scenario``, ``value``, ``target``, ``met`` (bool) and ``cause``
-        (the perturbation whose rank correlation with the smc error is largest).
+        ``goal``, ``scenario``, ``value``, ``target``, ``met`` (bool), ``cause`` (for a
+        comparison with another controller, the perturbation that best explains the
+        per-case ratio, :func:`ratio_breakdown`; otherwise the one whose rank
+        correlation with the smc error is largest) and, for comparisons, ``breakdown``
+        (the :func:`ratio_breakdown` result or ``None``).
 
     """
     checks = []
@@ -809,22 +862,27 @@ def goal_checks(records, summary):
         med = smc['all']['position_rmse_m']['median']
         if 'pid' in by_ctrl:
             pid = by_ctrl['pid']['all']['position_rmse_m']['median']
+            bd = ratio_breakdown(records, scenario, 'smc', 'pid')
             checks.append({'goal': 'smc median RMSE <= 0.5 x pid', 'scenario': scenario,
                            'value': med, 'target': 0.5 * pid, 'met': med <= 0.5 * pid,
-                           'cause': cause})
+                           'cause': bd['cause'] if bd else cause, 'breakdown': bd})
             a = _cases_of(records, scenario, 'smc')
             b = _cases_of(records, scenario, 'pid')
             common = [c for c in a if c in b and a[c]['status'] == b[c]['status'] == 'ok']
             cs = percentile([a[c]['chattering_mean'] for c in common], 50)
             cp = percentile([b[c]['chattering_mean'] for c in common], 50)
             ratio = cs / cp if cp > 0 else math.inf
+            bd = ratio_breakdown(records, scenario, 'smc', 'pid', 'chattering_mean')
             checks.append({'goal': 'smc chattering <= 1.5 x pid (medians, same cases)',
                            'scenario': scenario, 'value': ratio, 'target': 1.5,
-                           'met': ratio <= 1.5, 'cause': 'noise_scale, control_rate'})
+                           'met': ratio <= 1.5, 'cause': bd['cause'] if bd else '',
+                           'breakdown': bd})
         if 'inverse_dynamics' in by_ctrl:
             inv = by_ctrl['inverse_dynamics']['all']['position_rmse_m']['median']
+            bd = ratio_breakdown(records, scenario, 'smc', 'inverse_dynamics')
             checks.append({'goal': 'smc median RMSE < inverse_dynamics', 'scenario': scenario,
-                           'value': med, 'target': inv, 'met': med < inv, 'cause': cause})
+                           'value': med, 'target': inv, 'met': med < inv,
+                           'cause': bd['cause'] if bd else cause, 'breakdown': bd})
         if scenario == 'helix':
             p95 = smc['followable']['position_max_m']['p95']
             checks.append({'goal': 'smc p95 max error < 0.15 m (followable cases)',

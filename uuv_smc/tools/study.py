@@ -348,13 +348,29 @@ def report_markdown(info, summary, goals, timing, command):
                       'its steady position RMSE with each perturbation): '
                       + ', '.join(f'{k} {v:+.2f}' for k, v in top) + '.', '']
     if goals:
-        lines += ['## Goals', '', '| goal | scenario | value | target | met | '
-                  'largest correlate of the smc error |', '|---|---|---|---|---|---|']
+        lines += ['## Goals', '', '| goal | scenario | value | target | met | what decides it |',
+                  '|---|---|---|---|---|---|']
         for g in goals:
             lines.append(f'| {g["goal"]} | {g["scenario"]} | {_fmt(g["value"], 1.0, 4)} | '
                          f'{_fmt(g["target"], 1.0, 4)} | {"yes" if g["met"] else "**no**"} | '
                          f'{g["cause"] if not g["met"] else ""} |')
         lines.append('')
+        missed = [g for g in goals if not g['met'] and g.get('breakdown')]
+        if missed:
+            lines += ['Missed comparisons, explained: the perturbation whose rank correlation '
+                      'with the per-case ratio is largest, and the medians of both '
+                      'controllers in groups of cases by it.', '']
+        for g in missed:
+            bd = g['breakdown']
+            scale, unit = (1e3, 'mm') if bd['metric'].startswith('position') else (1.0, '')
+            lines.append(f'- {g["goal"]}, {g["scenario"]}: `{bd["cause"]}` (rank '
+                         f'correlation {bd["rho"]:+.2f} with the ratio; {bd["metric"]} '
+                         f'{unit}): ' + '; '.join(
+                             f'{b["label"]}: {_fmt(b["num"], scale)} / {_fmt(b["den"], scale)} '
+                             f'({b["cases"]} cases, ratio {_fmt(b["num"] / b["den"], 1.0)})'
+                             for b in bd['groups'] if b['den'] > 0) + '.')
+        if missed:
+            lines.append('')
     lines += ['## Plots', '', '- `plots/box.png`: steady RMSE and max error per controller '
               'and scenario (log scale; red crosses: thrust-saturated runs).',
               '- `plots/sensitivity_<scenario>.png`: steady RMSE against each perturbed '
