@@ -15,15 +15,17 @@
 """
 Throughput of ``uuv_smc_study``: runs per minute per core and the real-time factor.
 
-Baseline: one run of the study (case 0, ``smc``, each scenario, 60 s simulated) in this
-process, i.e. the core closed loop alone; its real-time factor is what the mathematics
-costs per core. Then ``--cases`` cases of the default study (3 scenarios x 3
-controllers, 60 s each) through the process pool with ``--workers`` (all cores by
-default): runs per minute per core, the parallel efficiency (pool throughput over
-workers x baseline throughput; below 1 on a machine shared with other processes), and
-the wall time 1000 runs would take at that rate (goal: 10 minutes on two cores).
+Baseline: one run of the study (cases 0 and 1, ``smc``, each scenario, 60 s simulated)
+in this process, i.e. the core closed loop alone, at the study's RK4 substep and at the
+plant node's 2.5 ms (the ratio is what the study substep buys); its real-time factor is
+what the mathematics costs per core. Then ``--cases`` cases of the default study (3
+scenarios x 3 controllers, 60 s each) through the process pool with ``--workers`` (all
+cores by default): runs and cases per minute per core, the parallel efficiency (pool
+throughput over workers x baseline throughput; below 1 on a machine shared with other
+processes), and the wall time 1000 runs and 1000 cases would take at that rate (goal:
+1000 cases of 60 s in 10 minutes on two cores).
 
-Usage: ``.venv/bin/python bench/bench_study.py [--cases N] [--workers W]``.
+Usage: ``.venv/bin/python bench/bench_study.py [--cases N] [--workers W] [--substep H]``.
 """
 
 import argparse
@@ -39,14 +41,14 @@ from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.tools.study import run_study
 
 
-def make_spec(params, plant, controllers, scenarios, duration):
+def make_spec(params, plant, controllers, scenarios, duration, substep=st.STUDY_SUBSTEP):
     """Return the StudySpec of the benchmark (the default spread)."""
     flat = read_ros_params(resolve_config(params))
     base = load_vehicle(plant)
     return st.StudySpec(plant_base=base,
                         controllers=tuple((c, st.variant_params(flat, c)) for c in controllers),
                         scenarios=tuple(scenarios), spread=st.parse_spread(None, base),
-                        seed=0, duration=duration, settle=10.0)
+                        seed=0, duration=duration, settle=10.0, substep=substep)
 
 
 def main():
@@ -57,20 +59,26 @@ def main():
     parser.add_argument('--cases', type=int, default=12)
     parser.add_argument('--workers', type=int, default=os.cpu_count())
     parser.add_argument('--duration', type=float, default=60.0)
+    parser.add_argument('--substep', type=float, default=st.STUDY_SUBSTEP)
     args = parser.parse_args()
     scenarios = tuple(st.SCENARIOS)
-    one = make_spec(args.params, args.plant, ('smc',), scenarios, args.duration)
-    walls = []
-    for case in range(2):
-        t0 = time.perf_counter()
-        recs = st.run_case(one, case)
-        walls.append((time.perf_counter() - t0) / len(recs))
-    base_wall = statistics.median(walls)
-    print(f'core closed loop, in process: {base_wall:.2f} s wall per {args.duration:.0f} s '
-          f'run = {args.duration / base_wall:.0f}x real time, '
+    walls = {}
+    for h in (args.substep, 0.0025):
+        one = make_spec(args.params, args.plant, ('smc',), scenarios, args.duration, h)
+        walls[h] = []
+        for case in range(2):
+            t0 = time.perf_counter()
+            recs = st.run_case(one, case)
+            walls[h].append((time.perf_counter() - t0) / len(recs))
+    base_wall = statistics.median(walls[args.substep])
+    node_wall = statistics.median(walls[0.0025])
+    print(f'core closed loop, in process, substep {args.substep:g} s: {base_wall:.2f} s wall '
+          f'per {args.duration:.0f} s run = {args.duration / base_wall:.0f}x real time, '
           f'{60.0 / base_wall:.1f} runs/min (baseline)')
+    print(f'  the same at the node substep 0.0025 s: {node_wall:.2f} s per run '
+          f'({node_wall / base_wall:.2f}x the wall time at the study substep)')
     spec = make_spec(args.params, args.plant, ('smc', 'inverse_dynamics', 'pid'), scenarios,
-                     args.duration)
+                     args.duration, args.substep)
     t0 = time.perf_counter()
     with cf.ProcessPoolExecutor(max_workers=args.workers) as pool:
         recs = run_study(spec, range(args.cases), pool)
@@ -81,9 +89,13 @@ def main():
           f'{len(recs) * args.duration / wall / args.workers:.0f}x real time per core')
     print(f'parallel efficiency (pool / (workers x baseline)): '
           f'{per_core / (60.0 / base_wall):.2f}')
+    runs_per_case = len(recs) // args.cases
+    print(f'= {per_core / runs_per_case:.1f} cases/min/core ({runs_per_case} runs each)')
     print(f'1000 runs of {args.duration:.0f} s at this rate: '
-          f'{1000.0 / (per_core * args.workers):.1f} min on {args.workers} workers '
-          '(goal: 10 min on 2 cores)')
+          f'{1000.0 / (per_core * args.workers):.1f} min on {args.workers} workers; '
+          f'1000 cases of {runs_per_case} runs: '
+          f'{1000.0 * runs_per_case / (per_core * args.workers):.1f} min '
+          '(goal: 1000 cases of 60 s in 10 min on 2 cores)')
 
 
 if __name__ == '__main__':

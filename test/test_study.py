@@ -217,6 +217,45 @@ def test_study_writes_cases_summary_report_and_plots(tmp_path):
     assert cli.main(argv + ['--seed', '1', '--resume']) == 2
 
 
+def test_an_interrupted_study_resumes_where_it_stopped(tmp_path, capsys, monkeypatch):
+    argv = ['--params', 'smc_bluerov2_heavy', '--plant-vehicle', 'bluerov2_heavy',
+            '--cases', '3', '--scenarios', 'station', '--controllers', 'smc,pid',
+            '--duration', '2', '--settle', '1', '--workers', '1', '--no-plots']
+    assert cli.main(argv + ['--out', str(tmp_path / 'whole'), '--no-progress']) == 0
+    whole = (tmp_path / 'whole' / 'cases.jsonl').read_text(encoding='utf-8')
+    assert not (tmp_path / 'whole' / cli.PARTIAL).exists()
+
+    class Interrupting:
+        # Ctrl-C after the second case completed
+
+        def __init__(self, *args, **kwargs):
+            pass
+
+        def update(self, done, force=False):
+            if done == 2:
+                raise KeyboardInterrupt
+
+    out = tmp_path / 'cut'
+    monkeypatch.setattr(cli, 'ProgressBar', Interrupting)
+    assert cli.main(argv + ['--out', str(out)]) == 130
+    err = capsys.readouterr().err
+    assert err.count('\n') == 1 and '--resume' in err and 'Traceback' not in err
+    assert not (out / 'cases.jsonl').exists()
+    lines = (out / cli.PARTIAL).read_text(encoding='utf-8').splitlines()
+    assert len(lines) == 2 * 2
+    with open(out / cli.PARTIAL, 'a', encoding='utf-8') as stream:
+        stream.write('{"case": 2, "scen')        # a line cut short by the interruption
+    monkeypatch.undo()
+    assert cli.main(argv + ['--out', str(out), '--resume', '--no-progress']) == 0
+    summary = json.loads((out / 'summary.json').read_text(encoding='utf-8'))
+    assert summary['timing']['runs'] == 2 and summary['timing']['runs_kept'] == 4
+    assert (out / 'cases.jsonl').read_text(encoding='utf-8') == whole
+    assert not (out / cli.PARTIAL).exists()
+    # a fresh study in the same directory (no --resume) keeps nothing of the old one
+    assert cli.main(argv[:5] + ['1'] + argv[6:] + ['--out', str(out), '--no-progress']) == 0
+    assert len((out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()) == 2
+
+
 def test_ultimate_bound_of_the_first_order_law(flat):
     # integral surface, unit vector: |e_i| <= 2 / (e lambda_i) * eta_i / (K_i + rho_i / eps_i)
     f = dict(st.variant_params(flat, 'integral'), **{

@@ -29,7 +29,8 @@ client: the same code), and writes in ``DIR``: ``cases.jsonl`` (one line per run
 
 Exit status: 0 when the study ran (failed runs are recorded in the output, not an
 error), 2 for invalid input (one line on stderr), 1 when the executor cannot be reached
-or a worker is lost.
+or a worker is lost, 130 when interrupted (Ctrl-C); after 1 or 130 the same command with
+``--resume`` flies only what is missing.
 """
 
 import argparse
@@ -97,8 +98,9 @@ def _parser():
                             "'study' extra: pip install 'uuv_smc[study]'")
     p.add_argument('--out', required=True, help='output directory')
     p.add_argument('--resume', action='store_true',
-                   help='keep the runs already in DIR/cases.jsonl of the same study and '
-                        'controller parameters; fly only the missing cases and controllers')
+                   help='keep the runs already in DIR (cases.jsonl, or cases.partial.jsonl '
+                        'of an interrupted study) of the same study and controller '
+                        'parameters; fly only the missing cases and controllers')
     p.add_argument('--no-plots', action='store_true', help='skip the plots')
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     return p
@@ -232,7 +234,7 @@ def _order(spec):
     return lambda r: (r['case'], scen[r['scenario']], ctrl[r['controller']])
 
 
-def run_study(spec, cases, executor, progress=None):
+def run_study(spec, cases, executor, progress=None, sink=None):
     """
     Run ``cases`` of ``spec`` on ``executor`` and return the records in order.
 
@@ -240,7 +242,8 @@ def run_study(spec, cases, executor, progress=None):
     the controllers on that case. ``executor`` is any ``concurrent.futures.Executor`` (a
     process pool, a Dask ``Client.get_executor()``); the records are sorted by case,
     scenario and controller, so the result does not depend on the executor or on the
-    order of completion.
+    order of completion. ``sink``, if given, is called with the records of every case as
+    soon as it completes (the partial output that ``--resume`` continues from).
     """
     from dataclasses import replace
     futures = []
@@ -251,11 +254,19 @@ def run_study(spec, cases, executor, progress=None):
         futures.append(executor.submit(st.run_case, task, case))
     done = 0
     records = []
-    for fut in cf.as_completed(futures):
-        records += fut.result()
-        done += 1
-        if progress is not None:
-            progress.update(done)
+    try:
+        for fut in cf.as_completed(futures):
+            recs = fut.result()
+            records += recs
+            if sink is not None:
+                sink(recs)
+            done += 1
+            if progress is not None:
+                progress.update(done)
+    except BaseException:
+        for fut in futures:
+            fut.cancel()
+        raise
     if progress is not None:
         progress.update(done, force=True)
     return sorted(records, key=_order(spec))
@@ -545,6 +556,7 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
     with open(out / 'cases.jsonl', 'w', encoding='utf-8') as stream:
         for r in records:
             stream.write(json.dumps(_jsonable(r), sort_keys=True) + '\n')
+    (out / PARTIAL).unlink(missing_ok=True)
     summary = st.summarise(records)
     goals = st.goal_checks(records, summary)
     doc = {'command': command, 'study': info, 'timing': timing, 'summary': summary,
@@ -588,13 +600,35 @@ _SAME_STUDY = ('nominal', 'plant_vehicle', 'spread', 'seed', 'scenarios', 'durat
                'settle_s', 'substep_s')
 
 
+#: Runs of the cases completed so far, one JSON line each, appended as they complete;
+#: ``cases.jsonl`` replaces it when the study ends. ``--resume`` reads both.
+PARTIAL = 'cases.partial.jsonl'
+#: The description of the study in a directory, written before the first case runs.
+STUDY_FILE = 'study.json'
+
+
+def _read_lines(path):
+    if not path.exists():
+        return []
+    records = []
+    for line in path.read_text(encoding='utf-8').splitlines():
+        try:
+            records.append(json.loads(line))
+        except ValueError:
+            if path.name != PARTIAL:
+                raise
+            # the last line of an interrupted study may be cut short: drop it
+    return records
+
+
 def load_previous(out_dir, info, cases):
     """
     Return the runs already in ``out_dir`` that this study can keep (``--resume``).
 
     A run is kept when its case is in ``cases``, its controller is flown with the same
     parameters, and the rest of the study (vehicles, spread, seed, scenarios, duration)
-    is the same; a controller that was retuned is flown again.
+    is the same; a controller that was retuned is flown again. The runs of an
+    interrupted study (``cases.partial.jsonl``) count as well.
 
     Raises
     ------
@@ -603,12 +637,14 @@ def load_previous(out_dir, info, cases):
 
     """
     out = Path(out_dir)
-    if not (out / 'cases.jsonl').exists():
+    if not ((out / 'cases.jsonl').exists() or (out / PARTIAL).exists()):
         return []
     try:
-        prev = json.loads((out / 'summary.json').read_text(encoding='utf-8'))['study']
-        lines = (out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()
-        records = [json.loads(line) for line in lines if line.strip()]
+        if (out / STUDY_FILE).exists():
+            prev = json.loads((out / STUDY_FILE).read_text(encoding='utf-8'))
+        else:
+            prev = json.loads((out / 'summary.json').read_text(encoding='utf-8'))['study']
+        records = _read_lines(out / 'cases.jsonl') + _read_lines(out / PARTIAL)
     except (OSError, ValueError, KeyError) as exc:
         raise st.StudyError(f'--resume: cannot read the study in {out}: {exc}') from None
     now = _jsonable(info)
@@ -618,7 +654,11 @@ def load_previous(out_dir, info, cases):
     wanted = set(cases)
     same = {name for name, params in now['controller_params'].items()
             if prev.get('controller_params', {}).get(name) == params}
-    kept = [r for r in records if r['case'] in wanted and r['controller'] in same]
+    unique = {}
+    for r in records:
+        if r['case'] in wanted and r['controller'] in same:
+            unique[(r['case'], r['scenario'], r['controller'])] = r
+    kept = list(unique.values())
     count = {}
     for r in kept:
         count[(r['case'], r['controller'])] = count.get((r['case'], r['controller']), 0) + 1
@@ -664,7 +704,7 @@ def main(argv=None):
     -------
     int
         0 when the study ran (failed runs are recorded), 2 for invalid input, 1 when the
-        executor failed.
+        executor failed, 130 when interrupted.
 
     """
     argv = sys.argv[1:] if argv is None else list(argv)
@@ -678,22 +718,48 @@ def main(argv=None):
     cases = range(args.first_case, args.first_case + args.cases)
     t0 = time.monotonic()
     client = None
+    out = Path(args.out)
+    partial = None
     try:
-        kept = load_previous(args.out, info, cases) if args.resume else []
+        kept = load_previous(out, info, cases) if args.resume else []
         todo = _missing(spec, cases, kept)
         executor, client, workers = _executor(args)
+        out.mkdir(parents=True, exist_ok=True)
+        if not args.resume:     # a fresh study: nothing of an earlier one may be resumed
+            for name in ('cases.jsonl', 'summary.json'):
+                (out / name).unlink(missing_ok=True)
+        (out / STUDY_FILE).write_text(json.dumps(_jsonable(info), indent=1) + '\n',
+                                      encoding='utf-8')
+        partial = open(out / PARTIAL, 'w', encoding='utf-8')
+        for r in kept:
+            partial.write(json.dumps(_jsonable(r), sort_keys=True) + '\n')
+        partial.flush()
+
+        def sink(recs):
+            for r in recs:
+                partial.write(json.dumps(_jsonable(r), sort_keys=True) + '\n')
+            partial.flush()
+
         with executor:
             records = run_study(spec, todo, executor,
                                 ProgressBar('study', len(todo), detail=_cases_detail,
-                                            period=1.0, enabled=not args.no_progress))
+                                            period=1.0, enabled=not args.no_progress),
+                                sink=sink)
         records = sorted(kept + records, key=_order(spec))
     except UuvSmcError as exc:
         _error(str(exc).splitlines()[0])
         return 2
     except (OSError, TimeoutError, cf.process.BrokenProcessPool) as exc:
-        _error(f'executor failed: {str(exc).splitlines()[0] if str(exc) else type(exc)}')
+        _error(f'executor failed: {str(exc).splitlines()[0] if str(exc) else type(exc)}'
+               + ('; --resume continues from the cases completed' if partial else ''))
         return 1
+    except KeyboardInterrupt:
+        _error(f'interrupted: the cases completed so far are in {out / PARTIAL}; the same '
+               'command with --resume flies the rest')
+        return 130
     finally:
+        if partial is not None:
+            partial.close()
         if client is not None:
             client.close()
     wall = time.monotonic() - t0
