@@ -32,7 +32,7 @@ run() { echo "== uuv_smc_study $*" >&2; "$python" -m uuv_smc.tools.study "$@"; }
 
 # 1. the robustness study, 500 cases per vehicle
 run "${blue[@]}" --cases 500 --out "$out/bluerov2" "$@"
-run "${rex[@]}" --cases 500 --out "$out/rexrov" "$@"
+run "${rex[@]}" --plant-vehicle rexrov_gazebo --cases 500 --out "$out/rexrov" "$@"
 # 2. ablation on the first 200 cases of the BlueROV2 study
 run "${blue[@]}" --cases 200 --scenarios helix,station \
     --controllers plain,integral,adaptive,super_twisting --out "$out/ablation" "$@"
@@ -42,5 +42,5 @@ run "${blue[@]}" --cases 30 --scenarios station --controllers integral \
 # 4. start-up transient: the heavy RexROV before/after, and the RexROV study without it
 run "${rex[@]}" --set smc.start_estimate=0 "${heavy[@]}" --out "$out/heavy_before" "$@"
 run "${rex[@]}" "${heavy[@]}" --out "$out/heavy_after" "$@"
-run "${rex[@]}" --set smc.start_estimate=0 --cases 500 --controllers smc \
-    --out "$out/rexrov_no_estimate" "$@"
+run "${rex[@]}" --plant-vehicle rexrov_gazebo --set smc.start_estimate=0 --cases 500 \
+    --controllers smc --out "$out/rexrov_no_estimate" "$@"

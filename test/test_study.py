@@ -256,6 +256,25 @@ def test_an_interrupted_study_resumes_where_it_stopped(tmp_path, capsys, monkeyp
     assert len((out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()) == 2
 
 
+def test_worst_followable_case_is_plotted_apart(tmp_path):
+    # a current faster than the BlueROV2 can push against saturates every helix case
+    # (the worst run), a calm one does not: the worst of the followable runs gets its plot
+    out = tmp_path / 'study'
+    spread = _write_spread(tmp_path, {'current_speed': {'choice': [0.0, 0.9]}})
+    argv = ['--params', 'smc_bluerov2_heavy', '--plant-vehicle', 'bluerov2_heavy',
+            '--cases', '4', '--scenarios', 'helix', '--controllers', 'smc',
+            '--duration', '4', '--settle', '1', '--workers', '1', '--out', str(out),
+            '--no-progress', '--spread', spread]
+    assert cli.main(argv) == 0
+    recs = [json.loads(line) for line in
+            (out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()]
+    assert {r['saturated'] for r in recs} == {True, False}
+    worst = max(recs, key=lambda r: r['position_max_m'])
+    assert worst['saturated']
+    for name in ('worst_case.png', 'worst_followable_case.png'):
+        assert (out / 'plots' / name).stat().st_size > 1000
+
+
 def test_ultimate_bound_of_the_first_order_law(flat):
     # integral surface, unit vector: |e_i| <= 2 / (e lambda_i) * eta_i / (K_i + rho_i / eps_i)
     f = dict(st.variant_params(flat, 'integral'), **{

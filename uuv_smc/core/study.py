@@ -137,7 +137,7 @@ METRICS = ('position_rmse_m', 'position_max_m', 'attitude_rmse_deg', 'attitude_m
 
 #: Default RK4 substep of the study's plants (s): four times the plant node's
 #: :data:`~uuv_smc.core.dynamics.DEFAULT_SUBSTEP` (chosen there for 1e-6 m of position
-#: accuracy), which halves the study's wall time. Against 2.5 ms, on the BlueROV2 Heavy
+#: accuracy), which makes the study 1.6-1.9x faster. Against 2.5 ms, on the BlueROV2 Heavy
 #: helix (20 s, smc and pid), the position RMSE and max error move by at most 4e-5
 #: relative and the chattering and attitude error by at most 4.3e-4 relative in the
 #: coarsest corner of the spread (20 Hz control, 30 ms thruster lag); 4e-6 at 50 Hz.

@@ -325,7 +325,8 @@ def report_markdown(info, summary, goals, timing, command):
              "plant's thrusters give (feedforward of the case's plant in its mean current) "
              f'more than {100 * st.SATURATED_FRACTION:g} % of the steady phase: they show '
              "the vehicle's limit, not the law's; the `followable` rows leave them out. "
-             '"Time at saturation" is the controller\'s own.',
+             '"Time at saturation": steps with the controller\'s wrench clipped or a thruster '
+             'asked for more than its limit.',
              '',
              f'{timing["runs"]} runs (this invocation) in {timing["wall_s"]:.0f} s on '
              f'{timing["workers"]} '
@@ -387,7 +388,9 @@ def report_markdown(info, summary, goals, timing, command):
               '- `plots/sensitivity_<scenario>.png`: steady RMSE against each perturbed '
               'parameter (crosses: saturated).',
               '- `plots/worst_case.png`: the worst run of the first controller, re-flown '
-              'from its case seed.', '']
+              'from its case seed (red: thrust-saturated steps); '
+              '`plots/worst_followable_case.png`: the worst of its runs on the cases the '
+              'thrusters can follow, when the worst run is not one of them.', '']
     return '\n'.join(lines)
 
 
@@ -461,8 +464,8 @@ def plot_sensitivity(records, scenario, controllers, keys, path):
     plt.close(fig)
 
 
-def plot_worst(spec, record, path):
-    """Re-fly the worst run from its case seed and plot its path and error."""
+def plot_worst(spec, record, path, title='worst run'):
+    """Re-fly a run (the worst) from its case seed and plot its path and error."""
     plt = _pyplot()
     flat = dict(spec.controllers)[record['controller']]
     _, plant, out = st.simulate_run(spec, record['case'], record['scenario'], flat)
@@ -483,7 +486,7 @@ def plot_worst(spec, record, path):
     a2.set_xlabel('t (s)')
     a2.set_ylabel('position error (mm)')
     a2.grid(True, alpha=0.3)
-    fig.suptitle(f'worst run: {record["controller"]} on {record["scenario"]}, case '
+    fig.suptitle(f'{title}: {record["controller"]} on {record["scenario"]}, case '
                  f'{record["case"]} (max {record["position_max_m"] * 1e3:.0f} mm)', fontsize=10)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
@@ -591,8 +594,12 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
             plot_tradeoff(curves, pdir / 'tradeoff.png')
         ok = [r for r in records if r['status'] == 'ok' and r['controller'] == ctrls[0]]
         if ok:
-            plot_worst(spec, max(ok, key=lambda r: r['position_max_m']),
-                       pdir / 'worst_case.png')
+            worst = max(ok, key=lambda r: r['position_max_m'])
+            plot_worst(spec, worst, pdir / 'worst_case.png')
+            follow = [r for r in ok if not r['saturated']]
+            if worst['saturated'] and follow:
+                plot_worst(spec, max(follow, key=lambda r: r['position_max_m']),
+                           pdir / 'worst_followable_case.png', 'worst followable run')
     return summary, goals
 
 
