@@ -31,6 +31,7 @@ from nav_msgs.msg import Odometry
 from nav_msgs.msg import Path
 import numpy as np
 import pytest
+import rclpy
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
 from std_msgs.msg import Float64MultiArray
@@ -325,6 +326,19 @@ def _ranged_parameters(node):
 
 @pytest.mark.parametrize('node_class', [SmcController, TrajectoryGenerator, PlantSimulator])
 def test_every_ranged_parameter_refuses_values_outside_its_range(ros_context, node_class):
+    # A node kept for the whole test holds the context's DDS participant: without it every
+    # refused construction destroys the participant and the next one creates it again,
+    # and Fast DDS 2.14 can hang in destroy_participant (DomainParticipant::set_listener
+    # spinning with the GIL held) when discovery traffic arrives at that moment.
+    keeper = rclpy.create_node('ranged_parameter_keeper', context=ros_context,
+                               start_parameter_services=False, enable_rosout=False)
+    try:
+        _refuse_out_of_range(ros_context, node_class)
+    finally:
+        keeper.destroy_node()
+
+
+def _refuse_out_of_range(ros_context, node_class):
     probe = node_class(context=ros_context)
     ranged = _ranged_parameters(probe)
     probe.destroy_node()
