@@ -15,7 +15,7 @@
 """
 Print the Markdown tables of docs/benchmarks.md from a study's output directory.
 
-``python scripts/study_tables.py DIR [--goals]`` reads ``DIR/cases.jsonl`` and
+``.venv/bin/python scripts/study_tables.py DIR [--goals]`` reads ``DIR/cases.jsonl`` and
 ``DIR/summary.json`` (written by ``uuv_smc_study``) and prints, per scenario, the table of
 the page (median / p95 / worst of the errors, the effort, chattering, saturation, the
 fraction within 0.1 m and the transient), the perturbations that hurt the first controller
