@@ -28,79 +28,28 @@ import json
 from pathlib import Path
 
 from uuv_smc.core import study as st
-from uuv_smc.tools.study import _fmt
-
-COLUMNS = ('cases (saturated)', 'RMSE mm: median / p95 / worst',
-           'max error mm: median / p95 / worst', 'attitude RMSE deg median',
-           'force RMS N median', 'chattering N/step median',
-           'time at saturation % median / p95', 'within 0.1 m max',
-           'transient max mm median / p95')
-
-
-def _row(name, e, stats, followable):
-    def three(key, scale):
-        s = stats[key]
-        return ' / '.join(_fmt(s[p], scale) for p in ('median', 'p95', 'worst'))
-    runs = e['runs'] - (e['saturated'] if followable else 0)
-    sat = 0 if followable else e['saturated']
-    within = e['within_fraction_followable' if followable else 'within_fraction']
-    cells = [f'{runs} ({sat})', three('position_rmse_m', 1e3), three('position_max_m', 1e3),
-             _fmt(stats['attitude_rmse_deg']['median'], 1.0, 2),
-             _fmt(stats['effort_force_rms_n']['median']),
-             _fmt(stats['chattering_mean']['median']),
-             f'{_fmt(stats["saturation_fraction"]["median"], 100.0, 2)} / '
-             f'{_fmt(stats["saturation_fraction"]["p95"], 100.0, 2)}',
-             f'{100 * within:.0f} %',
-             f'{_fmt(stats["transient_position_max_m"]["median"], 1e3)} / '
-             f'{_fmt(stats["transient_position_max_m"]["p95"], 1e3)}']
-    return f'| {name} | ' + ' | '.join(cells) + ' |'
+from uuv_smc.tools.study import goals_markdown
+from uuv_smc.tools.study import scenario_table
+from uuv_smc.tools.study import sensitivity_text
 
 
 def tables(records):
-    """Return the Markdown of the per-scenario tables and the sensitivity lines."""
+    """Return the Markdown of the per-scenario tables and the sensitivity line."""
     summary = st.summarise(records)
     lines = []
-    sens_parts = []
     for scenario, by_ctrl in summary.items():
-        lines += [f'**{scenario}**', '', '| controller | ' + ' | '.join(COLUMNS) + ' |',
-                  '|---' * (len(COLUMNS) + 1) + '|']
-        for ctrl, e in by_ctrl.items():
-            lines.append(_row(ctrl, e, e['all'], False))
-            if e['saturated']:
-                lines.append(_row(f'{ctrl} (followable)', e, e['followable'], True))
-        lines.append('')
-        first = next(iter(by_ctrl))
-        sens = by_ctrl[first]['sensitivity']
-        top = sorted(sens.items(), key=lambda kv: -abs(kv[1]))[:3]
-        sens_parts.append(f'{scenario}: ' + ', '.join(f'`{k}` {v:+.2f}' for k, v in top))
+        lines += [f'**{scenario}**', '', scenario_table(by_ctrl), '']
+    first = next(iter(next(iter(summary.values()))))
     lines += [f'Which perturbation hurts `{first}` most (Spearman rank correlation of its '
-              'steady RMSE with each perturbed parameter): ' + '; '.join(sens_parts) + '.',
-              '']
+              'steady RMSE with each perturbed parameter): ' + '; '.join(
+                  f'{scenario}: {sensitivity_text(by_ctrl)}'
+                  for scenario, by_ctrl in summary.items()) + '.', '']
     return '\n'.join(lines), summary
 
 
 def goals_table(records, summary):
     """Return the Markdown goal table and the explanation of the missed comparisons."""
-    goals = st.goal_checks(records, summary)
-    lines = ['| goal | scenario | value | target | met | what decides it |',
-             '|---|---|---|---|---|---|']
-    for g in goals:
-        mm = 'RMSE' in g['goal'] or 'max error' in g['goal']
-        fmt = (lambda x: f'{_fmt(x, 1e3)} mm') if mm else (lambda x: _fmt(x))
-        lines.append(f'| {g["goal"]} | {g["scenario"]} | {fmt(g["value"])} | '
-                     f'{fmt(g["target"])} | {"yes" if g["met"] else "**no**"} | '
-                     f'{"" if g["met"] else g["cause"]} |')
-    lines.append('')
-    for g in goals:
-        bd = g.get('breakdown')
-        if g['met'] or not bd:
-            continue
-        scale = 1e3 if bd['metric'].startswith('position') else 1.0
-        lines.append(f'- {g["goal"]}, {g["scenario"]}: by `{bd["cause"]}` (rank correlation '
-                     f'{bd["rho"]:+.2f} with the per-case ratio): ' + '; '.join(
-                         f'{b["label"]}: {_fmt(b["num"], scale)} vs {_fmt(b["den"], scale)}'
-                         f' ({b["cases"]} cases)' for b in bd['groups']) + '.')
-    return '\n'.join(lines) + '\n'
+    return goals_markdown(st.goal_checks(records, summary))
 
 
 def main(argv=None):

@@ -183,7 +183,7 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
     out['saturated'] = np.zeros(n, dtype=bool)
     for k in range(n):
         t = k * dt
-        p, q, nu = plant.p.copy(), plant.q.copy(), plant.nu.copy()
+        p, q, nu = plant.p, plant.q, plant.nu      # fresh arrays (Plant properties)
         pm, qm, num = sensor.apply(p, q, nu)
         desired = reference.sample(t)
         res = controller.update(t, pm, qm, num, desired, dt)

@@ -287,6 +287,10 @@ def _jsonable(obj):
     return obj
 
 
+def _json_line(record):
+    return json.dumps(_jsonable(record), sort_keys=True) + '\n'
+
+
 # -- report ------------------------------------------------------------------------------
 def _fmt(x, scale=1.0, digits=3):
     if x is None or (isinstance(x, float) and math.isnan(x)):
@@ -296,20 +300,80 @@ def _fmt(x, scale=1.0, digits=3):
     return f'{x * scale:.{digits}g}'
 
 
-_REPORT_COLUMNS = (
-    ('position RMSE (mm) median / p95 / worst', 'position_rmse_m', 1e3),
-    ('max error (mm) median / p95 / worst', 'position_max_m', 1e3),
-    ('att. RMSE (deg) median / p95', 'attitude_rmse_deg', 1.0),
-    ('force RMS (N) median', 'effort_force_rms_n', 1.0),
-    ('chattering (N/step) median / p95', 'chattering_mean', 1.0),
-    ('time at saturation (%) median / p95', 'saturation_fraction', 100.0),
-)
+TABLE_COLUMNS = ('cases (saturated)', 'RMSE mm: median / p95 / worst',
+                 'max error mm: median / p95 / worst', 'attitude RMSE deg median',
+                 'force RMS N median', 'chattering N/step median',
+                 'time at saturation % median / p95', 'within 0.1 m max',
+                 'transient max mm median / p95')
 
 
-def _cell(stats, key, scale, columns):
-    s = stats[key]
-    parts = ('median', 'p95', 'worst')[:columns]
-    return ' / '.join(_fmt(s[p], scale) for p in parts)
+def _table_row(name, e, stats, followable):
+    def cell(key, scale, parts=('median', 'p95', 'worst'), digits=3):
+        return ' / '.join(_fmt(stats[key][p], scale, digits) for p in parts)
+    runs = e['runs'] - (e['saturated'] if followable else 0)
+    sat = 0 if followable else e['saturated']
+    within = e['within_fraction_followable' if followable else 'within_fraction']
+    failed = f', {e["failed"]} failed' if e['failed'] else ''
+    cells = [f'{runs} ({sat}{failed})', cell('position_rmse_m', 1e3),
+             cell('position_max_m', 1e3),
+             cell('attitude_rmse_deg', 1.0, ('median',), 2),
+             cell('effort_force_rms_n', 1.0, ('median',)),
+             cell('chattering_mean', 1.0, ('median',)),
+             cell('saturation_fraction', 100.0, ('median', 'p95'), 2),
+             f'{100 * within:.0f} %',
+             cell('transient_position_max_m', 1e3, ('median', 'p95'))]
+    return f'| {name} | ' + ' | '.join(cells) + ' |'
+
+
+def scenario_table(by_ctrl):
+    """
+    Return the Markdown table of one scenario's summary (report and docs/benchmarks.md).
+
+    One row per controller over all cases, and one over the followable cases where some
+    were thrust-saturated.
+    """
+    lines = ['| controller | ' + ' | '.join(TABLE_COLUMNS) + ' |',
+             '|---' * (len(TABLE_COLUMNS) + 1) + '|']
+    for ctrl, e in by_ctrl.items():
+        lines.append(_table_row(ctrl, e, e['all'], False))
+        if e['saturated']:
+            lines.append(_table_row(f'{ctrl} (followable)', e, e['followable'], True))
+    return '\n'.join(lines)
+
+
+def sensitivity_text(by_ctrl, top=3):
+    """Return the first controller's ``top`` rank correlations: ```key` +0.92, ...``."""
+    sens = next(iter(by_ctrl.values()))['sensitivity']
+    best = sorted(sens.items(), key=lambda kv: -abs(kv[1]))[:top]
+    return ', '.join(f'`{k}` {v:+.2f}' for k, v in best)
+
+
+def goals_markdown(goals):
+    """
+    Return the Markdown goal table and the explanation of every missed comparison.
+
+    The explanation (:func:`uuv_smc.core.study.ratio_breakdown`) gives both controllers'
+    medians in groups of cases by the perturbation that decides the comparison.
+    """
+    lines = ['| goal | scenario | value | target | met | what decides it |',
+             '|---|---|---|---|---|---|']
+    for g in goals:
+        mm = 'RMSE' in g['goal'] or 'max error' in g['goal']
+        fmt = (lambda x: f'{_fmt(x, 1e3)} mm') if mm else _fmt
+        lines.append(f'| {g["goal"]} | {g["scenario"]} | {fmt(g["value"])} | '
+                     f'{fmt(g["target"])} | {"yes" if g["met"] else "**no**"} | '
+                     f'{"" if g["met"] else g["cause"]} |')
+    lines.append('')
+    for g in goals:
+        bd = g.get('breakdown')
+        if g['met'] or not bd:
+            continue
+        scale = 1e3 if bd['metric'].startswith('position') else 1.0
+        lines.append(f'- {g["goal"]}, {g["scenario"]}: by `{bd["cause"]}` (rank correlation '
+                     f'{bd["rho"]:+.2f} with the per-case ratio): ' + '; '.join(
+                         f'{b["label"]}: {_fmt(b["num"], scale)} vs {_fmt(b["den"], scale)}'
+                         f' ({b["cases"]} cases)' for b in bd['groups']) + '.')
+    return '\n'.join(lines) + '\n'
 
 
 def report_markdown(info, summary, goals, timing, command):
@@ -333,56 +397,17 @@ def report_markdown(info, summary, goals, timing, command):
              f'workers: {timing["runs_per_minute_per_core"]:.1f} runs per minute per core, '
              f'{timing["real_time_factor_per_core"]:.0f}x real time per core.', '']
     for scenario, by_ctrl in summary.items():
-        lines += [f'## {scenario}', '',
-                  '| controller | runs | failed | saturated | within 0.1 m | '
-                  + ' | '.join(c[0] for c in _REPORT_COLUMNS) + ' | transient max (mm) '
-                  'median / p95 / worst |',
-                  '|' + '---|' * (5 + len(_REPORT_COLUMNS) + 1)]
-        for ctrl, e in by_ctrl.items():
-            for label, stats in (('', e['all']), (' (followable)', e['followable'])):
-                if label and e['saturated'] == 0:
-                    continue
-                cells = [_cell(stats, key, scale, 3 if 'worst' in head else 2
-                               if 'p95' in head else 1)
-                         for head, key, scale in _REPORT_COLUMNS]
-                runs = e['runs'] - (e['saturated'] if label else 0)
-                within = e['within_fraction_followable' if label else 'within_fraction']
-                lines.append(
-                    f'| {ctrl}{label} | {runs} | {e["failed"]} | {e["saturated"]} | '
-                    f'{100 * within:.0f} % | ' + ' | '.join(cells) +
-                    f' | {_cell(stats, "transient_position_max_m", 1e3, 3)} |')
-        lines.append('')
-        first = next(iter(by_ctrl))
-        sens = by_ctrl[first]['sensitivity']
-        if sens:
-            top = sorted(sens.items(), key=lambda kv: -abs(kv[1]))[:4]
-            lines += [f'Which uncertainty hurts `{first}` (Spearman rank correlation of '
-                      'its steady position RMSE with each perturbation): '
-                      + ', '.join(f'{k} {v:+.2f}' for k, v in top) + '.', '']
+        lines += [f'## {scenario}', '', scenario_table(by_ctrl), '']
+        hurts = sensitivity_text(by_ctrl, 4)
+        if hurts:
+            lines += ['Which uncertainty hurts the first controller most (Spearman rank '
+                      'correlation of its steady position RMSE with each perturbation): '
+                      + hurts + '.', '']
     if goals:
-        lines += ['## Goals', '', '| goal | scenario | value | target | met | what decides it |',
-                  '|---|---|---|---|---|---|']
-        for g in goals:
-            lines.append(f'| {g["goal"]} | {g["scenario"]} | {_fmt(g["value"], 1.0, 4)} | '
-                         f'{_fmt(g["target"], 1.0, 4)} | {"yes" if g["met"] else "**no**"} | '
-                         f'{g["cause"] if not g["met"] else ""} |')
-        lines.append('')
-        missed = [g for g in goals if not g['met'] and g.get('breakdown')]
-        if missed:
-            lines += ['Missed comparisons, explained: the perturbation whose rank correlation '
-                      'with the per-case ratio is largest, and the medians of both '
-                      'controllers in groups of cases by it.', '']
-        for g in missed:
-            bd = g['breakdown']
-            scale, unit = (1e3, 'mm') if bd['metric'].startswith('position') else (1.0, '')
-            lines.append(f'- {g["goal"]}, {g["scenario"]}: `{bd["cause"]}` (rank '
-                         f'correlation {bd["rho"]:+.2f} with the ratio; {bd["metric"]} '
-                         f'{unit}): ' + '; '.join(
-                             f'{b["label"]}: {_fmt(b["num"], scale)} / {_fmt(b["den"], scale)} '
-                             f'({b["cases"]} cases, ratio {_fmt(b["num"] / b["den"], 1.0)})'
-                             for b in bd['groups'] if b['den'] > 0) + '.')
-        if missed:
-            lines.append('')
+        lines += ['## Goals', '', 'Missed comparisons are explained by the perturbation '
+                  'whose rank correlation with the per-case ratio is largest, with the '
+                  'medians of both controllers in groups of cases by it.', '',
+                  goals_markdown(goals)]
     lines += ['## Plots', '', '- `plots/box.png`: steady RMSE and max error per controller '
               'and scenario (log scale; red crosses: thrust-saturated runs).',
               '- `plots/sensitivity_<scenario>.png`: steady RMSE against each perturbed '
@@ -557,8 +582,7 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / 'cases.jsonl', 'w', encoding='utf-8') as stream:
-        for r in records:
-            stream.write(json.dumps(_jsonable(r), sort_keys=True) + '\n')
+        stream.writelines(map(_json_line, records))
     (out / PARTIAL).unlink(missing_ok=True)
     summary = st.summarise(records)
     goals = st.goal_checks(records, summary)
@@ -738,14 +762,12 @@ def main(argv=None):
         (out / STUDY_FILE).write_text(json.dumps(_jsonable(info), indent=1) + '\n',
                                       encoding='utf-8')
         partial = open(out / PARTIAL, 'w', encoding='utf-8')
-        for r in kept:
-            partial.write(json.dumps(_jsonable(r), sort_keys=True) + '\n')
-        partial.flush()
 
         def sink(recs):
-            for r in recs:
-                partial.write(json.dumps(_jsonable(r), sort_keys=True) + '\n')
+            partial.writelines(map(_json_line, recs))
             partial.flush()
+
+        sink(kept)
 
         with executor:
             records = run_study(spec, todo, executor,
