@@ -59,6 +59,7 @@ from uuv_smc.bag.topics import typestore
 from uuv_smc.bag.writer import BagWriter
 from uuv_smc.bag.writer import STORAGES
 from uuv_smc.core.errors import BagError
+from uuv_smc.nodes.common import add_parameter_callbacks
 from uuv_smc.nodes.common import declare_numeric
 from uuv_smc.nodes.common import descriptor
 from uuv_smc.nodes.common import run_node
@@ -146,6 +147,7 @@ class BagRecorder(Node):
                 'wall seconds between two checkpoints (chunk flushed and fsync-ed, '
                 'metadata.yaml rewritten): the most a SIGKILL or power loss can lose',
                 float_range=(0.01, 60.0), read_only=True))
+        add_parameter_callbacks(self)
         if storage not in STORAGES:
             raise BagError(f'parameter storage must be one of {STORAGES}, '
                            f'got {storage!r}')

@@ -190,6 +190,63 @@ def declare_frame_parameters(node):
     return FrameConfig(convention, world or world_default, body or body_default)
 
 
+def refuse_deletion(params):
+    """
+    Refuse to delete a declared parameter (an on-set parameters callback).
+
+    ``ros2 param delete`` sends the parameter with type NOT_SET, which rclpy accepts for a
+    dynamically typed parameter: it removes the parameter, and every later set is refused
+    as undeclared until the node restarts. The nodes never run without their parameters.
+
+    Parameters
+    ----------
+    params : list of rclpy.parameter.Parameter
+        The parameters about to be set.
+
+    Returns
+    -------
+    rcl_interfaces.msg.SetParametersResult
+        Unsuccessful, naming the first parameter to delete, if any; else successful.
+
+    """
+    from rcl_interfaces.msg import SetParametersResult
+    from rclpy.parameter import Parameter
+
+    for param in params:
+        if param.type_ == Parameter.Type.NOT_SET:
+            return SetParametersResult(
+                successful=False,
+                reason=f'parameter {param.name} cannot be deleted: the node needs all its '
+                       f'declared parameters; set a value instead')
+    return SetParametersResult(successful=True)
+
+
+def add_parameter_callbacks(node, validate=None, apply=None):
+    """
+    Register a node's parameter callbacks; call it once, after its last declaration.
+
+    Every node calls this: it registers :func:`refuse_deletion` (checked first),
+    then the node's own ``validate`` (on-set) and ``apply`` (post-set) callbacks.
+    Declarations must all come before this call (a declaration runs the on-set callbacks
+    too); ``--help`` (:mod:`uuv_smc.nodes.declarations`) reads them up to here.
+
+    Parameters
+    ----------
+    node : rclpy.node.Node
+        The node.
+    validate : callable, optional
+        ``validate(params) -> SetParametersResult``, without side effects.
+    apply : callable, optional
+        ``apply(params)``, called once a set was accepted.
+
+    """
+    if validate is not None:
+        node.add_on_set_parameters_callback(validate)
+    node.add_on_set_parameters_callback(refuse_deletion)   # inserted first: runs first
+    if apply is not None:
+        node.add_post_set_parameters_callback(apply)
+
+
 #: Ready callbacks :func:`run_node` still runs after a signal for a node that sets
 #: ``DRAIN_ON_SHUTDOWN`` (the recorder: room for its queues of pending messages).
 _DRAIN_CALLBACKS = 2000

@@ -116,6 +116,7 @@ class PlantSimulator(Node):
         super().__init__(node_name, **kwargs)
         cfg = self._declare_parameters()
         self._frames = common.declare_frame_parameters(self)
+        common.add_parameter_callbacks(self, self._validate_parameters, self._apply_parameters)
 
         self._vehicle = load_vehicle(cfg['vehicle_config'])
         self._n_thrusters = len(self._vehicle.thrusters)
@@ -187,8 +188,6 @@ class PlantSimulator(Node):
             timer_period = min(0.05, max(0.001, self._lockstep_timeout / 4.0))
             self._timer = self.create_timer(timer_period, self._on_lockstep_timer,
                                             clock=self._wall)
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
             f'simulating {self._vehicle.name!r} ({self._n_thrusters} thrusters, '
             f'{"ideal" if cfg["ideal_actuators"] else "thruster-limited"} actuators), '

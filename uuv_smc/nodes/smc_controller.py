@@ -208,6 +208,7 @@ class SmcController(Node):
         flat.update({f'{prefix}.{n}': v for prefix, gains in self._gains.items()
                      for n, v in gains.items()})
         flat['thrusters.disabled'] = self._declare_disabled()
+        common.add_parameter_callbacks(self, self._validate_parameters, self._apply_parameters)
         built = build_controller(flat)
         self._disabled = built.allocator.disabled if built.allocator is not None else ()
         self._vehicle = built.vehicle
@@ -268,8 +269,6 @@ class SmcController(Node):
         self._steady_watchdog = None
         self._start_watchdog()
 
-        self.add_on_set_parameters_callback(self._validate_parameters)
-        self.add_post_set_parameters_callback(self._apply_parameters)
         self.get_logger().info(
             f'{self._controller_type} controller for {self._vehicle.name!r}, wrench limits '
             f'{"none" if self._limits is None else np.array2string(self._limits, precision=1)}'

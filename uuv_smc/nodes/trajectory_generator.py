@@ -269,6 +269,7 @@ class TrajectoryGenerator(Node):
                 f'parameter horizon ({self._horizon} s) must exceed publish_period '
                 f'({self._period} s)')
         self._params = self._pattern_params(self._pattern, conv)
+        common.add_parameter_callbacks(self)
         self._fixed_yaw = None
         if len(fixed_yaw):
             self._fixed_yaw = yaw_to_ned(fixed_yaw[0], conv)
