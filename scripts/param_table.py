@@ -14,31 +14,22 @@
 # limitations under the License.
 
 """
-Print the parameters of every node as Markdown tables, from the nodes' own descriptors.
+Print the parameters of every node as Markdown tables, from the nodes' own declarations.
 
 Usage: ``.venv/bin/python scripts/param_table.py > /tmp/params.md`` (used for the README's
-parameter reference, so the tables always match what the code declares).
+parameter reference, so the tables always match what the code declares). The declarations
+are read as ``--help`` reads them (:func:`uuv_smc.nodes.declarations.declarations`): no node
+is created.
 """
 
-import os
-import tempfile
-
-os.environ.setdefault('ROS_AUTOMATIC_DISCOVERY_RANGE', 'LOCALHOST')
-os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_params_'))
-
-import rclpy  # noqa: E402
-from rclpy.context import Context  # noqa: E402
-
-from uuv_smc.nodes.bag_recorder import BagRecorder  # noqa: E402
-from uuv_smc.nodes.plant_simulator import PlantSimulator  # noqa: E402
-from uuv_smc.nodes.smc_controller import SmcController  # noqa: E402
-from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator  # noqa: E402
-
-SKIP = {'use_sim_time', 'start_type_description_service'}
+from uuv_smc.nodes.bag_recorder import BagRecorder
+from uuv_smc.nodes.declarations import declarations
+from uuv_smc.nodes.plant_simulator import PlantSimulator
+from uuv_smc.nodes.smc_controller import SmcController
+from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator
 
 
-def _value(param):
-    value = param.value
+def _value(value):
     if isinstance(value, float):
         return f'{value:g}'
     if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
@@ -50,35 +41,23 @@ def _value(param):
     return f'`{value}`' if value != '' else '(empty)'
 
 
-def table(node):
-    """Return a Markdown table of the node's declared parameters."""
+def table(node_class):
+    """Return a Markdown table of the parameters ``node_class`` declares."""
     lines = ['| parameter | default | description |', '|---|---|---|']
-    names = sorted(n for n in node._parameters if n not in SKIP)
-    for name in names:
-        desc = node.describe_parameters([name])[0]
-        text = desc.description.replace('|', '\\|').replace('\n', ' ')
-        if desc.read_only:
+    for decl in sorted(declarations(node_class), key=lambda d: d.name):
+        text = decl.descriptor.description.replace('|', '\\|').replace('\n', ' ')
+        if decl.descriptor.read_only:
             text += ' *(read-only)*'
-        lines.append(f'| `{name}` | {_value(node.get_parameter(name))} | {text} |')
+        lines.append(f'| `{decl.name}` | {_value(decl.value)} | {text} |')
     return '\n'.join(lines)
 
 
 def main():
     """Print one table per node."""
-    context = Context()
-    rclpy.init(context=context, domain_id=230)
-    try:
-        # Every node with its true defaults; the recorder's default bag folder lands in a
-        # temporary working directory.
-        os.chdir(tempfile.mkdtemp())
-        for cls in (PlantSimulator, SmcController, TrajectoryGenerator, BagRecorder):
-            node = cls(context=context)
-            print(f'### `{node.get_name()}`\n')
-            print(table(node))
-            print()
-            node.destroy_node()
-    finally:
-        context.try_shutdown()
+    for cls in (PlantSimulator, SmcController, TrajectoryGenerator, BagRecorder):
+        print(f'### `{cls.DEFAULT_NAME}`\n')
+        print(table(cls))
+        print()
 
 
 if __name__ == '__main__':

@@ -122,6 +122,8 @@ class BagRecorder(Node):
     """
 
     DEFAULT_NAME = 'bag_recorder'
+    #: More usage lines of ``--help`` (:func:`uuv_smc.nodes.declarations.node_usage`).
+    EXTRA_USAGE = ('bag_recorder --reindex DIR   (recover the bag of a killed recorder)',)
     #: :func:`~uuv_smc.nodes.common.run_node` records what arrived before a signal.
     DRAIN_ON_SHUTDOWN = True
 

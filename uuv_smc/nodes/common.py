@@ -44,6 +44,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.frames import check_convention
+from uuv_smc.nodes import declarations
 
 COMMAND_QOS = QoSProfile(
     history=HistoryPolicy.KEEP_LAST, depth=10, reliability=ReliabilityPolicy.RELIABLE,
@@ -347,6 +348,10 @@ def run_node(node_class, args=None, spin_period_sec=0.05, executor='single_threa
     """
     Run one node until SIGINT/SIGTERM, then let it publish its last words and exit.
 
+    With ``-h`` or ``--help`` (before any ``--ros-args``) it prints the usage and every
+    parameter the node declares (:func:`uuv_smc.nodes.declarations.node_usage`) and
+    returns 0 without initialising rclpy: no node, no file.
+
     rclpy's own signal handler shuts the context down, after which nothing can be
     published. This helper loads the package's Fast DDS profile
     (:func:`use_default_dds_profile`), initialises rclpy with
@@ -371,10 +376,14 @@ def run_node(node_class, args=None, spin_period_sec=0.05, executor='single_threa
     Returns
     -------
     int
-        Process exit code: 0 after a normal stop, 2 if the node could not start
+        Process exit code: 0 after a normal stop or ``--help``, 2 if the node could not start
         (invalid parameters or configuration; the reason is printed on one line).
 
     """
+    if declarations.wants_help(sys.argv[1:] if args is None else list(args)):
+        name = getattr(node_class, 'DEFAULT_NAME', node_class.__name__)
+        print(declarations.node_usage(node_class, name), end='')
+        return 0
     kind, executor = executor, None
     use_default_dds_profile()
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
