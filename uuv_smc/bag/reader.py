@@ -36,6 +36,7 @@ import struct
 
 import numpy as np
 
+from uuv_smc.bag.topics import check_not_taken
 from uuv_smc.bag.topics import FLOAT_ARRAY
 from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import PATH
@@ -671,18 +672,17 @@ def _read_open(reader, path, namespace, progress, options):
         name, conns = _pick_topic(connections, role, namespace,
                                   role in options['require'], path, spec)
         if name is not None:
+            check_not_taken(path, role, name, topics, FLAGS)
             topics[role] = name
             types[role] = conns[0].msgtype
-            for c in conns:
-                selected[c.id] = role
+            selected.update((c.id, role) for c in conns)
     conns = [c for c in connections if c.id in selected]
-    total = sum(c.msgcount for c in conns)
+    total = max(int(sum(c.msgcount for c in conns)), 1)
     decoders = _decoders(types)
     chunks = {role: _Chunks(role, decoders[role], path) for role in topics
               if role in decoders}
     trajectories = []
     logs = {role: [] for role in topics}
-    total = max(int(total), 1)
     step = max(total // 100, 1)       # call ``progress`` about every 1 % of the messages
     next_tick = step
     done = 0

@@ -54,6 +54,47 @@ STREAM_TYPES = {
     'tracking_error': (FLOAT_ARRAY,),
 }
 
+#: What each stream :func:`uuv_smc.bag.reader.read_bag` reads is, in its error messages.
+STREAM_ROLES = {'odom': 'state', 'trajectory': 'reference', 'cmd_wrench': 'commands',
+                'thruster_cmd': 'thrust commands', 'sliding_surface': 'sliding surface',
+                'tracking_error': 'tracking error'}
+
+
+def check_not_taken(path, role, name, taken, flags):
+    """
+    Refuse a topic picked for a second stream (``--trajectory-topic /odom``).
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The bag, for the message.
+    role : str
+        The stream being picked (a key of :data:`STREAM_TYPES`).
+    name : str
+        The topic picked for it.
+    taken : dict
+        The topics of the streams picked before, by role.
+    flags : dict
+        The command-line flag naming each stream's topic, by role.
+
+    Raises
+    ------
+    uuv_smc.core.errors.BagError
+        If ``name`` is already the topic of another stream: says which, and the types the
+        stream accepts.
+
+    """
+    from uuv_smc.core.errors import BagError
+
+    for other, topic in taken.items():
+        if topic == name:
+            raise BagError(
+                f'{path}: topic {name!r} is the {STREAM_ROLES[other]} '
+                f'({flags.get(other, "by its name")}); it cannot also be the '
+                f'{STREAM_ROLES[role]} ({flags.get(role, "by its name")}), which is a topic '
+                f'of its own, of type {" or ".join(STREAM_TYPES[role])}')
+
+
 #: Topics recorded by default (relative names, so a node namespace applies).
 DEFAULT_TOPICS = (
     'odom', 'trajectory', 'cmd_wrench', 'thruster_cmd', 'waypoints', 'goal_pose',
