@@ -69,6 +69,7 @@ from uuv_smc.core.polyline import PolylineReference
 from uuv_smc.core.rotations import quat_rotate_many
 from uuv_smc.core.sampled import SampledTrajectory
 from uuv_smc.progress import ProgressBar
+from uuv_smc.tools.replay_checks import replay_saturation_warnings
 
 PROGRESS_MIN_MESSAGES = 20000
 
@@ -624,6 +625,7 @@ def add_replay(ev, replay, odom, run, convention, trajectories):
     ev.notes.append(f'replay: {getattr(replay, "controller_type", "?")} controller from '
                     f'{getattr(replay, "source", "?")}')
     ev.metrics.update(_replay_metrics(ev, tau_r))
+    ev.notes += replay_saturation_warnings(ev, replay)
 
 
 def body_twist(odom, twist_frame='child'):
@@ -1096,12 +1098,10 @@ def _evaluate_bags(args, replay, limits):
         try:
             data = read_bag(bag, namespace=args.namespace, progress=progress,
                             odom_topic=args.odom_topic, trajectory_topic=args.trajectory_topic,
-                            wrench_topic=args.wrench_topic,
-                            velocity_window=args.velocity_window)
+                            wrench_topic=args.wrench_topic, velocity_window=args.velocity_window)
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
-                wrench_limits=limits, replay=replay, label=label,
-                twist_frame=args.twist_frame))
+                wrench_limits=limits, replay=replay, label=label, twist_frame=args.twist_frame))
             for note in evaluations[-1].notes:
                 if note.startswith('warning: '):
                     print(f'evaluate_bag: {bag}: {note}', file=sys.stderr)
