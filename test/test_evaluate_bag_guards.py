@@ -45,15 +45,14 @@ def _warnings(ev):
 
 
 def _big_command(k):
-    """A RexROV-sized command (hundreds of N), far beyond a BlueROV2's thrusters."""
+    """Return a RexROV-sized command (hundreds of N), far beyond a BlueROV2's thrusters."""
     phase = 0.05 * k
     return np.array([400.0 + 200.0 * np.sin(phase), 300.0 * np.cos(phase), 150.0,
                      50.0, 80.0 * np.sin(phase), 60.0])
 
 
 @pytest.mark.parametrize('spec', ['/odom', 'odom'])
-def test_the_state_topic_is_refused_as_the_reference_with_the_reason(tmp_path, capsys,
-                                                                      spec):
+def test_the_state_topic_is_refused_as_the_reference_with_the_reason(tmp_path, capsys, spec):
     bag = write_run(tmp_path / 'bag', duration=2.0)
     with pytest.raises(BagError, match=r"topic '/odom' is the state \(--odom-topic\); it "
                                        r'cannot also be the reference'):

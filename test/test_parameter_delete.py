@@ -89,6 +89,11 @@ def test_deleting_failed_thrusters_keeps_them_failed(ros_context, tmp_path):
         result = node.set_parameters([Parameter('thrusters.disabled', value=[5])])[0]
         assert result.successful, result.reason
         assert node.disabled_thrusters == (5,)
+        # `ros2 param set ... thrusters.disabled '[]'` (an empty bool array) repairs all
+        result = node.set_parameters([Parameter('thrusters.disabled',
+                                                Parameter.Type.BOOL_ARRAY, [])])[0]
+        assert result.successful, result.reason
+        assert node.disabled_thrusters == ()
     finally:
         node.destroy_node()
 

@@ -58,12 +58,12 @@ class Declaration:
 
     @property
     def value(self):
-        """The default value (None for a parameter declared without one)."""
+        """Return the default; None for a parameter declared without one."""
         return self.parameter.value
 
     @property
     def type_name(self):
-        """``'double'``, ``'string[]'``, ... or ``'dynamic'`` (any type)."""
+        """Return the type: ``'double'``, ``'string[]'``, ... or ``'dynamic'`` (any)."""
         if self.descriptor.dynamic_typing:
             return 'dynamic'
         kind = self.descriptor.type or self.parameter.type_.value
@@ -71,7 +71,7 @@ class Declaration:
 
     @property
     def range_text(self):
-        """The inclusive range of a ranged number (``'[a, b]'``), else ``''``."""
+        """Return the inclusive range of a ranged number (``'[a, b]'``), else ``''``."""
         if self.descriptor.floating_point_range:
             r = self.descriptor.floating_point_range[0]
             return f'[{r.from_value:g}, {r.to_value:g}]'
