@@ -42,6 +42,8 @@ from uuv_smc.core import closed_loop as cl
 from uuv_smc.core.builder import build_controller
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.state import DesiredState
+from uuv_smc.core.study_limits import check_support
+from uuv_smc.core.study_limits import support as _support
 
 __all__ = [
     'StudyError', 'SPREAD_KEYS', 'DEFAULT_SPREAD', 'SCENARIOS', 'VARIANTS', 'METRICS',
@@ -162,18 +164,6 @@ def _numbers(value, n, where):
     return arr
 
 
-def _support(dist):
-    """Return ``(lo, hi)`` of the values distribution ``dist`` can draw."""
-    (kind, arg), = ((k, v) for k, v in dist.items() if k != 'clip')
-    if kind == 'fixed':
-        return arg, arg
-    if kind == 'choice':
-        return min(arg), max(arg)
-    if kind == 'uniform':
-        return arg[0], arg[1]
-    return dist['clip'] if 'clip' in dist else (-math.inf, math.inf)
-
-
 def _parse_dist(name, value):
     where = f'spread {name}'
     if not isinstance(value, dict):
@@ -252,9 +242,7 @@ def parse_spread(spread, nominal=None):
         if kind in ('length', 'time', 'speed', 'factor') and lo < 0.0:
             raise StudyError(f'spread {name}: must be >= 0 over its support, got the lower '
                              f'end {lo}')
-        if name in ('current_time_constant', 'control_rate') and not lo > 0.0:
-            raise StudyError(f'spread {name}: must be > 0 over its support, got the lower '
-                             f'end {lo}')
+        check_support(name, lo, hi)
         if kind == 'fraction' and nominal is not None:
             w_min = nominal.weight * (1.0 + _support(out['mass'])[0])
             if not w_min * (1.0 + lo) + nominal.buoyancy - nominal.weight > 0.0:
