@@ -15,7 +15,8 @@
 #
 # Re-run every study of docs/benchmarks.md into OUT (default study/), one command per
 # section, in the order of the page; about 13k runs of 60 s, 45-50 min on two idle cores.
-# Extra arguments go to every uuv_smc_study call, e.g. --scheduler tcp://host:8786;
+# Extra arguments go to every uuv_smc_study call, e.g. --scheduler tcp://host:8786
+# (--resume or --overwrite to run again into the same OUT);
 # PYTHON selects the interpreter (default .venv/bin/python).
 #   bench/published_study.sh [OUT] [uuv_smc_study options]
 set -euo pipefail

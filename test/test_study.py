@@ -251,8 +251,9 @@ def test_an_interrupted_study_resumes_where_it_stopped(tmp_path, capsys, monkeyp
     assert summary['timing']['runs'] == 2 and summary['timing']['runs_kept'] == 4
     assert (out / 'cases.jsonl').read_text(encoding='utf-8') == whole
     assert not (out / cli.PARTIAL).exists()
-    # a fresh study in the same directory (no --resume) keeps nothing of the old one
-    assert cli.main(argv[:5] + ['1'] + argv[6:] + ['--out', str(out), '--no-progress']) == 0
+    # a fresh study in the same directory (--overwrite) keeps nothing of the old one
+    assert cli.main(argv[:5] + ['1'] + argv[6:] + ['--out', str(out), '--no-progress',
+                                                   '--overwrite']) == 0
     assert len((out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()) == 2
 
 

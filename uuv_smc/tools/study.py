@@ -20,7 +20,8 @@
     uuv_smc_study --params config/smc_bluerov2_heavy.yaml [--plant-vehicle FILE]
                   [--cases N] [--seed S] [--scenarios helix,lawnmower,station]
                   [--controllers smc,inverse_dynamics,pid] [--spread spread.yaml]
-                  [--workers N | --scheduler ADDRESS] --out DIR [--no-progress]
+                  [--workers N [--force-workers] | --scheduler ADDRESS] --out DIR
+                  [--resume | --overwrite] [--no-progress]
 
 Cases are drawn and flown by :mod:`uuv_smc.core.study`; this module runs them on a
 ``concurrent.futures`` executor (a process pool, or the executor of a Dask distributed
@@ -37,9 +38,9 @@ import argparse
 import concurrent.futures as cf
 import json
 import math
-import os
 from pathlib import Path
 import shlex
+import signal
 import sys
 import time
 
@@ -48,7 +49,14 @@ import numpy as np
 from uuv_smc.core import study as st
 from uuv_smc.core.builder import build_controller
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.study_limits import check_timing
+from uuv_smc.core.study_limits import study_substep
 from uuv_smc.progress import ProgressBar
+from uuv_smc.tools.study_guards import make_executor
+from uuv_smc.tools.study_guards import PARTIAL
+from uuv_smc.tools.study_guards import prepare_out
+from uuv_smc.tools.study_guards import stop
+from uuv_smc.tools.study_guards import STUDY_FILE
 
 DEFAULT_SPREAD = 'study_spread'
 SWEEP_GAINS = ('boundary_layer', 'rho', 'k', 'lambda', 'sta_k1', 'sta_k2')
@@ -87,12 +95,16 @@ def _parser():
     p.add_argument('--duration', type=float, default=60.0, help='simulated s per run')
     p.add_argument('--settle', type=float, default=10.0,
                    help='end of the start-up transient (s); steady metrics after it')
-    p.add_argument('--substep', type=float, default=st.STUDY_SUBSTEP,
-                   help='RK4 substep of the plants (s), at most a third of the thruster '
-                        'lag (the plant node integrates at 0.0025 s)')
+    p.add_argument('--substep', type=float, default=None,
+                   help=f'RK4 substep of the plants (s), at most a third of the shortest '
+                        f'thruster lag of the spread (default: {st.STUDY_SUBSTEP}, or that '
+                        'third if less; the plant node integrates at 0.0025 s)')
     group = p.add_mutually_exclusive_group()
     group.add_argument('--workers', type=int, default=None,
-                       help='process pool size (default: all cores)')
+                       help='process pool size (default: all cores; at most the cores '
+                            'available unless --force-workers)')
+    p.add_argument('--force-workers', action='store_true',
+                   help='keep a --workers above the cores available')
     group.add_argument('--scheduler', default=None, metavar='ADDRESS',
                        help='Dask distributed scheduler (tcp://host:8786); needs the '
                             "'study' extra: pip install 'uuv_smc[study]'")
@@ -101,6 +113,8 @@ def _parser():
                    help='keep the runs already in DIR (cases.jsonl, or cases.partial.jsonl '
                         'of an interrupted study) of the same study and controller '
                         'parameters; fly only the missing cases and controllers')
+    p.add_argument('--overwrite', action='store_true',
+                   help='replace the study already in DIR (refused without this or --resume)')
     p.add_argument('--no-plots', action='store_true', help='skip the plots')
     p.add_argument('--no-progress', action='store_true', help='no progress line')
     return p
@@ -192,9 +206,6 @@ def build_spec(args):
         raise st.StudyError(f'--workers: must be a positive integer, got {args.workers}')
     if not (args.duration > 0.0 and 0.0 <= args.settle < args.duration):
         raise st.StudyError('--duration must be positive and --settle in [0, duration)')
-    if not (math.isfinite(args.substep) and args.substep > 0.0):
-        raise st.StudyError(f'--substep: must be a positive number of seconds, got '
-                            f'{args.substep}')
     params_path = resolve_config(args.params)
     flat = read_ros_params(params_path)
     flat.update(_overrides(args.set, flat))
@@ -215,16 +226,18 @@ def build_spec(args):
     base = load_vehicle(args.plant_vehicle) if args.plant_vehicle else nominal
     raw, spread_path = _read_spread(args.spread)
     spread = st.parse_spread(raw, base)
+    check_timing(spread, args.duration, args.settle)
+    substep = study_substep(spread, args.substep, st.STUDY_SUBSTEP)
     spec = st.StudySpec(plant_base=base, controllers=tuple(controllers),
                         scenarios=tuple(scenarios), spread=spread, seed=args.seed,
                         duration=args.duration, settle=args.settle,
-                        uncertainty=bool(args.sweep), substep=args.substep)
+                        uncertainty=bool(args.sweep), substep=substep)
     info = {'params': str(params_path), 'set': list(args.set), 'nominal': nominal.name,
             'plant_vehicle': base.name, 'spread_file': spread_path, 'spread': spread,
             'controller_params': dict(controllers),
             'cases': args.cases, 'first_case': args.first_case, 'seed': args.seed,
             'scenarios': scenarios, 'controllers': [c for c, _ in controllers],
-            'duration_s': args.duration, 'settle_s': args.settle, 'substep_s': args.substep}
+            'duration_s': args.duration, 'settle_s': args.settle, 'substep_s': substep}
     return spec, info
 
 
@@ -247,14 +260,14 @@ def run_study(spec, cases, executor, progress=None, sink=None):
     """
     from dataclasses import replace
     futures = []
-    for item in cases:
-        case, names = (item, None) if isinstance(item, int) else item
-        task = spec if names is None else replace(
-            spec, controllers=tuple(c for c in spec.controllers if c[0] in names))
-        futures.append(executor.submit(st.run_case, task, case))
     done = 0
     records = []
     try:
+        for item in cases:
+            case, names = (item, None) if isinstance(item, int) else item
+            task = spec if names is None else replace(
+                spec, controllers=tuple(c for c in spec.controllers if c[0] in names))
+            futures.append(executor.submit(st.run_case, task, case))
         for fut in cf.as_completed(futures):
             recs = fut.result()
             records += recs
@@ -263,9 +276,8 @@ def run_study(spec, cases, executor, progress=None, sink=None):
             done += 1
             if progress is not None:
                 progress.update(done)
-    except BaseException:
-        for fut in futures:
-            fut.cancel()
+    except BaseException as exc:
+        stop(executor, futures, exc)
         raise
     if progress is not None:
         progress.update(done, force=True)
@@ -631,13 +643,6 @@ _SAME_STUDY = ('nominal', 'plant_vehicle', 'spread', 'seed', 'scenarios', 'durat
                'settle_s', 'substep_s')
 
 
-#: Runs of the cases completed so far, one JSON line each, appended as they complete;
-#: ``cases.jsonl`` replaces it when the study ends. ``--resume`` reads both.
-PARTIAL = 'cases.partial.jsonl'
-#: The description of the study in a directory, written before the first case runs.
-STUDY_FILE = 'study.json'
-
-
 def _read_lines(path):
     if not path.exists():
         return []
@@ -713,20 +718,6 @@ def _error(msg):
     sys.stderr.write(f'uuv_smc_study: error: {msg}\n')
 
 
-def _executor(args):
-    if args.scheduler:
-        try:
-            from distributed import Client
-        except ImportError:
-            raise st.StudyError("--scheduler needs Dask: pip install 'uuv_smc[study]'") \
-                from None
-        client = Client(args.scheduler, timeout=30)
-        return client.get_executor(), client, int(sum(
-            client.nthreads().values()))
-    workers = args.workers or os.cpu_count() or 1
-    return cf.ProcessPoolExecutor(max_workers=workers), None, workers
-
-
 def main(argv=None):
     """
     Run the ``uuv_smc_study`` command line.
@@ -738,7 +729,7 @@ def main(argv=None):
         executor failed, 130 when interrupted.
 
     """
-    argv = sys.argv[1:] if argv is None else list(argv)
+    process, argv = argv is None, sys.argv[1:] if argv is None else list(argv)
     args = _parser().parse_args(argv)
     try:
         spec, info = build_spec(args)
@@ -752,13 +743,10 @@ def main(argv=None):
     out = Path(args.out)
     partial = None
     try:
+        prepare_out(out, args.resume, args.overwrite)
         kept = load_previous(out, info, cases) if args.resume else []
         todo = _missing(spec, cases, kept)
-        executor, client, workers = _executor(args)
-        out.mkdir(parents=True, exist_ok=True)
-        if not args.resume:     # a fresh study: nothing of an earlier one may be resumed
-            for name in ('cases.jsonl', 'summary.json'):
-                (out / name).unlink(missing_ok=True)
+        executor, client, workers, cores = make_executor(args, len(todo))
         (out / STUDY_FILE).write_text(json.dumps(_jsonable(info), indent=1) + '\n',
                                       encoding='utf-8')
         partial = open(out / PARTIAL, 'w', encoding='utf-8')
@@ -783,6 +771,8 @@ def main(argv=None):
                + ('; --resume continues from the cases completed' if partial else ''))
         return 1
     except KeyboardInterrupt:
+        if process:     # the command exits now: a later Ctrl-C must not change its status
+            signal.signal(signal.SIGINT, signal.SIG_IGN)
         _error(f'interrupted: the cases completed so far are in {out / PARTIAL}; the same '
                'command with --resume flies the rest')
         return 130
@@ -794,12 +784,13 @@ def main(argv=None):
     wall = time.monotonic() - t0
     ran = len(records) - len(kept)
     timing = {'wall_s': wall, 'runs': ran, 'runs_kept': len(kept), 'cases': args.cases,
-              'workers': workers,
-              'runs_per_minute_per_core': ran / (wall / 60.0) / workers,
-              'real_time_factor_per_core': ran * spec.duration / wall / workers}
+              'workers': workers, 'cores': cores,
+              'runs_per_minute_per_core': ran / (wall / 60.0) / cores,
+              'real_time_factor_per_core': ran * spec.duration / wall / cores}
     write_outputs(args.out, spec, info, records, timing, command, plots=not args.no_plots)
     failed = sum(1 for r in records if r['status'] != 'ok')
-    print(f'{len(records)} runs ({failed} failed, {ran} run now) in {wall:.1f} s: '
+    print(f'{len(records)} runs ({failed} failed, {ran} run now) in {wall:.1f} s on '
+          f'{workers} workers: '
           f'{timing["runs_per_minute_per_core"]:.1f} runs/min/core; report in '
           f'{Path(args.out) / "report.md"}')
     return 0
