@@ -245,31 +245,34 @@ def test_console_script_closes_bag_on_signal(ros_env, ros_context, executor, tmp
     assert all(1000 <= s < 1000 + warmups for s in recorded_warmups)
 
 
-def _odom_stamps_on_disk(out):
-    """Seconds of the odometry stamps a scan of the (unclosed) storage file finds."""
-    from uuv_smc.bag.recover import _scan_sqlite
-    from uuv_smc.bag.recover import scan_mcap
-    files = list(out.glob('*.mcap')) + list(out.glob('*.db3'))
-    if not files:
-        return []
-    scan = scan_mcap(files[0]) if files[0].suffix == '.mcap' else _scan_sqlite(files[0])
-    ids = {cid for cid, (topic, _, _) in scan.channels.items() if topic.endswith('/odom')}
-    ts = typestore()
-    return [ts.deserialize_cdr(raw, 'nav_msgs/msg/Odometry').header.stamp.sec
-            for cid, _, raw in scan.messages if cid in ids]
+#: Checkpoint period of the crash test (s), and the margin its loss bound adds for the
+#: delivery to the recorder and its executor's latency on a loaded 2-core machine (s).
+CRASH_FLUSH_PERIOD = 0.2
+CRASH_MARGIN = 1.0
+#: Odometry period of the crash test (s) and how long it publishes before the copy (the
+#: simulated power loss) and between the copy and the SIGKILL (s).
+CRASH_PERIOD = 0.02
+CRASH_BEFORE_COPY = 2.0
+CRASH_BEFORE_KILL = 0.6
 
 
 @pytest.mark.parametrize('storage', ['mcap', 'sqlite3'])
 def test_sigkill_and_power_loss_lose_at_most_the_last_flush(ros_env, ros_context, executor,
                                                             tmp_path, storage):
+    # Odometry flows at 50 Hz while the bag directory is copied (a power loss) and while
+    # the recorder is SIGKILL-ed. Each bag, reindexed, must hold every message published
+    # more than flush_period + CRASH_MARGIN before its cut: the loss is at most the last
+    # flush period (plus delivery). With a 10 s flush_period nothing is on the disk yet.
     from uuv_smc.nodes.bag_recorder import main as recorder_main
     exe = Path(sys.executable).parent / 'bag_recorder'
     out = tmp_path / 'bag'
+    copy = tmp_path / 'copy' / 'bag'
     proc = subprocess.Popen(
-        [str(exe), '--ros-args', '-p', f'output:={out}', '-p', 'flush_period:=0.2',
-         '-p', f'storage:={storage}',
+        [str(exe), '--ros-args', '-p', f'output:={out}',
+         '-p', f'flush_period:={CRASH_FLUSH_PERIOD}', '-p', f'storage:={storage}',
          '-p', 'topics:=[odom, trajectory]'],
         env=ros_env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)
+    published = []     # (monotonic time, stamp in s) of each odometry after the warm-up
     try:
         node = Node('publisher', context=ros_context)
         executor.add_node(node)
@@ -279,35 +282,52 @@ def test_sigkill_and_power_loss_lose_at_most_the_last_flush(ros_env, ros_context
         assert spin_until(executor, lambda: pub.get_subscription_count() > 0, 20.0)
         # metadata.yaml is there from the start: the directory is a bag at once.
         assert spin_until(executor, lambda: (out / 'metadata.yaml').is_file(), 20.0)
-        n = 40
-        deadline = time.monotonic() + 30.0
-        sent = 0
-        # Publish until the recorder has acknowledged every message of 0..n-1 (re-sending
-        # the first ones while discovery of the recorder's side completes).
-        while time.monotonic() < deadline and sent < n:
-            pub.publish(_odom(sent))
-            if sent > 0 or pub.wait_for_all_acked(Duration(seconds=0.2)):
-                sent += 1
-        assert pub.wait_for_all_acked(Duration(seconds=20.0))
-        # Within a flush period every acknowledged message is on the disk.
-        assert spin_until(executor, lambda: set(range(n)) <= set(_odom_stamps_on_disk(out)),
-                          20.0), 'not flushed to the disk'
-        shutil.copytree(out, tmp_path / 'copy' / 'bag')     # power loss: a copy now
-        proc.send_signal(signal.SIGKILL)
+        # Warm-up (stamps k s, k < 100) until the recorder's side of discovery has matched.
+        deadline = time.monotonic() + 20.0
+        warmups = 0
+        while time.monotonic() < deadline and warmups < 100:
+            pub.publish(_odom(warmups))
+            warmups += 1
+            if pub.wait_for_all_acked(Duration(seconds=0.2)):
+                break
+        assert pub.wait_for_all_acked(Duration(seconds=0.0)), 'the recorder never matched'
+        start = time.monotonic()
+        cuts = {}
+        for name, until in (('copy', CRASH_BEFORE_COPY),
+                            ('kill', CRASH_BEFORE_COPY + CRASH_BEFORE_KILL)):
+            while time.monotonic() < start + until:
+                published.append((time.monotonic(), 100 + len(published)))
+                pub.publish(_odom(published[-1][1]))
+                time.sleep(CRASH_PERIOD)
+            cuts[name] = time.monotonic()
+            if name == 'copy':
+                shutil.copytree(out, copy)       # power loss: the disk as it is now
+            else:
+                proc.send_signal(signal.SIGKILL)    # messages still flowing
         proc.communicate(timeout=20)
     finally:
         if proc.poll() is None:
             proc.kill()
             proc.communicate()
-    for bag in (out, tmp_path / 'copy' / 'bag'):
+    bound = CRASH_FLUSH_PERIOD + CRASH_MARGIN
+    for bag, cut in ((out, cuts['kill']), (copy, cuts['copy'])):
         if storage == 'mcap':     # no summary, no footer: rosbags refuses it
             with pytest.raises(BagError, match='--reindex'):
                 read_bag(bag)
         assert recorder_main(['--reindex', str(bag)]) == 0
         data = read_bag(bag)
-        stamps = [int(round(t)) for t in data.odom.t]
-        assert set(range(n)) <= set(stamps)
         assert data.warnings == []
+        kept = {int(round(t)) for t in data.odom.t}
+        lost = [(t, i) for t, i in published if i not in kept and t < cut]
+        # what was lost was published within the last flush period (+ margin) of the cut
+        assert not lost or cut - lost[0][0] <= bound, \
+            (f'{bag.parent.name}: {len(lost)} messages lost, the oldest published '
+             f'{cut - lost[0][0]:.2f} s before the cut (bound {bound:g} s)')
+        assert {i for t, i in published if t < cut - bound} <= kept
+        # the latched trajectory (published before the first odometry) survived too
+        (traj,) = data.trajectories
+        assert_allclose([p.transforms[0].translation.x for p in traj.msg.points],
+                        [0.0, 2.0, 4.0], atol=0.0)
         suffix = '.mcap' if storage == 'mcap' else '.db3'
         assert (bag / f'{bag.name}{suffix}.orig').is_file()
     assert recorder_main(['--reindex', str(out)]) == 2             # once only
