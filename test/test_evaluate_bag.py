@@ -27,6 +27,7 @@ from pathlib import Path
 import subprocess
 import sys
 
+from hypothesis import example
 from hypothesis import given
 from hypothesis import HealthCheck
 from hypothesis import settings
@@ -72,8 +73,13 @@ def _reference(t, p0=(0.0, 0.0, 0.0)):
 def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
               duration=10.0, rate=50.0, ns='', wrench=None, sliding=True, storage='mcap',
               trajectory=True, t_first_traj=0.0, second_plan_at=None, extra_error=None,
-              second_frame=None, first_frame=None):
-    """Write a synthetic run; odometry = in-force reference + offset, rotated by tilt."""
+              second_frame=None, first_frame=None, checkpoint_every=None):
+    """
+    Write a synthetic run; odometry = in-force reference + offset, rotated by tilt.
+
+    ``checkpoint_every`` odometry messages the MCAP chunk is closed (as the recorder does
+    every ``flush_period``); else the writer closes one per MiB.
+    """
     world, body = FRAMES[convention]
     n = int(round(duration * rate)) + 1
     t = np.arange(n) / rate
@@ -111,6 +117,8 @@ def write_run(path, convention='enu_flu', offset=(0.1, 0.2, -0.3), tilt=0.05,
             if sliding:
                 bag.write(f'{ns}/smc_controller/sliding_surface', t_ns,
                           float_array_bag_msg(np.full(6, 0.5)))
+            if checkpoint_every and (k + 1) % checkpoint_every == 0:
+                bag.checkpoint()
     return path
 
 
@@ -638,7 +646,9 @@ def test_odom_topic_selects_the_ground_truth(tmp_path, capsys):
 # ------------------------------------------------------------------ damaged and hostile bags
 
 def test_random_bytes_in_the_middle_are_reported(tmp_path, capsys):
-    bag = write_run(tmp_path / 'run', duration=20.0)
+    # 1001 odometry messages in chunks of 100: the chunks before the damage are read, the
+    # damaged one fails its CRC and is refused with those after it.
+    bag = write_run(tmp_path / 'run', duration=20.0, checkpoint_every=100)
     (data_file,) = Path(bag).glob('*.mcap')
     raw = data_file.read_bytes()
     mid = len(raw) // 2
@@ -711,6 +721,11 @@ def test_constant_small_command_is_not_saturation(tmp_path):
     assert m['saturation_time_s'] == 0.0
 
 
+def _json_value(value):
+    """Return a metric as ``--json`` writes it (NaN as null)."""
+    return None if isinstance(value, float) and math.isnan(value) else value
+
+
 class _CleanRun(tuple):
     """(bag, MCAP bytes, metrics) with a short repr for hypothesis reports."""
 
@@ -731,6 +746,9 @@ def clean_run(tmp_path_factory):
           suppress_health_check=[HealthCheck.function_scoped_fixture])
 @given(damage=st.sampled_from(['truncate', 'patch', 'zeros', 'metadata']),
        where=st.floats(0.0, 1.0), size=st.sampled_from([1, 9, 100, 5000, 20000]))
+# 9 bytes inside a sliding_surface message: decoded to another sliding_rms, silently, by a
+# reader that does not check the chunk CRC (1.22474 -> 1.22441 with exit 0, no warning)
+@example(damage='patch', where=0.3796933287652574, size=9)
 def test_damaged_bags_give_a_warning_or_one_line_never_a_silent_score(
         clean_run, tmp_path_factory, capsys, damage, where, size):
     bag, raw, clean = clean_run
@@ -754,10 +772,10 @@ def test_damaged_bags_give_a_warning_or_one_line_never_a_silent_score(
     assert 'Traceback' not in err
     if code == 0:
         (result,) = json.loads(out)
-        complete = result['samples'] == clean['samples'] and \
-            result['commands'] == clean['commands']
-        # Scored on less than the whole run: only with a warning that says so.
-        assert complete or 'warning' in err
+        changed = {k: (v, result[k]) for k, v in clean.items() if _json_value(v) != result[k]}
+        # A score other than the clean bag's (fewer samples, or damaged values): only
+        # with a warning that says what was skipped.
+        assert not changed or 'warning' in err, changed
     else:
         assert code == 1 and out == ''
         _one_error_line(err)

@@ -36,6 +36,7 @@ import struct
 
 import numpy as np
 
+from uuv_smc.bag import integrity
 from uuv_smc.bag.topics import FLOAT_ARRAY
 from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import PATH
@@ -688,7 +689,7 @@ def _read_open(reader, path, namespace, progress, options):
     done = 0
     read = dict.fromkeys(selected, 0)
     messages = reader.messages(connections=conns)
-    warnings = []
+    warnings = integrity.check_storage(path)      # CRCs (MCAP), structure (sqlite3)
     while True:
         try:
             conn, t_ns, raw = next(messages)
@@ -723,7 +724,8 @@ def _read_open(reader, path, namespace, progress, options):
                 f'storage?); {expected - read[c.id]} skipped')
     for role in options['require']:
         if role in topics and not logs[role]:
-            raise BagError(f'{path}: topic {topics[role]!r} holds no messages')
+            raise BagError(f'{path}: topic {topics[role]!r} holds no messages'
+                           + ''.join(f' ({w})' for w in warnings[:1]))
     for chunk in chunks.values():
         chunk.flush()
 

@@ -23,6 +23,7 @@ carry the ROS 2 Jazzy message definitions and type hashes, so ``ros2 bag info`` 
 import os
 from pathlib import Path
 
+from uuv_smc.bag import integrity
 from uuv_smc.bag.topics import typestore
 from uuv_smc.core.errors import BagError
 
@@ -123,6 +124,8 @@ class BagWriter:
             self._writer.open()
         except (WriterError, OSError) as exc:
             raise BagError(f'cannot create bag {str(self.path)!r}: {exc}') from None
+        if storage == 'mcap':
+            integrity.seal_chunks(self._writer.storage)   # each chunk with its CRC
         self._connections = {}
         self._types = {}
         self.counts = {}
@@ -227,7 +230,10 @@ class BagWriter:
         """Write the metadata and close the storage (idempotent)."""
         if not self.closed:
             self.closed = True
+            data_file = self._writer.storage.path
             self._writer.close()
+            if self.storage == 'mcap':
+                integrity.seal_mcap(data_file)       # data-section and summary CRCs
 
     def __enter__(self):
         return self
