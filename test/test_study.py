@@ -17,10 +17,13 @@
 import concurrent.futures as cf
 import json
 import math
+import os
+from pathlib import Path
 
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
+import uuv_smc
 from uuv_smc.core import study as st
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
@@ -120,6 +123,12 @@ def test_bad_input_one_line_and_exit_2(tmp_path, capsys, extra, words):
     assert not (tmp_path / 'out').exists()
 
 
+def _where():
+    """Return the process id and the uuv_smc a worker imported."""
+    import uuv_smc
+    return os.getpid(), uuv_smc.__file__
+
+
 def test_process_pool_and_dask_give_identical_cases(flat):
     from distributed import Client
     from distributed import LocalCluster
@@ -127,9 +136,19 @@ def test_process_pool_and_dask_give_identical_cases(flat):
     cases = range(3)
     with cf.ProcessPoolExecutor(max_workers=2) as pool:
         pooled = cli.run_study(spec, cases, pool)
-    with LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
-                      dashboard_address=None) as cluster, Client(cluster) as client:
+    # Worker processes (the spec and the records pickled, per-process state apart), on the
+    # loopback; they import uuv_smc from where this process did (PYTHONPATH first, as a
+    # worktree run or the editable install of scripts/setup_env.sh would give them).
+    package_root = str(Path(uuv_smc.__file__).resolve().parents[1])
+    path = os.pathsep.join(p for p in (package_root, os.environ.get('PYTHONPATH')) if p)
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      host='127.0.0.1', dashboard_address=None,
+                      env={'PYTHONPATH': path}) as cluster, Client(cluster) as client:
         dasked = cli.run_study(spec, cases, client.get_executor())
+        where = client.run(_where)
+    assert len(where) == 2
+    assert all(pid != os.getpid() for pid, _ in where.values())
+    assert {f for _, f in where.values()} == {uuv_smc.__file__}
     assert len(pooled) == 3 * 2 and all(r['status'] == 'ok' for r in pooled)
     assert json.dumps(pooled, sort_keys=True) == json.dumps(dasked, sort_keys=True)
     # the same case alone, in this process, gives the same records (seeded per case)
@@ -256,7 +275,7 @@ def test_an_interrupted_study_resumes_where_it_stopped(tmp_path, capsys, monkeyp
     assert len((out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()) == 2
 
 
-def test_worst_followable_case_is_plotted_apart(tmp_path):
+def test_worst_followable_case_is_plotted_apart(tmp_path, monkeypatch):
     # a current faster than the BlueROV2 can push against saturates every helix case
     # (the worst run), a calm one does not: the worst of the followable runs gets its plot
     out = tmp_path / 'study'
@@ -265,12 +284,28 @@ def test_worst_followable_case_is_plotted_apart(tmp_path):
             '--cases', '4', '--scenarios', 'helix', '--controllers', 'smc',
             '--duration', '4', '--settle', '1', '--workers', '1', '--out', str(out),
             '--no-progress', '--spread', spread]
+    plotted = {}
+    plot_worst = cli.plot_worst
+
+    def spy(spec, record, path, *args):
+        plotted[path.name] = (record['case'], record['controller'], record['scenario'])
+        return plot_worst(spec, record, path, *args)
+
+    monkeypatch.setattr(cli, 'plot_worst', spy)
     assert cli.main(argv) == 0
     recs = [json.loads(line) for line in
             (out / 'cases.jsonl').read_text(encoding='utf-8').splitlines()]
     assert {r['saturated'] for r in recs} == {True, False}
     worst = max(recs, key=lambda r: r['position_max_m'])
     assert worst['saturated']
+    # the plotted runs are those the records say: the worst, and the worst unsaturated one
+    # (not the overall worst again, nor merely some followable run)
+    followable = max((r for r in recs if not r['saturated']),
+                     key=lambda r: r['position_max_m'])
+    assert plotted == {'worst_case.png': (worst['case'], 'smc', 'helix'),
+                       'worst_followable_case.png': (followable['case'], 'smc', 'helix')}
+    # two runs of each kind: the first or the mildest of them would be the wrong choice
+    assert sorted(r['saturated'] for r in recs) == [False, False, True, True]
     for name in ('worst_case.png', 'worst_followable_case.png'):
         assert (out / 'plots' / name).stat().st_size > 1000
 
