@@ -37,10 +37,11 @@ from benchlib import run_on_domain
 import numpy as np
 import two_hosts  # noqa: I100  (test/, put on sys.path by benchlib)
 
-KEYS = (('controller_timeout_after_cut', 'controller zero wrench after the cut'),
-        ('plant_timeout_after_cut', 'plant zero input after the cut'),
+KEYS = (('controller_zero_after_cut', 'controller zero wrench after the cut'),
+        ('plant_zero_after_cut', 'plant zero input after the cut'),
         ('controller_back_after_restore', 'controller resumes after the restore'),
-        ('first_answer_after', 'first fresh answer at the plant after the restore'))
+        ('first_answer_after', 'first fresh answer at the plant after the restore'),
+        ('plant_input_back_after_restore', 'plant input nonzero again after the restore'))
 
 
 def main():

@@ -29,10 +29,13 @@ also when the body raised; :func:`remove_stale` deletes namespaces a killed run 
 
 Run as a script (``python test/two_hosts.py probe OUT.json``) it is the probe node of
 the tests and the benchmark: it records the monotonic arrival time and stamp of every
-``odom`` and ``cmd_wrench`` on its host until SIGINT/SIGTERM, then writes them as JSON
-(and, while running, their counts to ``OUT.json.status``). :func:`link_cut` runs the
-whole experiment (plant and probe on host a, controller on host b, the link cut and
-restored) and returns its measurements. Needs root (``ip netns``).
+``odom`` and ``cmd_wrench`` on its host (and the wrench's largest component) until
+SIGINT/SIGTERM, then writes them as JSON (and, while running, their counts to
+``OUT.json.status``). ``python test/two_hosts.py plant OUT.json --ros-args ...`` runs the
+plant_simulator node recording the input of each plant step (:func:`plant`).
+:func:`link_cut` runs the whole experiment (plant and a probe on host a, controller and a
+probe on host b, the link cut and restored) and returns its measurements, taken from the
+commands and the plant's input, not from log lines. Needs root (``ip netns``).
 """
 
 import json
@@ -193,7 +196,12 @@ def probe(out_path):
     def on(topic):
         def callback(msg):
             stamp = msg.header.stamp.sec + msg.header.stamp.nanosec * 1e-9
-            record[topic].append((time.monotonic(), stamp))
+            entry = (time.monotonic(), stamp)
+            if topic == 'cmd_wrench':     # and the largest |force or torque| component
+                w = msg.wrench
+                entry += (max(abs(v) for v in (w.force.x, w.force.y, w.force.z, w.torque.x,
+                                               w.torque.y, w.torque.z)),)
+            record[topic].append(entry)
         return callback
 
     node.create_subscription(Odometry, 'odom', on('odom'), QoSProfile(
@@ -215,6 +223,56 @@ def probe(out_path):
     rclpy.try_shutdown()
     with open(out_path, 'w') as f:
         json.dump(record, f)
+
+
+def plant(out_path, ros_args):
+    """
+    Run the plant_simulator node, recording the input of every plant step; write JSON.
+
+    The node is the console script's (:func:`uuv_smc.nodes.common.run_node`), with its
+    :class:`~uuv_smc.core.dynamics.Plant`'s ``step`` wrapped: each step appends its
+    monotonic time and the largest |component| of the input it integrates (0 for the
+    zero input of a timed-out command) to ``steps``, written to ``out_path`` on exit.
+    """
+    from uuv_smc.nodes import common
+    from uuv_smc.nodes.plant_simulator import PlantSimulator
+
+    steps = []
+
+    def make():
+        node = PlantSimulator()
+        model = node.plant
+        step = model.step
+
+        def recording_step(dt, tau=None, thrust=None):
+            u = tau if tau is not None else thrust
+            steps.append((time.monotonic(), 0.0 if u is None else
+                          max((abs(float(v)) for v in u), default=0.0)))
+            return step(dt, tau=tau, thrust=thrust)
+
+        model.step = recording_step
+        return node
+
+    make.DEFAULT_NAME = 'plant_simulator'
+    code = common.run_node(make, args=['plant_simulator', *ros_args])
+    with open(out_path, 'w') as f:
+        json.dump({'steps': steps}, f)
+    return code
+
+
+def _zero_from(samples, start, end):
+    """
+    Return the time from which every ``(t, value)`` of ``samples`` in (start, end) is 0.
+
+    None if there is none in the window or the last one is not zero.
+    """
+    window = [(t, v) for t, v in samples if start < t < end]
+    if not window or window[-1][1] != 0.0:
+        return None
+    k = len(window) - 1
+    while k > 0 and window[k - 1][1] == 0.0:
+        k -= 1
+    return window[k][0]
 
 
 def _read_json(path):
@@ -275,26 +333,38 @@ def link_cut(env, workdir, cut_seconds=2.0, plant_args=(), controller_args=(),
         ``stale_after`` (commands arriving after the restore stamped older than the
         newest odometry: answers queued during the cut and the controller's zero
         wrenches, and their largest age ``stale_max_age`` in s);
-        ``controller_timeout_after_cut`` (s from the cut to the controller's zero-wrench
-        warning); ``controller_back_after_restore``; ``plant_timeout_after_cut`` (s to
-        the plant's command-timeout warning, None if it logged none); the log paths
-        ``logs`` and the (deleted) ``namespaces``.
+        ``controller_zero_after_cut`` (s from the cut to the first ``cmd_wrench`` the
+        controller published, seen on its own host, from which every one until the
+        restore is zero; None if the last one before the restore was not) and
+        ``controller_zeros_during_cut`` (how many it published during the cut);
+        ``plant_zero_after_cut`` (s from the cut to the first plant step from which every
+        step until the restore integrates a zero input), ``plant_input_before_cut`` (the
+        largest |input component| of the steps of the last 0.5 s before the cut) and
+        ``plant_input_back_after_restore`` (s from the restore to the first step with a
+        nonzero input); from the node logs, ``controller_timeout_after_cut`` (s from the
+        cut to the controller's zero-wrench warning), ``controller_back_after_restore``
+        and ``plant_timeout_after_cut`` (s to the plant's command-timeout warning, None
+        if it logged none); the log paths ``logs`` and the (deleted) ``namespaces``.
 
     """
     workdir = os.fspath(workdir)
     out = os.path.join(workdir, 'probe.json')
+    out_b = os.path.join(workdir, 'probe_b.json')
+    plant_out = os.path.join(workdir, 'plant.json')
     logs = {name: os.path.join(workdir, name + '.log') for name in ('plant', 'controller')}
     bindir = os.path.dirname(sys.executable)
+    here = os.path.abspath(__file__)
     with TwoHosts(env) as hosts:
         with open(logs['plant'], 'w') as plant_log, \
                 open(logs['controller'], 'w') as controller_log:
             procs = [
-                hosts.popen('a', [os.path.join(bindir, 'plant_simulator'), '--ros-args',
+                hosts.popen('a', [sys.executable, here, 'plant', plant_out, '--ros-args',
                                   *plant_args], stdout=plant_log, stderr=subprocess.STDOUT),
                 hosts.popen('b', [os.path.join(bindir, 'smc_controller'), '--ros-args',
                                   *controller_args], stdout=controller_log,
                             stderr=subprocess.STDOUT),
-                hosts.popen('a', [sys.executable, os.path.abspath(__file__), 'probe', out]),
+                hosts.popen('a', [sys.executable, here, 'probe', out]),
+                hosts.popen('b', [sys.executable, here, 'probe', out_b]),
             ]
 
             def answers():
@@ -303,7 +373,7 @@ def link_cut(env, workdir, cut_seconds=2.0, plant_args=(), controller_args=(),
 
             _wait(lambda: answers() > 50, timeout, 'answers over the link', procs)
             before = answers()
-            hosts.cut()
+            m_cut = hosts.cut()
             t_cut = time.time()
             time.sleep(cut_seconds)  # the fault itself, not a wait for a condition
             t_restore = time.time()
@@ -316,10 +386,22 @@ def link_cut(env, workdir, cut_seconds=2.0, plant_args=(), controller_args=(),
     odom = record['odom']
     result = {'cut': t_cut, 'restore': t_restore, 'answers_before': before, 'logs': logs,
               'namespaces': sorted(hosts.names.values())}
+    # What the controller published (probe on its host) and what the plant integrated.
+    sent = [(t, v) for t, _, v in _read_json(out_b)['cmd_wrench']]
+    steps = _read_json(plant_out)['steps']
+    zero = _zero_from(sent, m_cut, m_restore)
+    result['controller_zero_after_cut'] = None if zero is None else zero - m_cut
+    result['controller_zeros_during_cut'] = sum(1 for t, v in sent if m_cut < t < m_restore)
+    zero = _zero_from(steps, m_cut, m_restore)
+    result['plant_zero_after_cut'] = None if zero is None else zero - m_cut
+    result['plant_input_before_cut'] = max(
+        (v for t, v in steps if m_cut - 0.5 <= t < m_cut), default=0.0)
+    back = [t for t, v in steps if t > m_restore and v != 0.0]
+    result['plant_input_back_after_restore'] = back[0] - m_restore if back else None
     odom_stamps = {round(s, 6) for _, s in odom}
     fresh, stale = [], []
     k = 0
-    for t, s in record['cmd_wrench']:
+    for t, s, _ in record['cmd_wrench']:
         if t <= m_restore:
             continue
         while k + 1 < len(odom) and odom[k + 1][0] <= t:
@@ -338,13 +420,18 @@ def link_cut(env, workdir, cut_seconds=2.0, plant_args=(), controller_args=(),
     back = [t - t_restore for t in _log_times(logs['controller'], 'odometry is back')
             if t > t_restore]
     result['controller_back_after_restore'] = back[0] if back else None
-    plant = [t - t_cut for t in _log_times(logs['plant'], 'cmd_timeout') if t > t_cut]
+    plant = [t - t_cut for t in _log_times(logs['plant'], 'zero input until one arrives')
+             if t > t_cut]
     result['plant_timeout_after_cut'] = plant[0] if plant else None
     return result
 
 
 if __name__ == '__main__':
-    if len(sys.argv) != 3 or sys.argv[1] != 'probe':
-        print('usage: two_hosts.py probe OUT.json', file=sys.stderr)
+    if len(sys.argv) == 3 and sys.argv[1] == 'probe':
+        probe(sys.argv[2])
+    elif len(sys.argv) >= 3 and sys.argv[1] == 'plant':
+        sys.exit(plant(sys.argv[2], sys.argv[3:]))
+    else:
+        print('usage: two_hosts.py probe OUT.json | plant OUT.json [--ros-args ...]',
+              file=sys.stderr)
         sys.exit(2)
-    probe(sys.argv[2])
