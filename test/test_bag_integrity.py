@@ -45,7 +45,7 @@ def _evaluate(capsys, bag):
 
 @pytest.fixture(scope='module')
 def chunked(tmp_path_factory):
-    """A 2 s run (101 odometry messages) in chunks of 40 messages, and its clean metrics."""
+    """Write a 2 s run (101 odometry messages) in chunks of 40; return it with its metrics."""
     bag = write_run(tmp_path_factory.mktemp('chunked') / 'run', duration=2.0,
                     checkpoint_every=40)
     (data_file,) = Path(bag).glob('*.mcap')

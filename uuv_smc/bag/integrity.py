@@ -13,8 +13,10 @@
 # limitations under the License.
 
 """
-Checksums of the storage files of a bag: written by :class:`~uuv_smc.bag.writer.BagWriter`,
-checked by :func:`~uuv_smc.bag.reader.read_bag`.
+Checksums of the storage files of a bag: stored by the writer, checked by the reader.
+
+:class:`~uuv_smc.bag.writer.BagWriter` stores them, :func:`~uuv_smc.bag.reader.read_bag`
+checks them.
 
 MCAP carries three kinds of CRC-32 (``zlib.crc32``; 0 means "not computed"): each Chunk
 record the CRC of its uncompressed records, the Data End record the CRC of every byte
