@@ -338,28 +338,31 @@ def test_every_ranged_parameter_refuses_values_outside_its_range(ros_context, no
         keeper.destroy_node()
 
 
+def _outside(kind, lo, hi):
+    """Return the values just outside ``[lo, hi]``: ``(below, above)`` plus NaN for doubles."""
+    if kind == 'double':
+        return [lo - max(1.0, abs(lo)), hi + max(1.0, abs(hi)), math.nan]
+    return [int(lo) - 1, int(hi) + 1]
+
+
 def _refuse_out_of_range(ros_context, node_class):
     probe = node_class(context=ros_context)
     ranged = _ranged_parameters(probe)
     probe.destroy_node()
     assert len(ranged) >= 3
     for name, kind, lo, hi, read_only in ranged:
-        below = lo - (1.0 if kind == 'double' else 1)
-        if kind == 'double':
-            below = lo - max(1.0, abs(lo))
-            bad = [below, math.nan]
-        else:
-            bad = [int(below)]
+        bad = _outside(kind, lo, hi)
         for value in bad:
             # At start: one error naming the parameter, nothing constructed.
             with pytest.raises(UuvSmcError, match=name.replace('.', r'\.')):
                 node_class(context=ros_context,
                            parameter_overrides=[Parameter(name, value=value)])
         if not read_only:
-            # At run time: refused with a reason, the old value kept.
+            # At run time: refused with a reason, the old value kept (below and above).
             node = node_class(context=ros_context)
             old = node.get_parameter(name).value
-            result = node.set_parameters([Parameter(name, value=bad[0])])[0]
-            assert not result.successful and result.reason
-            assert node.get_parameter(name).value == old
+            for value in bad[:2]:
+                result = node.set_parameters([Parameter(name, value=value)])[0]
+                assert not result.successful and result.reason, (name, value)
+                assert node.get_parameter(name).value == old
             node.destroy_node()
