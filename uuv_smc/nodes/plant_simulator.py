@@ -153,6 +153,7 @@ class PlantSimulator(Node):
         self._thrust = np.zeros(self._n_thrusters)
         self._rejected = 0
         self._stale = 0
+        self._unmatched = 0
         self._max_input = cfg['max_input']
         self._saturated_inputs = 0
         self._diverged = False
@@ -343,14 +344,9 @@ class PlantSimulator(Node):
         return x0
 
     def _odometry_covariance(self, cfg):
-        pose = np.zeros(36)
-        twist = np.zeros(36)
-        for i in range(3):
-            pose[7 * i] = cfg['noise.position_sigma'] ** 2
-            pose[7 * (i + 3)] = cfg['noise.orientation_sigma'] ** 2
-            twist[7 * i] = cfg['noise.linear_velocity_sigma'] ** 2
-            twist[7 * (i + 3)] = cfg['noise.angular_velocity_sigma'] ** 2
-        return pose, twist
+        var = [cfg[f'noise.{k}_sigma'] ** 2 for k in ('position', 'orientation',
+                                                      'linear_velocity', 'angular_velocity')]
+        return tuple(np.diag(np.repeat(v, 3)).ravel() for v in (var[:2], var[2:]))
 
     def _thruster_failure(self, cfg):
         """Return ``(time, indices)`` of the failure to inject, or None."""
@@ -375,16 +371,12 @@ class PlantSimulator(Node):
 
     def _validate_parameters(self, params):
         for param in params:
-            if param.name == 'lockstep_timeout':
-                if param.type_ != Parameter.Type.DOUBLE or not param.value > 0.0:
-                    return SetParametersResult(
-                        successful=False,
-                        reason='lockstep_timeout must be a positive number of seconds')
-            if param.name == 'cmd_timeout':
-                if param.type_ != Parameter.Type.DOUBLE or not param.value >= 0.0:
-                    return SetParametersResult(
-                        successful=False,
-                        reason='cmd_timeout must be a non-negative number of seconds')
+            if param.name in ('lockstep_timeout', 'cmd_timeout') and (
+                    param.type_ != Parameter.Type.DOUBLE or not (param.value > 0.0 or (
+                        param.name == 'cmd_timeout' and param.value == 0.0))):
+                kind = 'positive' if param.name == 'lockstep_timeout' else 'non-negative'
+                return SetParametersResult(
+                    successful=False, reason=f'{param.name} must be a {kind} number of seconds')
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params):
@@ -405,8 +397,9 @@ class PlantSimulator(Node):
         if self._mode == 'lockstep':
             # Only the answer to the pending odometry drives the loop; anything else
             # (a late answer after a timeout, a zero wrench from a timed-out controller)
-            # is not applied, so the closed loop stays deterministic.
+            # is not applied but counted (unmatched_count): the loop stays deterministic.
             if not (self._waiting and t_ns == self._t_ns):
+                self._unmatched += 1
                 return
             self._tau = tau
             self._cmd_stamp_ns = t_ns
@@ -421,7 +414,8 @@ class PlantSimulator(Node):
                              f'{self._stale} stale so far)')
                 return
             self._tau = tau
-            self._cmd_stamp_ns = t_ns
+            # Aged from its arrival at the latest: a future stamp cannot outlive cmd_timeout.
+            self._cmd_stamp_ns = min(t_ns, now_ns) if now_ns > 0 else t_ns
 
     def _on_thrust(self, msg):
         thrust = np.asarray(msg.data, dtype=float)
@@ -459,6 +453,11 @@ class PlantSimulator(Node):
     def rejected_count(self):
         """Return the number of input messages rejected so far."""
         return self._rejected
+
+    @property
+    def unmatched_count(self):
+        """Return the number of lockstep cmd_wrench not answering the awaited odometry."""
+        return self._unmatched
 
     @property
     def applied_wrench(self):
