@@ -53,7 +53,9 @@ clock runs are kept and applied then.
 Input checks: an empty path, a wrong ``header.frame_id`` (path or pose), non-finite
 values or zero quaternions are refused with a throttled warning naming the reason and
 counted in :attr:`TrajectoryGenerator.rejected`; the current plan continues. So is a
-request the planner refuses (:class:`~uuv_smc.core.errors.TrajectoryError`).
+request the planner refuses (:class:`~uuv_smc.core.errors.TrajectoryError`). Stamps of
+paths and goals are not read (the plan starts at the arrival). Odometry refused as the
+start pose (``start_from_odom``) is counted in ``odom_rejected``.
 
 Parameters are in the ROS frame convention of ``frame_convention`` (positions in the
 world frame, yaw about the world "up" axis for ``enu_flu`` / "down" for ``ned_frd``)
@@ -283,6 +285,7 @@ class TrajectoryGenerator(Node):
         plan_trajectory(self._pattern, self._params, self._start, self._limits)
 
         self.rejected = dict.fromkeys(REJECT_REASONS, 0)
+        self.odom_rejected = 0           # odometry refused as the start pose
         self.published = 0
         self._traj = None
         self._pending = None
@@ -399,15 +402,18 @@ class TrajectoryGenerator(Node):
         try:
             _, p, q, _ = conversions.odometry_to_state(msg, self._frames)
         except conversions.MessageRejected as exc:
-            self.get_logger().warning(f'odom refused as start: {exc}',
-                                      throttle_duration_sec=common.THROTTLE_S)
+            self._refuse_start(str(exc))
             return
         if float(np.max(np.abs(p))) > self._max_position:
-            self.get_logger().warning(
-                f'odom refused as start: position beyond max_position {self._max_position:g} m',
-                throttle_duration_sec=common.THROTTLE_S)
+            self._refuse_start(f'position beyond max_position {self._max_position:g} m')
             return
         self._odom_start = DesiredState.hold(p, q)
+
+    def _refuse_start(self, detail):
+        self.odom_rejected += 1
+        self.get_logger().warning(
+            f'odom refused as start: {detail} ({self.odom_rejected} refused so far)',
+            throttle_duration_sec=common.THROTTLE_S)
 
     # ------------------------------------------------------------------ requests
     def _reject(self, what, reason, detail):
