@@ -34,6 +34,7 @@ import pytest
 import rclpy
 from rclpy.parameter import Parameter
 from rclpy.serialization import serialize_message
+from rclpy.time import Time as RclTime
 from std_msgs.msg import Float64MultiArray
 
 from uuv_smc.core.errors import UuvSmcError
@@ -307,6 +308,61 @@ def test_plant_stops_with_an_error_instead_of_publishing_nan(ros_context):
         node._publish_odometry(1)
     assert node.diverged
     assert all_finite(cap.on('odom'))
+
+
+def _set_sim_time(node, t_ns):
+    clock = node.get_clock()
+    clock._set_ros_time_is_active(True)
+    clock.set_ros_time_override(RclTime(nanoseconds=int(t_ns)))
+
+
+def _stamped_wrench(values, t_ns):
+    msg = _wrench_msg(values)
+    conversions.fill_stamp(msg.header.stamp, t_ns)
+    return msg
+
+
+@pytest.mark.parametrize('lead_s', [0.5, 10.0, 2 ** 31 - 101])
+def test_future_stamped_command_stops_acting_cmd_timeout_after_arrival(ros_context, lead_s):
+    node = PlantSimulator(context=ros_context, parameter_overrides=[
+        Parameter('use_sim_time', value=True), Parameter('ideal_actuators', value=True)])
+    t0 = 100 * NS
+    _set_sim_time(node, t0)
+    node._on_realtime_tick()
+    deliver(node, 'cmd_wrench', _stamped_wrench([50.0, 0, 0, 0, 0, 0], t0 + int(lead_s * NS)))
+    assert node.applied_wrench[0] == pytest.approx(50.0)      # applied (not stale)
+    _set_sim_time(node, t0 + 900_000_000)
+    node._on_realtime_tick()
+    assert not node.command_timed_out
+    _set_sim_time(node, t0 + 1_100_000_000)                   # cmd_timeout (1 s) after
+    node._on_realtime_tick()
+    assert node.command_timed_out                             # zero input from now on
+
+
+def test_lockstep_counts_the_wrenches_that_answer_nothing(ros_context):
+    node = PlantSimulator(context=ros_context, parameter_overrides=[
+        Parameter('mode', value='lockstep'), Parameter('ideal_actuators', value=True)])
+    Capture(node)
+    node._started = True
+    node._publish_current()                   # the odometry of t = 0 is out, answer awaited
+    period = node._period_ns
+    deliver(node, 'cmd_wrench', _stamped_wrench([1.0] * 6, period))      # ahead
+    assert node._t_ns == 0 and node.unmatched_count == 1
+    deliver(node, 'cmd_wrench', _stamped_wrench([1.0] * 6, 0))           # the answer
+    assert node._t_ns == period and node.unmatched_count == 1
+    deliver(node, 'cmd_wrench', _stamped_wrench([1.0] * 6, 0))           # repeated: late
+    assert node._t_ns == period and node.unmatched_count == 2
+    assert node.rejected_count == 0
+
+
+def test_generator_counts_odometry_refused_as_the_start(ros_context):
+    node = TrajectoryGenerator(context=ros_context, parameter_overrides=[
+        Parameter('start_from_odom', value=True)])
+    deliver(node, 'odom', odom(0, p=(math.nan, 0.0, 0.0)))
+    deliver(node, 'odom', odom(0, p=(1e9, 0.0, 0.0)))          # beyond max_position
+    assert node.odom_rejected == 2 and node._odom_start is None
+    deliver(node, 'odom', odom(0, p=(1.0, 0.0, 0.0)))
+    assert node.odom_rejected == 2 and node._odom_start is not None
 
 
 # ---------------------------------------------------------------------------- parameters
