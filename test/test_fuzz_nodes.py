@@ -17,25 +17,35 @@ Property-based campaign (``hypothesis``) over every subscription of every node.
 
 Generated messages carry non-finite and huge numbers in every field, zero and non-unit
 quaternions, wrong and namespaced frame ids, stamps at zero, in the past, in the future,
-repeated and at the ends of their ranges, empty and long arrays and non-monotonic times.
-Each input goes to the subscription callback in-process (:func:`hostile.deliver`); the
-node clock is simulated time set by the test, so nothing depends on the machine's load.
-After each input the invariants of issue 11 are checked:
+repeated (the stamp of the previous message on the same subscription) and at the ends of
+their ranges, empty and long arrays, non-monotonic times, and serialized trajectories cut
+short or with a forged point count. Each input goes to the subscription callback
+in-process (:func:`hostile.deliver`); the node clock is simulated time set by the test,
+so nothing depends on the machine's load. Where a node reads the stamp, it is compared
+with that clock (the controller's ``odom`` and ``trajectory``; the plant's ``cmd_wrench``
+in realtime with ``cmd_timeout`` and in lockstep); the generator replans at the arrival
+time by design, and the campaign checks that it never reads a stamp at all. After each
+input the invariants of issue 11 are checked:
 
 * the callback returns (the node stays up) and the input is either used or counted as
-  refused (the counters behind the throttled warnings);
-* every value the node published is finite (all topics, debug topics included);
+  refused, never both or neither (the counters behind the throttled warnings);
+* every value the node published is finite (all topics, debug topics included), every
+  wrench within the wrench limits and every ``thruster_cmd`` within each thruster's
+  ``[min_thrust, max_thrust]``;
 * a valid input right after it is answered at once (in the same callback: within one
-  period) and normally (finite, within the wrench limits; the planner publishes a plan).
+  period) and normally (finite, within the limits; the planner publishes a plan; the
+  plant steps, and drops to zero input once the last command is ``cmd_timeout`` old).
 
 Deterministic (``derandomize=True``) and bounded (``max_examples`` per subscription, in
 :data:`EXAMPLES`). Set ``UUV_SMC_FUZZ_REPORT=path.json`` to write the count of generated
-inputs per subscription (the figures of ``docs/reliability.md``).
+inputs per subscription, their stamp kinds and how many were used or refused (the
+figures of ``docs/reliability.md``).
 """
 
 import json
 import math
 import os
+import struct
 
 from builtin_interfaces.msg import Time
 from geometry_msgs.msg import PoseStamped
@@ -61,6 +71,7 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
 
+from uuv_smc.core.thrusters import thrust_limits
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes.plant_simulator import PlantSimulator
 from uuv_smc.nodes.smc_controller import SmcController
@@ -78,10 +89,12 @@ EXAMPLES = {
     'trajectory_generator/waypoints': 100,
     'trajectory_generator/odom': 60,
     'plant_simulator/cmd_wrench': 200,
+    'plant_simulator/cmd_wrench (lockstep)': 150,
     'plant_simulator/thruster_cmd': 150,
 }
 COUNTS = dict.fromkeys(EXAMPLES, 0)
 KINDS = {}
+OUTCOMES = {}
 
 
 def _settings(name):
@@ -90,10 +103,17 @@ def _settings(name):
                                                           HealthCheck.too_slow])
 
 
-def _count(name, kind):
-    COUNTS[name] += 1
-    KINDS.setdefault(name, {})
-    KINDS[name][kind] = KINDS[name].get(kind, 0) + 1
+def _count(name, kind, table=KINDS):
+    if table is KINDS:
+        COUNTS[name] += 1
+    table.setdefault(name, {})
+    table[name][kind] = table[name].get(kind, 0) + 1
+
+
+def _used_or_refused(name, used, refused):
+    """Check that an input was used or counted as refused, never both or neither."""
+    assert used != refused, f'{name}: used {used}, counted as refused {refused}'
+    _count(name, 'used' if used else 'refused', OUTCOMES)
 
 
 @pytest.fixture(scope='module', autouse=True)
@@ -102,7 +122,8 @@ def _report():
     path = os.environ.get('UUV_SMC_FUZZ_REPORT')
     if path:
         with open(path, 'w', encoding='utf-8') as out:
-            json.dump({'inputs': COUNTS, 'stamp_kinds': KINDS}, out, indent=2)
+            json.dump({'inputs': COUNTS, 'stamp_kinds': KINDS, 'outcomes': OUTCOMES}, out,
+                      indent=2)
 
 
 # ---------------------------------------------------------------------------- strategies
@@ -116,27 +137,80 @@ FRAMES = ['odom', 'base_link', '', 'map', '/odom', 'bluerov2/odom', 'odom ', 'OD
 frame_id = st.one_of(st.sampled_from(FRAMES), st.text(max_size=12))
 
 
+PAST = [1, NS // 2, NS - 1, NS + 1, 3 * NS, 100 * NS]
+FUTURE = [1, NS // 2 - 1, NS // 2 + 1, NS + 1, 10 * NS]
+
+
 @st.composite
-def stamp(draw):
-    """``(kind, sec, nanosec)`` relative to the node clock ``T0`` or at the type's ends."""
+def stamp(draw, now_offset=1_000_000):
+    """
+    ``(kind, sec, nanosec)`` relative to the node clock or at the type's ends.
+
+    ``now`` is ``now_offset`` after the clock (1 ms; 0 for the lockstep plant, whose "now"
+    is the stamp it awaits); ``repeated`` is filled with the previous stamp sent on the
+    same subscription (:func:`_fill_stamp`).
+    """
     kind = draw(st.sampled_from(['zero', 'past', 'future', 'repeated', 'range', 'now']))
     if kind == 'zero':
         return kind, 0, 0
     if kind == 'range':
         return kind, draw(st.sampled_from([-2 ** 31, 2 ** 31 - 1, -1])), draw(
             st.sampled_from([0, NS - 1, NS, 2 ** 32 - 1]))
-    offset = {'past': -draw(st.integers(1, 100 * NS)), 'future': draw(st.integers(1, 10 * NS)),
-              'repeated': 0, 'now': 1_000_000}[kind]
+    # Any offset, or one on either side of the thresholds (max_stamp_lead 0.5 s,
+    # cmd_timeout 1 s) so that the stamp's verdict is tried both ways.
+    offset = {'past': -draw(st.one_of(st.integers(1, 100 * NS), st.sampled_from(PAST))),
+              'future': draw(st.one_of(st.integers(1, 10 * NS), st.sampled_from(FUTURE))),
+              'repeated': 0, 'now': now_offset}[kind]
     return kind, None, offset
 
 
-def _fill_stamp(header_stamp, spec, now_ns, last_ns):
+def _fill_stamp(header_stamp, spec, now_ns, last=None):
+    """Write ``spec`` (``repeated``: ``last``, a ``(sec, nanosec)``); return what was written."""
     kind, sec, offset = spec
     if sec is not None:
         header_stamp.sec, header_stamp.nanosec = sec, offset
-        return
-    base = last_ns if kind == 'repeated' and last_ns is not None else now_ns
-    conversions.fill_stamp(header_stamp, max(0, base + offset))
+    elif kind == 'repeated' and last is not None:
+        header_stamp.sec, header_stamp.nanosec = last
+    else:
+        conversions.fill_stamp(header_stamp, max(0, now_ns + offset))
+    return header_stamp.sec, header_stamp.nanosec
+
+
+def _split(t_ns):
+    return None if t_ns is None else (t_ns // NS, t_ns % NS)
+
+
+class _WatchedTime(Time):
+    """A stamp that counts every read of its fields (the generator must never read one)."""
+
+    reads = 0
+
+    @property
+    def sec(self):
+        _WatchedTime.reads += 1
+        return Time.sec.fget(self)
+
+    @sec.setter
+    def sec(self, value):
+        Time.sec.fset(self, value)
+
+    @property
+    def nanosec(self):
+        _WatchedTime.reads += 1
+        return Time.nanosec.fget(self)
+
+    @nanosec.setter
+    def nanosec(self, value):
+        Time.nanosec.fset(self, value)
+
+
+def _watched(header, spec, now_ns, last=None):
+    """Give ``header`` a watched stamp filled from ``spec``; return what was written."""
+    watched = _WatchedTime()
+    written = _fill_stamp(watched, spec, now_ns, last)
+    header.stamp = watched
+    _WatchedTime.reads = 0
+    return written
 
 
 def quaternion(draw):
@@ -156,6 +230,11 @@ def vec(draw, n):
     return [draw(hostile) for _ in range(n)]
 
 
+def valid(draw, n):
+    """``n`` ordinary values (the message is valid but for its stamp)."""
+    return draw(st.lists(st.floats(-5.0, 5.0), min_size=n, max_size=n))
+
+
 def one_bad(draw, n):
     """``n`` ordinary values with one hostile value at a random place."""
     values = draw(st.lists(st.floats(-5.0, 5.0), min_size=n, max_size=n))
@@ -165,15 +244,16 @@ def one_bad(draw, n):
 
 @st.composite
 def odometry(draw):
-    """Half the messages are valid but for one hostile number; the rest hostile all over."""
+    """A third valid but for the stamp, a third but for one hostile number, a third not."""
     msg = Odometry()
     spec = draw(stamp())
     pos = msg.pose.pose.position
     o = msg.pose.pose.orientation
     tw = msg.twist.twist
-    if draw(st.booleans()):
+    kind = draw(st.sampled_from([valid, one_bad, vec]))
+    if kind is not vec:
         msg.header.frame_id, msg.child_frame_id = 'odom', 'base_link'
-        values = one_bad(draw, 9)
+        values = kind(draw, 9)
         o.w = 1.0
     else:
         msg.header.frame_id = draw(st.one_of(st.just('odom'), frame_id))
@@ -242,6 +322,7 @@ def pose_stamped(draw, frame_weight=True):
 
 @st.composite
 def path(draw):
+    """``(spec, msg, pose_specs)``: the path's stamp and one stamp per pose."""
     msg = Path()
     spec = draw(stamp())
     msg.header.frame_id = draw(st.one_of(st.just('odom'), frame_id))
@@ -250,7 +331,7 @@ def path(draw):
         if draw(st.booleans()):
             pose.header.frame_id = ''
     msg.poses = [pose for _, pose in poses]
-    return spec, msg
+    return spec, msg, [pose_spec for pose_spec, _ in poses]
 
 
 # ---------------------------------------------------------------------------- helpers
@@ -272,6 +353,7 @@ class _SimClock:
         self.clock = node.get_clock()
         self.clock._set_ros_time_is_active(True)
         self.set_ns(t_ns)
+        self.last = {}               # the last stamp sent per subscription (sec, nanosec)
 
     def set_ns(self, t_ns):
         self.t_ns = int(t_ns)
@@ -279,6 +361,11 @@ class _SimClock:
 
     def advance(self, dt_ns):
         self.set_ns(self.t_ns + dt_ns)
+
+    def stamp(self, name, header_stamp, spec, last=None):
+        """Fill a stamp from ``spec``, repeating the last one sent on ``name``."""
+        self.last[name] = _fill_stamp(header_stamp, spec, self.t_ns,
+                                      last if last is not None else self.last.get(name))
 
 
 def _wrench(msg):
@@ -291,15 +378,31 @@ def controller(ros_context):
     node = SmcController(context=ros_context, parameter_overrides=[
         Parameter('use_sim_time', value=True), Parameter('odom_timeout', value=3600.0),
         Parameter('thruster_allocation', value=True),
-        Parameter('max_trajectory_points', value=100)])
+        Parameter('max_trajectory_points', value=MAX_POINTS)])
     clock = _SimClock(node)
     cap = Capture(node)
     yield node, clock, cap
     node.destroy_node()
 
 
+def _check_controller_outputs(node, cap):
+    """Check everything published: finite, wrenches and thrusts within their limits."""
+    assert all_finite(m for _, m in cap.messages)
+    wrenches, thrusts = cap.on('cmd_wrench'), cap.on('thruster_cmd')
+    assert len(thrusts) == len(wrenches)        # one thruster_cmd per wrench
+    f_min, f_max = thrust_limits(node._vehicle.thrusters)
+    for msg in wrenches:
+        assert np.all(np.abs(_wrench(msg)) <= node._limits * (1 + 1e-9))
+    for msg in thrusts:
+        f = np.asarray(msg.data)
+        assert f.shape == f_min.shape
+        assert np.all(f >= f_min - 1e-9 * np.abs(f_min)), (f, f_min)
+        assert np.all(f <= f_max + 1e-9 * np.abs(f_max)), (f, f_max)
+
+
 def _check_controller_answers(node, clock, cap):
     """Check that a valid odometry message now is answered at once, normally."""
+    _check_controller_outputs(node, cap)
     clock.advance(20_000_000)
     t = max(clock.t_ns, (node._last_stamp_ns or 0) + 1_000_000)
     clock.set_ns(t)
@@ -308,11 +411,11 @@ def _check_controller_answers(node, clock, cap):
     answers = cap.on('cmd_wrench')
     assert len(answers) == n + 1
     assert conversions.stamp_to_ns(answers[-1].header.stamp) == t
-    tau = _wrench(answers[-1])
-    assert np.all(np.isfinite(tau))
-    if node.enabled:
-        assert np.all(np.abs(tau) <= node._limits * (1 + 1e-9))
-    assert all_finite(m for _, m in cap.messages)
+    assert np.all(np.isfinite(_wrench(answers[-1])))
+    if not node.enabled:
+        np.testing.assert_array_equal(_wrench(answers[-1]), 0.0)
+        np.testing.assert_array_equal(cap.on('thruster_cmd')[-1].data, 0.0)
+    _check_controller_outputs(node, cap)
     cap.clear()
 
 
@@ -324,27 +427,83 @@ def test_controller_odometry(controller, case):
     node, clock, cap = controller
     spec, msg = case
     _count('smc_controller/odom', spec[0])
-    _fill_stamp(msg.header.stamp, spec, clock.t_ns, node._last_stamp_ns)
-    before = node.answered + sum(node.dropped.values())
+    # repeated: the last stamp answered (the previous message on this subscription).
+    last = node._last_stamp_ns
+    clock.stamp('smc_controller/odom', msg.header.stamp, spec, _split(last))
+    before = (node.answered, dict(node.dropped))
     deliver(node, 'odom', msg)
-    assert node.answered + sum(node.dropped.values()) == before + 1   # used or counted
-    assert all_finite(m for _, m in cap.messages)
+    grown = [k for k, v in node.dropped.items() if v != before[1][k]]
+    answered = node.answered - before[0]
+    refused = len(grown) == 1 and node.dropped[grown[0]] == before[1][grown[0]] + 1 and (
+        answered == 0 or grown == ['non_finite_output'])    # that one answers a zero wrench
+    used = answered == 1 and not grown
+    _used_or_refused('smc_controller/odom', used, refused)
+    # The stamp decides: not newer than the last one answered, or too far ahead: refused.
+    t_ns = conversions.stamp_to_ns(msg.header.stamp)
+    if (last is not None and t_ns <= last) or t_ns - clock.t_ns > node._max_lead_ns > 0:
+        assert not used, f'odometry stamped {t_ns} answered (last {last}, now {clock.t_ns})'
     _check_controller_answers(node, clock, cap)
 
 
+def _points_count_offset(msg):
+    """Return where the CDR bytes of ``msg`` hold its point count (computed independently)."""
+    def align(b):
+        return (b + 3) // 4 * 4
+
+    def size(text):                  # a string is serialized up to its first NUL
+        return len(text.encode().split(b'\0')[0]) + 1
+
+    body = 8 + 4 + size(msg.header.frame_id)                   # stamp, frame_id
+    body = align(body) + 4                                     # joint_names count
+    for name in msg.joint_names:
+        body = align(body) + 4 + size(name)
+    return 4 + align(body)                                     # after the encapsulation
+
+
+#: The campaign's controller refuses trajectories of more points than this.
+MAX_POINTS = 100
+#: Forged point counts with the bytes left as they are (the buffer far too short).
+HUGE_COUNTS = [2 ** 32 - 1, 4_000_000_000, 2 ** 31, 10_000_001]
+
+
+@st.composite
+def trajectory_bytes(draw):
+    """``(spec, msg, kind, forge)``: how the serialized message is damaged, if at all."""
+    spec, msg = draw(trajectory())
+    kind = draw(st.sampled_from(['intact', 'intact', 'cut', 'huge count', 'short count']))
+    forge = None
+    if kind == 'huge count':
+        forge = draw(st.sampled_from(HUGE_COUNTS))
+    elif kind == 'short count':     # a few points more than the bytes hold, below the limit
+        forge = len(msg.points) + draw(st.integers(1, 20))
+    elif kind == 'cut':
+        forge = draw(st.floats(0.0, 1.0, exclude_max=True))
+    return spec, msg, kind, forge
+
+
 @_settings('smc_controller/trajectory')
-@given(case=trajectory(), huge=st.booleans())
-def test_controller_trajectory(controller, case, huge):
+@given(case=trajectory_bytes())
+def test_controller_trajectory(controller, case):
     node, clock, cap = controller
-    spec, msg = case
-    _count('smc_controller/trajectory', spec[0])
-    _fill_stamp(msg.header.stamp, spec, clock.t_ns, None)
+    spec, msg, kind, forge = case
+    name = 'smc_controller/trajectory'
+    _count(name, spec[0])
+    _count(name + ' bytes', kind, OUTCOMES)
+    clock.stamp(name, msg.header.stamp, spec)
     data = serialize_message(msg)
-    if huge:     # the same message claiming 4 billion points, or cut short
-        data = data[:-1] if len(msg.points) else data[:8] + b'\xff' * 4 + data[12:]
-    before = node.trajectories_accepted + node.trajectories_rejected
+    offset = _points_count_offset(msg)
+    assert struct.unpack_from('<I', data, offset)[0] == len(msg.points)
+    if kind == 'cut':
+        data = data[:int(forge * len(data))]
+    elif kind.endswith('count'):
+        data = data[:offset] + struct.pack('<I', forge) + data[offset + 4:]
+    before = (node.trajectories_accepted, node.trajectories_rejected)
     node._on_trajectory(data)
-    assert node.trajectories_accepted + node.trajectories_rejected == before + 1
+    used = node.trajectories_accepted == before[0] + 1
+    refused = node.trajectories_rejected == before[1] + 1
+    _used_or_refused(name, used, refused)
+    if kind != 'intact':
+        assert refused, f'{kind} ({forge}) was not refused'
     _check_controller_answers(node, clock, cap)
 
 
@@ -357,8 +516,6 @@ def test_controller_enable_service(controller, enable):
         response = node._on_enable(SetBool.Request(data=value), SetBool.Response())
         assert response.success and node.enabled == value
         _check_controller_answers(node, clock, cap)
-        if not value:
-            np.testing.assert_array_equal(_wrench(node._wrench_msg), 0.0)
 
 
 # ---------------------------------------------------------------------------- generator
@@ -387,6 +544,8 @@ def _check_generator_answers(node, clock, cap):
     cap.clear()
     goal = PoseStamped()
     goal.header.frame_id = 'odom'
+    clock.last['trajectory_generator/goal_pose'] = _split(clock.t_ns)
+    conversions.fill_stamp(goal.header.stamp, clock.t_ns)
     goal.pose.position.x = 2.0
     goal.pose.orientation.w = 1.0
     plan = node.trajectory
@@ -397,14 +556,19 @@ def _check_generator_answers(node, clock, cap):
 
 
 def _generator_case(node, clock, cap, topic, name, case):
-    spec, msg = case
+    spec, msg, pose_specs = case if len(case) == 3 else (*case, [])
     _count(name, spec[0])
-    _fill_stamp(msg.header.stamp, spec, clock.t_ns, None)
+    # The generator replans at the arrival time (node clock), by design: no stamp of the
+    # message (nor of a path's poses) may be read, whatever it holds.
+    for pose, pose_spec in zip(getattr(msg, 'poses', []), pose_specs):
+        _watched(pose.header, pose_spec, clock.t_ns)
+    clock.last[name] = _watched(msg.header, spec, clock.t_ns, clock.last.get(name))
     before = (node.trajectory, sum(node.rejected.values()))
     deliver(node, topic, msg)
+    assert _WatchedTime.reads == 0, f'{name}: a stamp was read'
     used = node.trajectory is not before[0]
     refused = sum(node.rejected.values()) == before[1] + 1
-    assert used != refused                       # used or counted, never both or none
+    _used_or_refused(name, used, refused)
     _check_generator_answers(node, clock, cap)
 
 
@@ -425,15 +589,28 @@ def test_generator_waypoints(generator, case):
 def test_generator_start_odometry(ros_context, case):
     # A generator waiting for its start pose (start_from_odom) takes the first valid one.
     spec, msg = case
-    _count('trajectory_generator/odom', spec[0])
+    name = 'trajectory_generator/odom'
+    _count(name, spec[0])
     node = TrajectoryGenerator(context=ros_context, parameter_overrides=[
         Parameter('use_sim_time', value=True), Parameter('start_time', value=T0 * 1e-9),
         Parameter('start_from_odom', value=True), Parameter('max_points', value=200)])
     try:
         clock = _SimClock(node)
         cap = Capture(node)
-        _fill_stamp(msg.header.stamp, spec, clock.t_ns, None)
+        _fill_stamp(msg.header.stamp, spec, clock.t_ns)
         deliver(node, 'odom', msg)
+        start = node._odom_start
+        _used_or_refused(name, start is not None, node.odom_rejected == 1)
+        # The stamp is read with the pose but not used: the same odometry stamped zero
+        # gives the same start pose, or the same refusal.
+        node._odom_start = None
+        msg.header.stamp = Time()
+        deliver(node, 'odom', msg)
+        if start is None:
+            assert node._odom_start is None and node.odom_rejected == 2
+        else:
+            np.testing.assert_array_equal(node._odom_start.p, start.p)
+            np.testing.assert_array_equal(node._odom_start.q, start.q)
         node._on_timer()
         deliver(node, 'odom', _odom(T0, x=1.0))
         node._on_timer()
@@ -446,65 +623,143 @@ def test_generator_start_odometry(ros_context, case):
 # ---------------------------------------------------------------------------- plant
 
 def _plant(ros_context, **params):
-    # Stepped by hand with commands of any stamp: ``cmd_timeout`` off, so every accepted
-    # command, hostile or not, reaches the dynamics.
-    params.setdefault('cmd_timeout', 0.0)
+    """A plant stepped by hand, ``cmd_timeout`` at its default (1 s), on simulated time."""
     node = PlantSimulator(context=ros_context, parameter_overrides=[
-        Parameter(k, value=v) for k, v in params.items()])
+        Parameter(k, value=v) for k, v in dict({'use_sim_time': True}, **params).items()])
     return node, Capture(node)
 
 
-def _check_plant(node, cap, zero):
-    for _ in range(3):
-        node._step(0.02, 0)
-        node._publish_odometry(T0)
-    assert not node.diverged and np.all(np.isfinite(node.plant.x))
-    assert all_finite(cap.on('odom'))
-    assert len(cap.on('odom')) == 3
-    zero()                                        # good input: back to a quiet vehicle
-    node._step(0.02, 0)
-    assert np.all(np.isfinite(node.plant.x))
+def _zero_wrench(t_ns):
+    msg = WrenchStamped()
+    msg.header.frame_id = 'base_link'
+    conversions.fill_stamp(msg.header.stamp, t_ns)
+    return msg
+
+
+def _realtime_plant(ros_context, zero, **params):
+    node, cap = _plant(ros_context, **params)
+    clock = _SimClock(node)
+    node._on_realtime_tick()                     # the first tick only starts the clock
+    zero(node, clock)                            # a command is held from the start
     cap.clear()
+    return node, clock, cap
+
+
+def _check_realtime_plant(node, clock, cap, zero):
+    """Check steps, the command timeout and that a fresh command is applied at once."""
+    for _ in range(3):                           # the held input acts (hostile or not)
+        clock.advance(20_000_000)
+        node._on_realtime_tick()
+    assert not node.diverged and np.all(np.isfinite(node.plant.x))
+    # Nothing for longer than cmd_timeout: zero input, whatever the last command's stamp.
+    clock.advance(node._cmd_timeout_ns + 20_000_000)
+    node._on_realtime_tick()
+    assert node.command_timed_out, 'the last command still acts after cmd_timeout'
+    zero(node, clock)                            # good input: back to a quiet vehicle
+    clock.advance(20_000_000)
+    node._on_realtime_tick()
+    assert not node.command_timed_out and np.all(np.isfinite(node.plant.x))
+    odom = cap.on('odom')
+    assert len(odom) == 5 and all_finite(odom)
+    assert conversions.stamp_to_ns(odom[-1].header.stamp) == clock.t_ns
+    cap.clear()
+
+
+def _send_zero_wrench(node, clock):
+    clock.last['plant_simulator/cmd_wrench'] = _split(clock.t_ns)
+    deliver(node, 'cmd_wrench', _zero_wrench(clock.t_ns))
+    np.testing.assert_array_equal(node.applied_wrench, 0.0)
 
 
 @pytest.fixture
 def wrench_plant(ros_context):
-    node, cap = _plant(ros_context, ideal_actuators=True)
-    yield node, cap
+    node, clock, cap = _realtime_plant(ros_context, _send_zero_wrench, ideal_actuators=True)
+    yield node, clock, cap
     node.destroy_node()
 
 
 @st.composite
-def wrench_msg(draw):
+def wrench_msg(draw, now_offset=1_000_000):
     msg = WrenchStamped()
-    spec = draw(stamp())
-    msg.header.frame_id = draw(st.one_of(st.just('base_link'), frame_id))
+    spec = draw(stamp(now_offset))
+    kind = draw(st.sampled_from([valid, one_bad, vec]))
+    msg.header.frame_id = 'base_link' if kind is valid else draw(
+        st.one_of(st.just('base_link'), frame_id))
     f, m = msg.wrench.force, msg.wrench.torque
-    f.x, f.y, f.z, m.x, m.y, m.z = draw(st.sampled_from([vec, one_bad]))(draw, 6)
+    f.x, f.y, f.z, m.x, m.y, m.z = kind(draw, 6)
     return spec, msg
 
 
 @_settings('plant_simulator/cmd_wrench')
 @given(case=wrench_msg())
 def test_plant_cmd_wrench(wrench_plant, case):
-    node, cap = wrench_plant
+    # Realtime: the stamp is the age of the command (stale beyond cmd_timeout).
+    node, clock, cap = wrench_plant
     spec, msg = case
-    _count('plant_simulator/cmd_wrench', spec[0])
-    _fill_stamp(msg.header.stamp, spec, T0, None)
+    name = 'plant_simulator/cmd_wrench'
+    _count(name, spec[0])
+    clock.stamp(name, msg.header.stamp, spec)
+    before = (node.applied_wrench, node.rejected_count)
     deliver(node, 'cmd_wrench', msg)
-    assert np.all(np.isfinite(node.applied_wrench))
+    used = node.applied_wrench is not before[0]
+    _used_or_refused(name, used, node.rejected_count == before[1] + 1)
+    age_ns = clock.t_ns - conversions.stamp_to_ns(msg.header.stamp)
+    if age_ns > node._cmd_timeout_ns:
+        assert not used, f'a cmd_wrench {age_ns * 1e-9:.3f} s old was applied'
+    assert np.all(np.abs(node.applied_wrench) <= node._max_input)
+    _check_realtime_plant(node, clock, cap, _send_zero_wrench)
 
-    def zero():
-        deliver(node, 'cmd_wrench', WrenchStamped(header=msg.header.__class__(
-            frame_id='base_link')))
-        np.testing.assert_array_equal(node.applied_wrench, 0.0)
-    _check_plant(node, cap, zero)
+
+@pytest.fixture
+def lockstep_plant(ros_context):
+    node, cap = _plant(ros_context, mode='lockstep', ideal_actuators=True,
+                       use_sim_time=False)
+    node._t_ns = T0                  # the plant owns simulated time in lockstep
+    node._started = True             # as after start-up: the odometry of T0 is out,
+    node._publish_current()          # its answer awaited
+    cap.clear()
+    yield node, cap, {}
+    node.destroy_node()
+
+
+@_settings('plant_simulator/cmd_wrench (lockstep)')
+@given(case=wrench_msg(now_offset=0))
+def test_plant_cmd_wrench_lockstep(lockstep_plant, case):
+    # Lockstep: only the wrench stamped with the awaited step ("now") steps the plant.
+    node, cap, last = lockstep_plant
+    spec, msg = case
+    name = 'plant_simulator/cmd_wrench (lockstep)'
+    _count(name, spec[0])
+    _fill_stamp(msg.header.stamp, spec, node._t_ns, last.get(name))
+    t = node._t_ns
+    before = node.rejected_count + node.unmatched_count
+    deliver(node, 'cmd_wrench', msg)
+    stepped = node._t_ns == t + node._period_ns
+    assert stepped or node._t_ns == t
+    if conversions.stamp_to_ns(msg.header.stamp) != t:
+        assert not stepped, 'a cmd_wrench not answering the awaited odometry stepped'
+    _used_or_refused(name, stepped, node.rejected_count + node.unmatched_count == before + 1)
+    assert len(cap.on('odom')) == int(stepped)
+    t = node._t_ns                   # the valid answer to the pending odometry steps it
+    last[name] = _split(t)
+    deliver(node, 'cmd_wrench', _zero_wrench(t))
+    assert node._t_ns == t + node._period_ns and not node.diverged
+    np.testing.assert_array_equal(node.applied_wrench, 0.0)
+    odom = cap.on('odom')
+    assert all_finite(odom) and conversions.stamp_to_ns(odom[-1].header.stamp) == node._t_ns
+    assert np.all(np.isfinite(node.plant.x))
+    cap.clear()
+
+
+def _send_zero_thrust(node, clock):
+    deliver(node, 'thruster_cmd', Float64MultiArray(data=[0.0] * 8))
+    np.testing.assert_array_equal(node._thrust, 0.0)
 
 
 @pytest.fixture
 def thruster_plant(ros_context):
-    node, cap = _plant(ros_context, input='thrusters')
-    yield node, cap
+    node, clock, cap = _realtime_plant(ros_context, _send_zero_thrust, input='thrusters')
+    yield node, clock, cap
     node.destroy_node()
 
 
@@ -514,13 +769,15 @@ def thruster_plant(ros_context):
                         st.lists(st.sampled_from([1e308, -1e308, 1e4, 44.0]), min_size=8,
                                  max_size=8)))
 def test_plant_thruster_cmd(thruster_plant, values):
-    node, cap = thruster_plant
-    _count('plant_simulator/thruster_cmd', f'{len(values)} values')
+    # No stamp: the command ages from its arrival.
+    node, clock, cap = thruster_plant
+    name = 'plant_simulator/thruster_cmd'
+    _count(name, f'{len(values)} values')
+    before = (node._thrust, node.rejected_count)
     deliver(node, 'thruster_cmd', Float64MultiArray(data=values))
-
-    def zero():
-        deliver(node, 'thruster_cmd', Float64MultiArray(data=[0.0] * 8))
-    _check_plant(node, cap, zero)
+    _used_or_refused(name, node._thrust is not before[0], node.rejected_count == before[1] + 1)
+    assert np.all(np.abs(node._thrust) <= node._max_input)
+    _check_realtime_plant(node, clock, cap, _send_zero_thrust)
 
 
 def test_stamp_strategy_covers_every_kind():
@@ -532,7 +789,7 @@ def test_stamp_strategy_covers_every_kind():
     def draw(spec):
         seen.add(spec[0])
         msg = Time()
-        _fill_stamp(msg, spec, T0, T0)
+        _fill_stamp(msg, spec, T0, (100, 0))
 
     draw()
     assert seen == {'zero', 'past', 'future', 'repeated', 'range', 'now'}
