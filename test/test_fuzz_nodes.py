@@ -73,6 +73,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
 
 from uuv_smc.core.thrusters import thrust_limits
 from uuv_smc.nodes import conversions
+from uuv_smc.nodes import trajectory_cdr
 from uuv_smc.nodes.plant_simulator import PlantSimulator
 from uuv_smc.nodes.smc_controller import SmcController
 from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator
@@ -213,11 +214,15 @@ def _watched(header, spec, now_ns, last=None):
     return written
 
 
+def _unit_quaternion(draw):
+    v = np.array(draw(st.lists(st.floats(-1, 1), min_size=4, max_size=4))) + [0, 0, 0, 2]
+    return tuple(v / np.linalg.norm(v))
+
+
 def quaternion(draw):
     kind = draw(st.sampled_from(['unit', 'zero', 'scaled', 'hostile']))
     if kind == 'unit':
-        v = np.array(draw(st.lists(st.floats(-1, 1), min_size=4, max_size=4))) + [0, 0, 0, 2]
-        return tuple(v / np.linalg.norm(v))
+        return _unit_quaternion(draw)
     if kind == 'zero':
         return (0.0, 0.0, 0.0, draw(st.sampled_from([0.0, 1e-9, -0.0])))
     if kind == 'scaled':
@@ -244,7 +249,7 @@ def one_bad(draw, n):
 
 @st.composite
 def odometry(draw):
-    """A third valid but for the stamp, a third but for one hostile number, a third not."""
+    """Draw odometry: a third valid but for the stamp, a third but for one number, a third not."""
     msg = Odometry()
     spec = draw(stamp())
     pos = msg.pose.pose.position
@@ -267,35 +272,51 @@ def odometry(draw):
     return spec, msg
 
 
-def _twist(draw):
+def _twist(draw, values=vec):
     tw = Twist()
     tw.linear.x, tw.linear.y, tw.linear.z, tw.angular.x, tw.angular.y, tw.angular.z = \
-        vec(draw, 6)
+        values(draw, 6)
     return tw
 
 
 @st.composite
 def trajectory(draw):
+    """Draw a trajectory: a third valid but for the stamp, the rest with anything wrong."""
     msg = MultiDOFJointTrajectory()
     spec = draw(stamp())
-    msg.header.frame_id = draw(st.one_of(st.just('odom'), frame_id))
-    msg.joint_names = draw(st.one_of(st.just(['base_link']), st.lists(frame_id, max_size=3)))
-    n = draw(st.sampled_from([0, 1, 2, 3, 17, 200]))
-    times = sorted(draw(st.lists(st.integers(0, 60 * NS), min_size=n, max_size=n)))
-    if draw(st.booleans()):                         # non-monotonic times
-        times = draw(st.permutations(times))
+    good = draw(st.integers(0, 2)) == 0
+    if good:
+        msg.header.frame_id, msg.joint_names = 'odom', ['base_link']
+        n = draw(st.sampled_from([1, 2, 3, 17]))
+        times = sorted(draw(st.lists(st.integers(0, 60 * NS), min_size=n, max_size=n,
+                                     unique=True)))
+    else:
+        msg.header.frame_id = draw(st.one_of(st.just('odom'), frame_id))
+        msg.joint_names = draw(st.one_of(st.just(['base_link']),
+                                         st.lists(frame_id, max_size=3)))
+        n = draw(st.sampled_from([0, 1, 2, 3, 17, 200]))
+        times = sorted(draw(st.lists(st.integers(0, 60 * NS), min_size=n, max_size=n)))
+        if draw(st.booleans()):                     # non-monotonic times
+            times = draw(st.permutations(times))
     points = []
     for i in range(n):
         point = MultiDOFJointTrajectoryPoint()
         tf = Transform()
-        if draw(st.integers(0, 9)) == 0:
+        if good:
+            tf.translation.x, tf.translation.y, tf.translation.z = valid(draw, 3)
+            tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = _unit_quaternion(draw)
+        elif draw(st.integers(0, 9)) == 0:
             tf.translation.x, tf.translation.y, tf.translation.z = vec(draw, 3)
             tf.rotation.x, tf.rotation.y, tf.rotation.z, tf.rotation.w = quaternion(draw)
         else:
             tf.translation.x = 0.01 * i
             tf.rotation.w = 1.0
-        point.transforms = draw(st.sampled_from([[tf], [tf], [tf], [], [tf, tf]]))
-        if draw(st.integers(0, 9)) == 0:
+        point.transforms = [tf] if good else draw(
+            st.sampled_from([[tf], [tf], [tf], [], [tf, tf]]))
+        if good:
+            point.velocities = [_twist(draw, valid)]
+            point.accelerations = [_twist(draw, valid)]
+        elif draw(st.integers(0, 9)) == 0:
             point.velocities = [_twist(draw)]
             point.accelerations = draw(st.sampled_from([[], [_twist(draw)]]))
         else:
@@ -309,14 +330,17 @@ def trajectory(draw):
 
 
 @st.composite
-def pose_stamped(draw, frame_weight=True):
+def pose_stamped(draw, good=None):
+    """Draw a goal: a third (``good``: all) valid but for the stamp, the rest hostile."""
     msg = PoseStamped()
     spec = draw(stamp())
-    msg.header.frame_id = draw(st.one_of(st.just('odom'), frame_id))
+    kind = valid if good else draw(st.sampled_from([valid, one_bad, vec]))
+    msg.header.frame_id = 'odom' if kind is valid else draw(
+        st.one_of(st.just('odom'), frame_id))
     pos = msg.pose.position
-    pos.x, pos.y, pos.z = draw(st.sampled_from([vec, one_bad]))(draw, 3)
+    pos.x, pos.y, pos.z = kind(draw, 3)
     o = msg.pose.orientation
-    o.x, o.y, o.z, o.w = quaternion(draw)
+    o.x, o.y, o.z, o.w = _unit_quaternion(draw) if kind is valid else quaternion(draw)
     return spec, msg
 
 
@@ -325,8 +349,12 @@ def path(draw):
     """``(spec, msg, pose_specs)``: the path's stamp and one stamp per pose."""
     msg = Path()
     spec = draw(stamp())
-    msg.header.frame_id = draw(st.one_of(st.just('odom'), frame_id))
-    poses = draw(st.lists(pose_stamped(), max_size=draw(st.sampled_from([0, 3, 12]))))
+    if draw(st.integers(0, 2)) == 0:                # valid but for the stamps
+        msg.header.frame_id = 'odom'
+        poses = draw(st.lists(pose_stamped(good=True), min_size=1, max_size=12))
+    else:
+        msg.header.frame_id = draw(st.one_of(st.just('odom'), frame_id))
+        poses = draw(st.lists(pose_stamped(), max_size=draw(st.sampled_from([0, 3, 12]))))
     for _, pose in poses:
         if draw(st.booleans()):
             pose.header.frame_id = ''
@@ -498,12 +526,20 @@ def test_controller_trajectory(controller, case):
     elif kind.endswith('count'):
         data = data[:offset] + struct.pack('<I', forge) + data[offset + 4:]
     before = (node.trajectories_accepted, node.trajectories_rejected)
-    node._on_trajectory(data)
+    parsed = []                      # did the node read beyond the header?
+    parse = trajectory_cdr.parse_trajectory
+    trajectory_cdr.parse_trajectory = lambda raw: parsed.append(1) or parse(raw)
+    try:
+        node._on_trajectory(data)
+    finally:
+        trajectory_cdr.parse_trajectory = parse
     used = node.trajectories_accepted == before[0] + 1
     refused = node.trajectories_rejected == before[1] + 1
     _used_or_refused(name, used, refused)
     if kind != 'intact':
         assert refused, f'{kind} ({forge}) was not refused'
+    if kind == 'huge count':         # refused from the count alone, nothing more read
+        assert not parsed, f'{forge} points: the bytes were parsed'
     _check_controller_answers(node, clock, cap)
 
 
@@ -623,7 +659,7 @@ def test_generator_start_odometry(ros_context, case):
 # ---------------------------------------------------------------------------- plant
 
 def _plant(ros_context, **params):
-    """A plant stepped by hand, ``cmd_timeout`` at its default (1 s), on simulated time."""
+    """Make a plant stepped by hand, ``cmd_timeout`` at its default (1 s), on sim time."""
     node = PlantSimulator(context=ros_context, parameter_overrides=[
         Parameter(k, value=v) for k, v in dict({'use_sim_time': True}, **params).items()])
     return node, Capture(node)
