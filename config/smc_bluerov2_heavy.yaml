@@ -31,9 +31,13 @@
       damping_uncertainty: 0.5
       restoring_uncertainty: 0.5
       disturbance_bound: [5.0, 5.0, 5.0, 1.0, 1.0, 1.0]  # N, N m
+      approach_fraction: 0.8            # bounded approach: nu_r within 0.8 x the thrust-limited
+      velocity_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # speed (0 = auto); docs/theory.md sec. 7
     pid:
       kp: [168.0, 168.0, 168.0, 49.0, 49.0, 36.8]     # N/m, N m/rad
       ki: [343.0, 343.0, 343.0, 43.9, 43.9, 32.9]     # N/(m s), N m/(rad s)
       kd: [70.0, 70.0, 70.0, 21.0, 21.0, 17.5]        # N s/m, N m s/rad
       integral_limit: [30.0, 30.0, 30.0, 5.0, 5.0, 5.0]  # N, N m
       restoring_feedforward: true
+      approach_fraction: 0.8            # bounded approach (docs/theory.md sec. 7)
+      velocity_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # m/s, rad/s; 0 = auto

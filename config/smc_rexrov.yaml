@@ -36,6 +36,8 @@
       damping_uncertainty: 0.5
       restoring_uncertainty: 0.5
       disturbance_bound: [500.0, 500.0, 500.0, 200.0, 200.0, 200.0]  # N, N m
+      approach_fraction: 0.8            # bounded approach: nu_r within 0.8 x the thrust-limited
+      velocity_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # speed (0 = auto); docs/theory.md sec. 7
       start_estimate: 0.3               # s: estimate a weight/buoyancy error at start (0 = off)
                                         # (theory eq. 6.4; a window of >= 5 thruster lags)
     pid:
@@ -44,3 +46,5 @@
       kd: [8000.0, 8000.0, 8000.0, 1750.0, 1750.0, 1750.0]    # N s/m, N m s/rad
       integral_limit: [1000.0, 1000.0, 1000.0, 500.0, 500.0, 500.0]  # N, N m
       restoring_feedforward: true
+      approach_fraction: 0.5            # slower than smc: no model of the Munk pitch moment
+      velocity_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # m/s, rad/s; 0 = auto

@@ -94,7 +94,8 @@ def test_sliding_variable_decreases_monotonically_after_reaching(vb, variant):
     # saturation terms: ||s|| decreases. Super-twisting: the layer's Lyapunov function
     # W = sum(s_i^2 / 2 + eps_i v_i^2 / (2 k2_i)) decreases (docs/theory.md, sec. 6),
     # with v recovered from the robust wrench: v = M^-1 tau_robust - (k1 |s|^1/2 + rho) s/eps.
-    gains = validate_gains('smc', dict(_gains('smc'), **variant))
+    # the law's own reaching phase: the bounded approach (theory sec. 7) off
+    gains = validate_gains('smc', dict(_gains('smc'), approach_fraction=0.0, **variant))
     out = _exact_run(vb, gains, 400.0)
     s = out['s']
     eps = np.array(gains['boundary_layer'])
@@ -123,6 +124,7 @@ def test_sliding_condition_outside_the_boundary_layer(vb):
     rho = np.array([4.0, 4.0, 4.0, 8.0, 8.0, 8.0])
     eps = 0.05
     gains = dict(_gains('smc'), surface='plain', robust_term='unit_vector', k=[0.0] * 6,
+                 approach_fraction=0.0,
                  rho=rho.tolist(), boundary_layer=[eps] * 6, adaptive=False,
                  rho_mode='direct')
     vc = np.array([0.1, -0.05, 0.02])

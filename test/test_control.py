@@ -242,7 +242,8 @@ def test_q_and_minus_q_give_the_same_control(vb, ctype):
 @pytest.mark.parametrize('ctype', TYPES)
 def test_wrench_is_saturated_and_finite(vb, ctype):
     lim = np.array([50.0, 50.0, 60.0, 5.0, 5.0, 6.0])
-    ctrl = make_controller(ctype, vb, {}, wrench_limits=lim)
+    # the bounded approach off: this checks the clip itself on an unbounded demand
+    ctrl = make_controller(ctype, vb, {'approach_fraction': 0.0}, wrench_limits=lim)
     d = DesiredState.hold([100.0, -50.0, 30.0], quat_from_euler(0.0, 0.0, 3.0))
     out = ctrl.update(0.0, np.zeros(3), [1.0, 0, 0, 0], np.zeros(6), d, 0.02)
     assert out.saturated
@@ -260,7 +261,8 @@ def test_wrench_is_saturated_and_finite(vb, ctype):
 @pytest.mark.parametrize('ctype', ['smc', 'pid'])
 def test_integral_freezes_while_saturated_and_resets(vb, ctype):
     lim = np.full(6, 1.0)
-    ctrl = make_controller(ctype, vb, {}, wrench_limits=lim)
+    # the bounded approach off: its own freeze is tested in test_approach.py
+    ctrl = make_controller(ctype, vb, {'approach_fraction': 0.0}, wrench_limits=lim)
     d = DesiredState.hold([5.0, 0.0, 0.0], [1.0, 0, 0, 0])
     first = ctrl.update(0.0, np.zeros(3), [1.0, 0, 0, 0], np.zeros(6), d, 0.1)
     for k in range(50):

@@ -203,7 +203,7 @@ def build_controller(params, controller_type=None):
     gains = split_parameters(params)[0]['pid' if ctype == 'pid' else 'smc']
     vehicle = nominal_vehicle(params)
     allocator, limits = wrench_limits(vehicle, params.get('thrusters.disabled') or ())
-    controller = make_controller(ctype, vehicle, gains, limits)
+    controller = make_controller(ctype, vehicle, gains, limits, allocator)
     return ControllerBuild(controller, ctype, vehicle, limits, allocator)
 
 

@@ -163,9 +163,9 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
     dt = 1.0 / float(control_rate)
     n = int(round(duration * control_rate))
     if controller is None:
-        limits = builder.wrench_limits(nominal_params)[1] if isinstance(wrench_limits, str) \
-            else wrench_limits
-        controller = make_controller(controller_type, nominal_params, gains, limits)
+        alloc, limits = builder.wrench_limits(nominal_params) if isinstance(wrench_limits, str) \
+            else (None, wrench_limits)
+        controller = make_controller(controller_type, nominal_params, gains, limits, alloc)
     if x0 is None:
         d0 = reference.sample(0.0)
         Rt = quat_to_rotmat(d0.q).T

@@ -31,11 +31,11 @@ evaluated by :class:`~uuv_smc.core.dynamics.VehicleModel` (the plant's model):
 - ``'pid'``: body-frame PID on ``e`` and ``nu_tilde`` with anti-windup and an
   optional restoring-force feed-forward ``g_hat(q)``.
 
-Gains are described by :data:`GAIN_SCHEMAS` (one :class:`GainSpec` per gain); the
-ROS node declares one parameter per spec. The defaults are the gains tuned for the
-BlueROV2 Heavy (docs/theory.md, sec. 8); the SMC gains are per unit acceleration, the
-PID gains are SI and vehicle-sized. :meth:`Controller.set_gains` validates
-every value before applying any.
+Gains are described by :data:`GAIN_SCHEMAS` (one :class:`GainSpec` per gain, in
+:mod:`uuv_smc.core.gains`); the ROS node declares one parameter per spec. The defaults
+are the gains tuned for the BlueROV2 Heavy (docs/theory.md, sec. 8); the SMC gains are
+per unit acceleration, the PID gains are SI and vehicle-sized.
+:meth:`Controller.set_gains` validates every value before applying any.
 """
 
 from dataclasses import dataclass
@@ -43,8 +43,17 @@ import math
 
 import numpy as np
 
+from uuv_smc.core.approach import bound_reference_velocity
+from uuv_smc.core.approach import unbounded_part
+from uuv_smc.core.approach import velocity_bound
 from uuv_smc.core.dynamics import VehicleModel
 from uuv_smc.core.errors import ControllerConfigError
+from uuv_smc.core.gains import CONTROLLER_TYPES
+from uuv_smc.core.gains import default_gains
+from uuv_smc.core.gains import GAIN_SCHEMAS
+from uuv_smc.core.gains import GainSpec
+from uuv_smc.core.gains import schema as _schema
+from uuv_smc.core.gains import validate_gains
 from uuv_smc.core.tracking import tracking_errors
 
 __all__ = [
@@ -52,211 +61,6 @@ __all__ = [
     'SlidingModeController', 'PidController', 'default_gains',
     'validate_gains', 'make_controller',
 ]
-
-CONTROLLER_TYPES = ('smc', 'inverse_dynamics', 'pid')
-_KINDS = ('float', 'float6', 'bool', 'str')
-
-
-@dataclass(frozen=True)
-class GainSpec:
-    """
-    Description of one controller gain (one ROS parameter ``<type>.<name>``).
-
-    Attributes
-    ----------
-    name : str
-        Gain name (key of :attr:`Controller.gains`).
-    default : float, tuple of 6 floats, bool or str
-        Default value.
-    kind : str
-        One of ``'float'``, ``'float6'`` (six values, one per DOF
-        ``[X, Y, Z, K, M, N]``), ``'bool'``, ``'str'``.
-    min, max : float or None
-        Inclusive bounds of every element (numeric kinds only).
-    description : str
-        Meaning and unit, shown in the parameter descriptor.
-    choices : tuple of str or None
-        Allowed values of a ``'str'`` gain.
-
-    """
-
-    name: str
-    default: object
-    kind: str
-    min: object = None  # noqa: A003
-    max: object = None  # noqa: A003
-    description: str = ''
-    choices: tuple = None
-
-
-def _f6(*values):
-    return tuple(float(v) for v in values)
-
-
-_SMC_SPECS = (
-    GainSpec('surface', 'integral', 'str', None, None,
-             "sliding surface: 'integral' s = nu_tilde + 2 Lambda e + Lambda^2 z, "
-             "'plain' s = nu_tilde + Lambda e", ('integral', 'plain')),
-    GainSpec('robust_term', 'super_twisting', 'str', None, None,
-             "robust term delta_a: 'unit_vector' (rho s/||s|| per 3-block with boundary "
-             "layer), 'saturation' (rho_i sat(s_i/eps_i)), 'super_twisting'",
-             ('unit_vector', 'saturation', 'super_twisting')),
-    GainSpec('lambda', _f6(1.0, 1.0, 1.0, 3.58, 3.58, 2.69), 'float6', 1e-3, 100.0,
-             'surface bandwidth Lambda per DOF (1/s)'),
-    GainSpec('k', _f6(2.0, 2.0, 2.0, 5.47, 5.47, 4.1), 'float6', 0.0, 200.0,
-             'reaching gain K on s per DOF (1/s)'),
-    GainSpec('rho', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
-             'robust gain rho (m/s^2 translation, rad/s^2 rotation); with rho_mode '
-             "'bounds' the margin added to the computed bound; with super_twisting an "
-             'added term rho sat(s/eps)'),
-    GainSpec('boundary_layer', _f6(0.195, 0.195, 0.195, 0.2, 0.2, 0.2), 'float6', 1e-6, 100.0,
-             'boundary layer width epsilon of s per DOF (m/s, rad/s); zero is refused'),
-    GainSpec('integral_limit', _f6(2.0, 2.0, 2.0, 0.5, 0.5, 0.5), 'float6', 0.0, 1e6,
-             'bound on |z_i|, the integral of the pose error (m s, rad s)'),
-    GainSpec('adaptive', False, 'bool', None, None,
-             'adapt the robust gain: rho = kappa rho_0 with '
-             'kappa_dot = gamma (||s/eps|| - 1)_+ - sigma (kappa - 1) per 3-block '
-             '(super_twisting: kappa scales k1 and rho)'),
-    GainSpec('adapt_rate', 1.0, 'float', 0.0, 1000.0, 'adaptation rate gamma (1/s)'),
-    GainSpec('adapt_leakage', 0.1, 'float', 0.0, 1000.0, 'adaptation leakage sigma (1/s)'),
-    GainSpec('adapt_max', 5.0, 'float', 1.0, 1000.0, 'upper bound of kappa (-)'),
-    GainSpec('sta_k1', _f6(1.09, 1.09, 1.09, 1.95, 1.95, 1.95), 'float6', 0.0, 1000.0,
-             'super-twisting k1 of k1 |s|^(1/2) sat(s/eps) ((m/s^2)/(m/s)^(1/2), '
-             '(rad/s^2)/(rad/s)^(1/2))'),
-    GainSpec('sta_k2', _f6(4.9, 4.9, 4.9, 0.8, 0.8, 0.8), 'float6', 0.0, 1000.0,
-             'super-twisting k2 of v_dot = k2 sat(s/eps) (m/s^3, rad/s^3)'),
-    GainSpec('sta_v_limit', _f6(2.0, 2.0, 2.0, 5.0, 5.0, 5.0), 'float6', 0.0, 1e6,
-             'bound on |v_i|, the super-twisting integral state (m/s^2, rad/s^2)'),
-    GainSpec('rho_mode', 'direct', 'str', None, None,
-             "'direct': rho as given; 'bounds': rho from the relative uncertainty "
-             'bounds and the disturbance bound (theory section 5) plus rho as margin',
-             ('direct', 'bounds')),
-    GainSpec('mass_uncertainty', 0.3, 'float', 0.0, 0.95,
-             'relative bound on the inertia (and Coriolis) error |M - M_hat|/|M_hat| (-)'),
-    GainSpec('damping_uncertainty', 0.5, 'float', 0.0, 10.0,
-             'relative bound on the damping error (-)'),
-    GainSpec('restoring_uncertainty', 0.5, 'float', 0.0, 10.0,
-             'relative bound on the restoring force error (-)'),
-    GainSpec('disturbance_bound', _f6(5.0, 5.0, 5.0, 1.0, 1.0, 1.0), 'float6', 0.0, 1e7,
-             'bound on the external disturbance wrench per DOF (N, N m)'),
-    GainSpec('start_estimate', 0.0, 'float', 0.0, 10.0,
-             'start-up offset estimate window T_w (s): over the first T_w after an integral '
-             'reset the constant unmodelled force (e.g. a weight or buoyancy error) is '
-             'estimated from the momentum balance and handed to the super-twisting integral '
-             '(theory eq. 6.4; not while the wrench saturates); 0 = off'),
-)
-
-_PID_SPECS = (
-    GainSpec('kp', _f6(168.0, 168.0, 168.0, 49.0, 49.0, 36.8), 'float6', 0.0, 1e7,
-             'proportional gain on e (N/m translation, N m/rad rotation)'),
-    GainSpec('ki', _f6(343.0, 343.0, 343.0, 43.9, 43.9, 32.9), 'float6', 0.0, 1e7,
-             'integral gain on the integral of e (N/(m s), N m/(rad s))'),
-    GainSpec('kd', _f6(70.0, 70.0, 70.0, 21.0, 21.0, 17.5), 'float6', 0.0, 1e7,
-             'derivative gain on nu_tilde (N s/m, N m s/rad)'),
-    GainSpec('integral_limit', _f6(30.0, 30.0, 30.0, 5.0, 5.0, 5.0), 'float6', 0.0, 1e9,
-             'bound on the integral wrench |ki_i z_i| (N, N m)'),
-    GainSpec('restoring_feedforward', True, 'bool', None, None,
-             'add the nominal restoring force g_hat(q) to the wrench'),
-)
-
-#: Gain schemas by controller type (``'inverse_dynamics'`` uses ``'smc'``).
-GAIN_SCHEMAS = {
-    'smc': {spec.name: spec for spec in _SMC_SPECS},
-    'pid': {spec.name: spec for spec in _PID_SPECS},
-}
-
-
-def _schema(controller_type):
-    if controller_type not in CONTROLLER_TYPES:
-        raise ControllerConfigError(
-            f'controller_type: {controller_type!r} is not one of {CONTROLLER_TYPES}')
-    return GAIN_SCHEMAS['pid' if controller_type == 'pid' else 'smc']
-
-
-def default_gains(controller_type):
-    """Return the default gains of ``controller_type`` as a dict (float6 as lists)."""
-    return {name: (list(spec.default) if spec.kind == 'float6' else spec.default)
-            for name, spec in _schema(controller_type).items()}
-
-
-def _check_value(spec, value, prefix):
-    label = f'{prefix}.{spec.name}'
-    if spec.kind == 'bool':
-        if isinstance(value, (bool, np.bool_)):
-            return bool(value)
-        raise ControllerConfigError(f'{label}: expected a bool, got {value!r}')
-    if spec.kind == 'str':
-        if not isinstance(value, str) or (spec.choices and value not in spec.choices):
-            raise ControllerConfigError(
-                f'{label}: {value!r} is not one of {spec.choices}')
-        return value
-    if isinstance(value, (bool, np.bool_, str)):
-        raise ControllerConfigError(f'{label}: expected a number, got {value!r}')
-    try:
-        arr = np.asarray(value, dtype=float)
-    except (TypeError, ValueError):
-        raise ControllerConfigError(f'{label}: not numeric: {value!r}') from None
-    if spec.kind == 'float6':
-        if arr.ndim == 0:
-            arr = np.full(6, float(arr))
-        if arr.shape != (6,):
-            raise ControllerConfigError(
-                f'{label}: expected 6 values [X, Y, Z, K, M, N], got shape {arr.shape}')
-    elif arr.shape != ():
-        raise ControllerConfigError(f'{label}: expected one number, got {value!r}')
-    if not np.all(np.isfinite(arr)):
-        raise ControllerConfigError(f'{label}: values must be finite, got {value!r}')
-    if spec.min is not None and np.any(arr < spec.min):
-        what = 'negative' if spec.min == 0.0 else f'below the minimum {spec.min:g}'
-        if spec.min > 0.0 and spec.min < 1e-2:
-            what = 'zero or too small (must be > 0)'
-        raise ControllerConfigError(f'{label}: {what}: {value!r}')
-    if spec.max is not None and np.any(arr > spec.max):
-        raise ControllerConfigError(f'{label}: above the maximum {spec.max:g}: {value!r}')
-    if spec.kind == 'float6':
-        return [float(v) for v in arr]
-    return float(arr)
-
-
-def validate_gains(controller_type, gains, base=None):
-    """
-    Validate a (partial) gain dict and return the complete, normalised gains.
-
-    Parameters
-    ----------
-    controller_type : str
-        ``'smc'``, ``'inverse_dynamics'`` or ``'pid'``.
-    gains : dict or None
-        Gains to set; missing names keep the value of ``base``.
-    base : dict, optional
-        Current gains (default: the schema defaults).
-
-    Returns
-    -------
-    dict
-        Every gain of the schema, ``float6`` values as lists of 6 floats.
-
-    Raises
-    ------
-    ControllerConfigError
-        Naming the first invalid gain (unknown name, wrong type or shape, negative
-        gain, zero boundary layer, value out of range).
-
-    """
-    schema = _schema(controller_type)
-    prefix = 'pid' if controller_type == 'pid' else 'smc'
-    out = dict(default_gains(controller_type) if base is None else base)
-    if gains is None:
-        gains = {}
-    if not isinstance(gains, dict):
-        raise ControllerConfigError(f'gains: expected a dict, got {type(gains).__name__}')
-    for name, value in gains.items():
-        if name not in schema:
-            raise ControllerConfigError(
-                f'{prefix}.{name}: unknown gain for controller_type {controller_type!r} '
-                f'(known: {", ".join(sorted(schema))})')
-        out[name] = _check_value(schema[name], value, prefix)
-    return out
 
 
 @dataclass
@@ -313,11 +117,13 @@ class Controller:
 
     controller_type = None
 
-    def __init__(self, nominal, gains=None, wrench_limits=None):
+    def __init__(self, nominal, gains=None, wrench_limits=None, allocator=None):
         self._gains = validate_gains(self.controller_type, gains)
         self.set_nominal(nominal)
         self.wrench_limits = _check_limits(wrench_limits)
+        self.allocator = allocator
         self._apply_gains(self._gains)
+        self._refresh_bound()
         self.reset()
 
     @property
@@ -338,6 +144,7 @@ class Controller:
         new = validate_gains(self.controller_type, gains, base=self._gains)
         self._apply_gains(new)
         self._gains = new
+        self._refresh_bound()
 
     def set_nominal(self, params):
         """Swap the nominal vehicle model (atomic: built first, then assigned)."""
@@ -348,10 +155,26 @@ class Controller:
             raise ControllerConfigError('nominal: inertia matrix M is not invertible')
         self._M_inv_abs = np.abs(model.M_inv)
         self.nominal = model
+        if hasattr(self, 'wrench_limits'):
+            self._refresh_bound()
 
-    def set_wrench_limits(self, wrench_limits):
-        """Set the per-axis wrench bound (``None`` for none)."""
+    def set_wrench_limits(self, wrench_limits, allocator=None):
+        """
+        Set the per-axis wrench bound (``None`` for none) and the thrusters behind it.
+
+        With an ``allocator`` (:class:`~uuv_smc.core.thrusters.ThrusterAllocator` of the
+        nominal thrusters) the output is also cut to what the thrusters deliver together,
+        roll and pitch first (:meth:`ThrusterAllocator.feasible_wrench`).
+        """
         self.wrench_limits = _check_limits(wrench_limits)
+        self.allocator = allocator
+        self._refresh_bound()
+
+    def _refresh_bound(self):
+        # the bounded approach's v_max (approach.py): nominal model, limits and gains
+        g = self._gains
+        self.velocity_bound = velocity_bound(self.nominal, self.wrench_limits,
+                                             g['approach_fraction'], g['velocity_limit'])
 
     def reset(self):
         """Clear every internal state (integrators, adaptation, filters)."""
@@ -365,7 +188,11 @@ class Controller:
             return np.zeros(6), True
         lim = self.wrench_limits
         tau = np.minimum(np.maximum(tau_raw, -lim), lim)
-        return tau, bool((tau != tau_raw).any())
+        clipped = bool((tau != tau_raw).any())
+        if self.allocator is not None:
+            tau, cut = self.allocator.feasible_wrench(tau)
+            return tau, clipped or cut
+        return tau, clipped
 
     def _apply_gains(self, gains):
         raise NotImplementedError
@@ -445,11 +272,11 @@ class SlidingModeController(Controller):
 
     controller_type = 'smc'
 
-    def __init__(self, nominal, gains=None, wrench_limits=None, robust=True):
+    def __init__(self, nominal, gains=None, wrench_limits=None, robust=True, allocator=None):
         self._robust = bool(robust)
         if not robust:
             self.controller_type = 'inverse_dynamics'
-        super().__init__(nominal, gains, wrench_limits)
+        super().__init__(nominal, gains, wrench_limits, allocator)
 
     def _apply_gains(self, g):
         lam = _f64(g['lambda'])
@@ -529,12 +356,20 @@ class SlidingModeController(Controller):
         nu = np.asarray(nu, dtype=float)
         e, e_dot, nu_tilde, _, nu_d_dot = tracking_errors(p, q, nu, desired)
         lam = self._lam
+        # s = nu_r - nu with the reference velocity nu_r (eqs. 3.1-3.3, 7.1)
         if self._integral:
             s = nu_tilde + 2.0 * lam * e + self._lam2 * self._z
-            a_eq = nu_d_dot + 2.0 * lam * e_dot + self._lam2 * e + self._k * s
+            nu_r_dot = nu_d_dot + 2.0 * lam * e_dot + self._lam2 * e
         else:
             s = nu_tilde + lam * e
-            a_eq = nu_d_dot + lam * e_dot + self._k * s
+            nu_r_dot = nu_d_dot + lam * e_dot
+        limited = 0
+        if self.velocity_bound is not None:
+            nu_r, nu_r_dot, limited = bound_reference_velocity(
+                s + nu, nu_r_dot, self.velocity_bound)
+            if limited:
+                s = nu_r - nu
+        a_eq = nu_r_dot + self._k * s
         model = self.nominal
         cor = model.coriolis_forces(nu)
         dmp = model.damping_forces(nu)
@@ -573,13 +408,16 @@ class SlidingModeController(Controller):
         elif est is not None and 0.0 < dt < math.inf:
             est.integrate(tau - (cor + dmp + res), dt)
         if 0.0 < dt < math.inf and not saturated:
-            self._integrate(e, s, sigma, dt)
-        elif 0.0 < dt < math.inf and self._adaptive:
+            self._integrate(e, s, sigma, dt, limited)
+        elif 0.0 < dt < math.inf and self._adaptive and not limited:
             self._adapt(sigma, dt)
         return ControlOutput(tau, s, e, nu_tilde, tau_eq, tau_robust, saturated)
 
-    def _integrate(self, e, s, sigma, dt):
+    def _integrate(self, e, s, sigma, dt, limited=0):
+        # conditional integration (theory sec. 7): z holds on a bounded block (it would
+        # wind up on an error of metres); v and kappa follow the bounded s
         if self._integral:
+            e = unbounded_part(e, limited)
             z = np.minimum(np.maximum(self._z + e * dt, -self._z_lim), self._z_lim)
             if math.isfinite(float(z @ z)):
                 self._z = z
@@ -625,6 +463,12 @@ class PidController(Controller):
 
     controller_type = 'pid'
 
+    def _refresh_bound(self):
+        super()._refresh_bound()
+        b = self.velocity_bound
+        # a DOF without damping gain (kd = 0) has no reference velocity: not bounded
+        self._bound = None if b is None else np.where(self._kd > 0.0, b, math.inf)
+
     def _apply_gains(self, g):
         self._kp = _f64(g['kp'])
         self._ki = _f64(g['ki'])
@@ -633,6 +477,9 @@ class PidController(Controller):
         with np.errstate(divide='ignore', invalid='ignore'):
             self._z_lim = np.where(self._ki > 0.0, lim / self._ki, 0.0)
         self._ff = bool(g['restoring_feedforward'])
+        with np.errstate(divide='ignore'):
+            self._inv_kd = np.where(self._kd > 0.0, 1.0 / self._kd, 0.0)
+        self._zero6 = np.zeros(6)
         if hasattr(self, '_z'):
             np.clip(self._z, -self._z_lim, self._z_lim, out=self._z)
 
@@ -644,17 +491,26 @@ class PidController(Controller):
         """Compute the PID wrench (same interface as :meth:`SlidingModeController.update`)."""
         e, _, nu_tilde, _, _ = tracking_errors(p, q, nu, desired)
         tau_eq = self._kp * e + self._ki * self._z + self._kd * nu_tilde
+        limited = 0
+        if self._bound is not None:
+            # tau = Kd (nu_r - nu), nu_r = nu + tau_eq / Kd, bounded (theory eq. 7.3)
+            nu = np.asarray(nu, dtype=float)
+            nu_r, _, limited = bound_reference_velocity(
+                nu + tau_eq * self._inv_kd, self._zero6, self._bound)
+            if limited:
+                tau_eq = self._kd * (nu_r - nu)
         if self._ff:
             tau_eq = tau_eq + self.nominal.g(q)
         tau, saturated = self._saturate(tau_eq)
         if 0.0 < dt < math.inf and not saturated:
+            e = unbounded_part(e, limited)
             z = np.minimum(np.maximum(self._z + e * dt, -self._z_lim), self._z_lim)
             if math.isfinite(float(z @ z)):
                 self._z = z
         return ControlOutput(tau, nu_tilde.copy(), e, nu_tilde, tau_eq, np.zeros(6), saturated)
 
 
-def make_controller(controller_type, nominal, gains=None, wrench_limits=None):
+def make_controller(controller_type, nominal, gains=None, wrench_limits=None, allocator=None):
     """
     Build a controller.
 
@@ -670,6 +526,9 @@ def make_controller(controller_type, nominal, gains=None, wrench_limits=None):
         missing names take the defaults.
     wrench_limits : array_like, shape (6,), optional
         Per-axis bound of ``|tau|`` (N, N m), e.g. ``ThrusterAllocator.wrench_limits``.
+    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+        The nominal thrusters: the output is cut to what they deliver together, roll and
+        pitch first (:meth:`Controller.set_wrench_limits`).
 
     Returns
     -------
@@ -683,6 +542,6 @@ def make_controller(controller_type, nominal, gains=None, wrench_limits=None):
     """
     _schema(controller_type)
     if controller_type == 'pid':
-        return PidController(nominal, gains, wrench_limits)
+        return PidController(nominal, gains, wrench_limits, allocator)
     return SlidingModeController(nominal, gains, wrench_limits,
-                                 robust=(controller_type == 'smc'))
+                                 robust=(controller_type == 'smc'), allocator=allocator)

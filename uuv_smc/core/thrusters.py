@@ -198,6 +198,52 @@ class ThrusterAllocator:
             np.clip(f, self.f_min, self.f_max, out=f)  # round-off only
         return f
 
+    def feasible_wrench(self, tau, first=(3, 4)):
+        """
+        Return a wrench the thrusters deliver exactly: ``tau``, or ``tau`` cut by priority.
+
+        Inside the limits ``tau`` itself is returned. Outside, the components ``first``
+        (default roll and pitch, ``K`` and ``M``: the attitude must never be given up
+        for speed) are granted first, scaled down only if they alone are out of reach;
+        the rest of the wrench is then scaled by the largest ``alpha`` in ``[0, 1]`` the
+        remaining thrust allows (docs/theory.md sec. 7). Sending this wrench means the
+        vehicle's own direction-preserving allocation never shrinks the attitude moments.
+
+        Parameters
+        ----------
+        tau : ndarray, shape (6,)
+            Commanded body wrench (N, N m), finite.
+        first : tuple of int
+            The wrench components served first.
+
+        Returns
+        -------
+        tau : ndarray, shape (6,)
+            The deliverable wrench.
+        cut : bool
+            True if ``tau`` was out of reach.
+
+        """
+        f = self.T_pinv @ tau
+        if self.scale_factor(f) >= 1.0:
+            return tau, False
+        t1 = np.zeros(6)
+        idx = list(first)
+        t1[idx] = tau[idx]
+        f1 = self.T_pinv @ t1
+        s1 = self.scale_factor(f1)
+        t2 = tau - t1
+        f2 = f - f1
+        t1 *= s1
+        f1 *= s1
+        alpha = 1.0
+        for a, b, lo, hi in zip(f2.tolist(), f1.tolist(), self._f_min, self._f_max):
+            if a > 1e-12:
+                alpha = min(alpha, (hi - b) / a)
+            elif a < -1e-12:
+                alpha = min(alpha, (lo - b) / a)
+        return t1 + max(alpha, 0.0) * t2, True
+
     def wrench(self, thrust):
         """Return the body wrench ``T @ thrust`` (6,) of thrusts (n,)."""
         return self.T @ np.asarray(thrust, dtype=float)

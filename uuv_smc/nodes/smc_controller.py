@@ -406,7 +406,7 @@ class SmcController(Node):
             if allocation is not None:
                 self._allocator, self._limits = allocation
                 self._disabled = self._allocator.disabled
-                self._controller.set_wrench_limits(self._limits)
+                self._controller.set_wrench_limits(self._limits, self._allocator)
                 self.get_logger().warning(
                     f'thrusters.disabled {list(self._disabled)}: allocating over the other '
                     f'{self._allocator.n - len(self._disabled)} thrusters, wrench limits '

@@ -1,0 +1,82 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Large steps of the reference (issue 16): how upright, how close, how fast.
+
+Random steps of 0.5-50 m in any direction with any heading change, from rest, with the
+shipped files of both vehicles, every controller type, calm water or a 0.3 m/s current
+(along the new heading), flown in the core closed loop
+(:func:`uuv_smc.core.step_response.step_case`). Prints, per vehicle and controller, the
+largest roll and pitch, and the share of steps that keep both within 10 deg, end within
+0.1 m, and arrive by 1.5 x the thrust-limited time plus the law's own linear-range time
+(docs/theory.md sec. 7.3).
+
+Run: ``python bench/bench_large_step.py [--cases N] [--seed S] [--workers W]``.
+"""
+
+import argparse
+from concurrent.futures import ProcessPoolExecutor
+import math
+
+import numpy as np
+
+from uuv_smc.core.step_response import step_case
+
+TYPES = ('smc', 'inverse_dynamics', 'pid')
+
+
+def _draws(n, seed):
+    rng = np.random.default_rng(seed)
+    for i in range(n):
+        d = rng.normal(size=3)
+        cur = bool(rng.integers(2))
+        dyaw = float(rng.uniform(-math.pi, math.pi))
+        yield (TYPES[i % 3], d / np.linalg.norm(d), float(rng.uniform(0.5, 50.0)), dyaw,
+               0.3 * np.array((math.cos(dyaw), math.sin(dyaw), 0.0)) if cur else None)
+
+
+def _one(args):
+    vehicle, ctype, d, dist, dyaw, cur = args
+    return vehicle, ctype, step_case(vehicle, ctype, d, dist, dyaw, cur)
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.split('\n\n')[0])
+    ap.add_argument('--cases', type=int, default=60, help='steps per vehicle')
+    ap.add_argument('--seed', type=int, default=1)
+    ap.add_argument('--workers', type=int, default=2)
+    a = ap.parse_args()
+    jobs = [(v,) + draw for v in ('bluerov2_heavy', 'rexrov')
+            for draw in _draws(a.cases, a.seed)]
+    rows = {}
+    with ProcessPoolExecutor(a.workers) as pool:
+        for vehicle, ctype, m in pool.map(_one, jobs):
+            rows.setdefault((vehicle, ctype), []).append(m)
+    print('| vehicle | controller | steps | max roll / pitch (deg) | upright <= 10 deg '
+          '| within 0.1 m | on time | median arrival / allowed |')
+    print('|---|---|---|---|---|---|---|---|')
+    for (vehicle, ctype), ms in sorted(rows.items()):
+        roll = max(m['max_roll_deg'] for m in ms)
+        pitch = max(m['max_pitch_deg'] for m in ms)
+        up = np.mean([max(m['max_roll_deg'], m['max_pitch_deg']) <= 10.0 for m in ms])
+        near = np.mean([m['final_error_m'] <= 0.1 for m in ms])
+        ontime = np.mean([m['arrival_s'] <= m['allowed_s'] for m in ms])
+        ratio = np.median([m['arrival_s'] / m['allowed_s'] for m in ms])
+        print(f'| {vehicle} | {ctype} | {len(ms)} | {roll:.1f} / {pitch:.1f} | {up:.0%} '
+              f'| {near:.0%} | {ontime:.0%} | {ratio:.2f} |')
+
+
+if __name__ == '__main__':
+    main()

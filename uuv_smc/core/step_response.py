@@ -1,0 +1,283 @@
+# Copyright 2026 The uuv_smc Authors
+#
+# Licensed under the Apache License, Version 2.0 (the "License");
+# you may not use this file except in compliance with the License.
+# You may obtain a copy of the License at
+#
+#     http://www.apache.org/licenses/LICENSE-2.0
+#
+# Unless required by applicable law or agreed to in writing, software
+# distributed under the License is distributed on an "AS IS" BASIS,
+# WITHOUT WARRANTIES OR CONDITIONS OF ANY KIND, either express or implied.
+# See the License for the specific language governing permissions and
+# limitations under the License.
+
+"""
+Large steps of the reference: the vehicle's own time limit and the measured response.
+
+A one-point trajectory far from the vehicle is contract-legal; the vehicle must get
+there upright, and about as fast as its thrusters allow (issue 16, docs/theory.md
+sec. 7). :func:`thrust_limited_time` is that time for the *plant* (the true vehicle):
+the distance over the largest ground speed the plant's thrusters can hold along the
+step, in a given current, or the yaw change over the largest yaw rate, whichever is
+longer. :func:`step_metrics` measures a :func:`uuv_smc.core.closed_loop.simulate`
+result against it.
+"""
+
+import math
+
+import numpy as np
+
+from uuv_smc.core import builder
+from uuv_smc.core import closed_loop
+from uuv_smc.core.config import read_ros_params
+from uuv_smc.core.config import resolve_config
+from uuv_smc.core.dynamics import VehicleModel
+from uuv_smc.core.rotations import quat_from_euler
+from uuv_smc.core.rotations import quat_to_euler
+from uuv_smc.core.rotations import quat_to_rotmat
+from uuv_smc.core.thrusters import ThrusterAllocator
+from uuv_smc.core.vehicle import load_vehicle
+
+__all__ = ['max_wrench_along', 'speed_along', 'thrust_limited_time', 'step_metrics',
+           'linear_range', 'step_case', 'SUBSTEP']
+
+#: RK4 substep of the step runs (s): the study's (metrics within 4.3e-4 of 2.5 ms).
+SUBSTEP = 0.01
+
+
+def max_wrench_along(allocator, direction, bias):
+    """
+    Return the largest ``F >= 0`` the allocator delivers as ``F direction + bias``.
+
+    Parameters
+    ----------
+    allocator : ThrusterAllocator
+        The plant's thrusters.
+    direction : array_like, shape (6,)
+        Unit wrench direction (body frame).
+    bias : array_like, shape (6,)
+        Wrench needed anyway (e.g. the restoring force to hold), N and N m.
+
+    Returns
+    -------
+    float
+        ``F`` (0 if even the bias is out of reach).
+
+    """
+    f_dir = allocator.T_pinv @ np.asarray(direction, dtype=float)
+    f_0 = allocator.T_pinv @ np.asarray(bias, dtype=float)
+    best = math.inf
+    for a, b, lo, hi in zip(f_dir, f_0, allocator.f_min, allocator.f_max):
+        if a > 1e-12:
+            best = min(best, (hi - b) / a)
+        elif a < -1e-12:
+            best = min(best, (lo - b) / a)
+    return max(best, 0.0)
+
+
+def speed_along(model, allocator, direction, angular=False):
+    """
+    Return the steady speed along a body direction at which damping takes all the thrust.
+
+    Parameters
+    ----------
+    model : VehicleModel
+        The plant's model.
+    allocator : ThrusterAllocator
+        The plant's thrusters.
+    direction : array_like, shape (3,)
+        Unit direction in the body frame (linear, or angular if ``angular``).
+    angular : bool
+        A rotation rate (rad/s) instead of a linear speed (m/s).
+
+    Returns
+    -------
+    float
+        Speed (m/s or rad/s).
+
+    """
+    n = np.zeros(6)
+    sl = slice(3, 6) if angular else slice(0, 3)
+    n[sl] = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
+    bias = -model.g(np.array((1.0, 0.0, 0.0, 0.0)))
+    f_max = max_wrench_along(allocator, n, -bias)
+    lo, hi = 0.0, 1.0
+    while float(n @ model.damping_forces(hi * n)) < f_max and hi < 1e3:
+        hi *= 2.0
+    for _ in range(60):
+        mid = 0.5 * (lo + hi)
+        if float(n @ model.damping_forces(mid * n)) < f_max:
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def thrust_limited_time(plant_params, p0, p1, yaw0, yaw1, current=(0.0, 0.0, 0.0)):
+    """
+    Return the time the plant needs at its thrust-limited speed for a step (s).
+
+    The translation is flown along the straight line at the target heading ``yaw1``;
+    the ground speed is the largest ``v_g`` whose water-relative velocity
+    ``v_g n - V_c`` the thrusters can hold (bisection). The yaw change takes
+    ``|yaw1 - yaw0|`` (wrapped) over the thrust-limited yaw rate. The larger of the two.
+
+    Parameters
+    ----------
+    plant_params : VehicleParams
+        The true vehicle.
+    p0, p1 : array_like, shape (3,)
+        Start and target positions, world NED (m).
+    yaw0, yaw1 : float
+        Start and target yaw (rad).
+    current : array_like, shape (3,)
+        Constant world current (m/s).
+
+    Returns
+    -------
+    float
+        Seconds (0 for no step).
+
+    """
+    model = VehicleModel(plant_params)
+    alloc = ThrusterAllocator(plant_params.thrusters)
+    d_vec = np.asarray(p1, dtype=float) - np.asarray(p0, dtype=float)
+    d = float(np.linalg.norm(d_vec))
+    dyaw = abs(math.remainder(float(yaw1) - float(yaw0), 2.0 * math.pi))
+    t_yaw = dyaw / speed_along(model, alloc, (0.0, 0.0, 1.0), angular=True)
+    if d < 1e-9:
+        return t_yaw
+    n_w = d_vec / d
+    Rt = quat_to_rotmat(quat_from_euler(0.0, 0.0, float(yaw1))).T
+    v_c = np.asarray(current, dtype=float)
+
+    def feasible(v_g):
+        w = Rt @ (v_g * n_w - v_c)
+        sp = float(np.linalg.norm(w))
+        return sp < 1e-9 or sp <= speed_along(model, alloc, w / sp)
+
+    lo, hi = 0.0, 0.1
+    while feasible(hi) and hi < 1e3:
+        lo, hi = hi, 2.0 * hi
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        if feasible(mid):
+            lo = mid
+        else:
+            hi = mid
+    return max(d / lo if lo > 0.0 else math.inf, t_yaw)
+
+
+def step_metrics(result, target, tolerance=0.1):
+    """
+    Return the step-response figures of a closed-loop result.
+
+    Parameters
+    ----------
+    result : dict
+        :func:`uuv_smc.core.closed_loop.simulate` output.
+    target : array_like, shape (3,)
+        Target position, world NED (m).
+    tolerance : float
+        Arrival radius (m).
+
+    Returns
+    -------
+    dict
+        ``max_roll_deg``, ``max_pitch_deg`` (largest ``|roll|``, ``|pitch|`` of the run),
+        ``final_error_m``, ``arrival_s`` (first time after which the position error stays
+        within ``tolerance``; ``inf`` if it never does), ``saturation_fraction``.
+
+    """
+    eul = np.array([quat_to_euler(q) for q in result['q']])
+    err = np.linalg.norm(result['p'] - np.asarray(target, dtype=float), axis=1)
+    out_idx = np.flatnonzero(err > tolerance)
+    if out_idx.size == 0:
+        arrival = 0.0
+    elif out_idx[-1] + 1 < err.size:
+        arrival = float(result['t'][out_idx[-1] + 1])
+    else:
+        arrival = math.inf
+    return {'max_roll_deg': float(np.degrees(np.max(np.abs(eul[:, 0])))),
+            'max_pitch_deg': float(np.degrees(np.max(np.abs(eul[:, 1])))),
+            'final_error_m': float(err[-1]), 'arrival_s': arrival,
+            'saturation_fraction': float(np.mean(result['saturated']))}
+
+
+def linear_range(controller):
+    """
+    Return the largest step (m) from rest that leaves the translation bound inactive.
+
+    ``v_max / (2 Lambda)`` (integral surface; ``v_max / Lambda`` plain) for the sliding
+    mode laws, ``v_max Kd / Kp`` for the PID, the smallest over surge, sway and heave.
+    """
+    g = controller.gains
+    v = controller.velocity_bound[:3]
+    if controller.controller_type == 'pid':
+        return float(np.min(v * np.array(g['kd'][:3]) / np.array(g['kp'][:3])))
+    lam = np.array(g['lambda'][:3])
+    return float(np.min(v / (2.0 * lam if g['surface'] == 'integral' else lam)))
+
+
+def _run(vehicle, ctype, plant, start, target, dyaw, current, duration):
+    params = read_ros_params(resolve_config(f'smc_{vehicle}'))
+    params['controller_type'] = ctype
+    b = builder.build_controller(params)
+    ref = closed_loop.StationKeeping(p=target, q=quat_from_euler(0.0, 0.0, dyaw))
+    x0 = np.concatenate((start, (1.0, 0.0, 0.0, 0.0), np.zeros(6)))
+    out = closed_loop.simulate(plant, b.vehicle, ctype, None, ref, duration,
+                               controller=b.controller, x0=x0, substep=SUBSTEP,
+                               current=None if current is None else {'mean': current})
+    return step_metrics(out, target), b.controller
+
+
+def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3.0):
+    """
+    Fly one step with the shipped files of ``vehicle`` and measure it (issue 16).
+
+    The plant is the vehicle of ``config/plant_<vehicle>.yaml``, the controller that of
+    ``config/smc_<vehicle>.yaml`` with ``controller_type`` set; start at rest at 60 m
+    depth, heading north; the reference is one pose ``distance`` along ``direction``
+    (world NED) with the heading turned by ``dyaw``.
+
+    Parameters
+    ----------
+    vehicle : str
+        ``'bluerov2_heavy'`` or ``'rexrov'`` (the suffix of the shipped files).
+    ctype : str
+        Controller type.
+    direction : array_like, shape (3,)
+        Unit direction (world NED).
+    distance : float
+        Step length (m).
+    dyaw : float
+        Heading change (rad).
+    current : array_like, shape (3,), optional
+        Constant world current (m/s).
+    horizon : float
+        The run lasts ``horizon x t_thrust + t_linear + 3 s``.
+
+    Returns
+    -------
+    dict
+        :func:`step_metrics` of the run plus ``t_thrust`` (:func:`thrust_limited_time`),
+        ``t_linear`` (arrival time of the same law for a step of :func:`linear_range`
+        along the same direction, in the same current: its own time without the bound)
+        and ``allowed_s = 1.5 t_thrust + t_linear``.
+
+    """
+    name = read_ros_params(resolve_config(f'plant_{vehicle}'), 'plant_simulator')
+    plant = load_vehicle(name['vehicle_config'])
+    direction = np.asarray(direction, dtype=float)
+    start = np.array((0.0, 0.0, 60.0))
+    t_thrust = thrust_limited_time(plant, start, start + distance * direction, 0.0, dyaw,
+                                   np.zeros(3) if current is None else current)
+    probe = _run(vehicle, ctype, plant, start, start, 0.0, None, 0.02)[1]
+    r_lin = min(linear_range(probe), distance)
+    lin = _run(vehicle, ctype, plant, start, start + r_lin * direction, 0.0, current, 40.0)[0]
+    t_lin = lin['arrival_s']
+    m = _run(vehicle, ctype, plant, start, start + distance * direction, dyaw, current,
+             horizon * t_thrust + t_lin + 3.0)[0]
+    m.update(t_thrust=t_thrust, t_linear=t_lin, allowed_s=1.5 * t_thrust + t_lin)
+    return m
