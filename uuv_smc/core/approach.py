@@ -27,8 +27,9 @@ the ellipsoid ``sum_i (nu_r_i / v_max_i)^2 <= 1`` (i = surge, sway, heave),
 
 and the yaw rate by ``v_max[5]`` (roll and pitch never), with the exact time derivative
 (the feed-forward of eq. 3.3), so that the law tracks a reference velocity the vehicle
-can fly without saturating. Inside the ellipsoid the law is unchanged, to the bit. ``v_max`` is a fraction of the nominal model's thrust-limited
-speed along each DOF (:func:`thrust_limited_speeds`), or given per DOF.
+can fly without saturating. Inside the ellipsoid the law is unchanged, to the bit.
+``v_max`` is a fraction of the nominal model's thrust-limited speed along each DOF
+(:func:`thrust_limited_speeds`), or given per DOF.
 """
 
 import math
