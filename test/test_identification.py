@@ -181,3 +181,55 @@ def test_written_files_load_and_carry_the_intervals(wu, calm_result, tmp_path):
     for key in ('mass_uncertainty', 'damping_uncertainty', 'restoring_uncertainty'):
         assert BOUND_FLOOR <= ros['smc'][key] == pytest.approx(bounds[key], rel=1e-5)
     assert_allclose(ros['smc']['disturbance_bound'], 3.0 * res.residual_rms, rtol=1e-5)
+
+
+def test_an_effective_inertia_below_the_rigid_body_is_refused(wu, calm):
+    # with --fix mass=40 the rigid-body mass exceeds the surge, sway and heave effective
+    # inertias (19.9, 20.6, 32.2 kg): only a negative added mass could fit, which is
+    # physically impossible, so those DOFs keep the prior's values
+    t, q, nu, cmd, delivered = calm
+    res = identify(t, q, nu, delivered, wu, estimate_current=False, fixed={'mass': 40.0})
+    for d in ('surge', 'sway', 'heave'):
+        assert not res.dof_status[d]['identified'], (d, res.effective_inertia[d])
+        assert 'below the rigid-body 40' in res.dof_status[d]['reason']
+        assert res.source[f'added_mass.{d}'] == 'prior'
+        assert res.values[f'added_mass.{d}'] >= 0.0
+    assert res.dof_status['yaw']['identified']
+
+
+def test_a_model_worse_than_the_heldout_mean_is_refused(wu, calm, monkeypatch):
+    # the held-out NRMSE judges the model: above the limit a DOF is refused and refitted
+    # with the prior's values (the limit lowered so that the noise-free fit fails it)
+    from uuv_smc.core import identification_checks
+    t, q, nu, cmd, delivered = calm
+    monkeypatch.setattr(identification_checks, 'MAX_NRMSE', 0.02)
+    res = identify(t, q, nu, delivered, wu, estimate_current=False)
+    refused = [d for d in DOFS if 'held-out NRMSE' in res.dof_status[d]['reason']]
+    assert refused, res.nrmse
+    for d in refused:
+        assert res.source[f'linear_damping.{d}'] == 'prior'
+    for d in DOFS:
+        assert not res.dof_status[d]['identified'] or res.nrmse[d] <= 0.02, (d, res.nrmse)
+
+
+@pytest.mark.parametrize('name, value', [('linear_damping.surge', -50.0),
+                                          ('quadratic_damping.yaw', -1.0),
+                                          ('added_mass.heave', -3.0)])
+def test_an_impossible_fixed_value_names_the_fix(wu, calm, name, value):
+    t, q, nu, cmd, delivered = calm
+    with pytest.raises(IdentificationError, match=f'--fix {name}={value:g}: must be >= 0'):
+        identify(t, q, nu, delivered, wu, estimate_current=False, fixed={name: value})
+
+
+def test_command_saturation_counts_commands_beyond_the_thrusters(vb):
+    from uuv_smc.core.identification_checks import command_saturation
+    cmd = np.zeros((10, 6))
+    cmd[:, 0] = 1.0                        # 1 N surge: far inside
+    cmd[:3, 0] = 1e4                        # 3 of 10 far beyond
+    frac, ratio = command_saturation(cmd, vb.thrusters)
+    assert_allclose(frac, 0.3, atol=1e-12)
+    assert ratio > 10.0
+    thrust = np.full((4, len(vb.thrusters)), vb.thrusters[0].max_thrust * 0.5)
+    thrust[0, 2] = vb.thrusters[2].max_thrust * 3.0
+    frac, ratio = command_saturation(thrust, vb.thrusters, kind='thrust')
+    assert_allclose([frac, ratio], [0.25, 3.0], rtol=1e-9)

@@ -15,6 +15,7 @@
 """identify_vehicle: bags in, vehicle and bounds files out; ROS-free; lockstep end to end."""
 
 import json
+import math
 import subprocess
 import sys
 
@@ -52,12 +53,26 @@ def _command(t, seed=0):
     return tau
 
 
-def write_bag(path, vehicle, duration=40.0, kind='wrench', n_values=None, nan_at=None):
-    """Fly the plant open loop on a multi-sine wrench; record ENU/FLU odometry + command."""
-    plant = Plant(vehicle, x0=np.r_[0, 0, 5.0, 1, 0, 0, 0, np.zeros(6)])
+#: The demo's odometry noise: velocity (m/s, rad/s) per DOF.
+NOISE = np.array([0.01, 0.01, 0.01] + [math.radians(1.0)] * 3)
+
+
+def write_bag(path, vehicle, duration=40.0, kind='wrench', n_values=None, nan_at=None,
+              noise=False, scale=1.0, command=None, current=None, feedback=0.0):
+    """
+    Fly the plant open loop on a multi-sine wrench; record ENU/FLU odometry + command.
+
+    ``noise`` adds the demo's white velocity noise to the odometry, ``scale`` multiplies
+    the recorded command (not the flown one: a unit error), ``command`` replaces the
+    multi-sine (a function of the time array), ``current`` is the plant's world current,
+    ``feedback`` a velocity feedback gain on the measured (noisy) velocity, as a PID's
+    derivative term, which feeds the noise back into the command.
+    """
+    plant = Plant(vehicle, current=current, x0=np.r_[0, 0, 5.0, 1, 0, 0, 0, np.zeros(6)])
     n = int(duration * RATE)
     t = np.arange(n) / RATE
-    cmd = _command(t)
+    cmd = _command(t) if command is None else command(t)
+    rng = np.random.default_rng(7)
     pinv = np.linalg.pinv(vehicle.allocation_matrix)
     with BagWriter(path) as bag:
         bag.add_topic('/odom', ODOMETRY)
@@ -65,19 +80,22 @@ def write_bag(path, vehicle, duration=40.0, kind='wrench', n_values=None, nan_at
                       WRENCH if kind == 'wrench' else FLOAT_ARRAY)
         for k in range(n):
             p, q = frames.pose_from_ned_frd(plant.p, plant.q, 'enu_flu')
-            nu = frames.twist_from_frd(plant.nu, 'enu_flu')
+            nu_frd = plant.nu + (rng.normal(0.0, NOISE) if noise else 0.0)
+            nu = frames.twist_from_frd(nu_frd, 'enu_flu')
+            cmd[k] -= feedback * nu_frd * np.r_[1.0, 1.0, 1.0, 0.02, 0.02, 0.02]
             if nan_at == k:
                 nu = nu * np.nan
             t_ns = int(round(t[k] * 1e9)) + 1_000_000
             bag.write('/odom', t_ns, odometry_bag_msg(t[k], p, q, nu))
             if kind == 'wrench':
                 bag.write('/cmd_wrench', t_ns + 1000, wrench_bag_msg(
-                    t[k], frames.wrench_from_frd(cmd[k], 'enu_flu')))
+                    t[k], frames.wrench_from_frd(scale * cmd[k], 'enu_flu')))
                 plant.step(1.0 / RATE, tau=cmd[k])
             else:
                 thrust = pinv @ cmd[k]
                 bag.write('/thruster_cmd', t_ns + 1000,
-                          float_array_bag_msg(thrust[:n_values] if n_values else thrust))
+                          float_array_bag_msg(scale * (thrust[:n_values] if n_values
+                                                       else thrust)))
                 plant.step(1.0 / RATE, thrust=thrust)
     return path
 

@@ -363,6 +363,9 @@ class IdentificationResult:
         The ``fixed`` argument (name -> value).
     notes : list of str
         Remarks for the report.
+    current_reason : str
+        Why the current is not identified ('' when it is, or when it was not estimated);
+        ``current`` is then NaN.
 
     """
 
@@ -385,6 +388,7 @@ class IdentificationResult:
     samples: int
     fixed: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
+    current_reason: str = ''
 
     def interval(self, name):
         """Return the 95 % half-width of a value (NaN where not estimated)."""
@@ -400,10 +404,11 @@ class IdentificationResult:
             'effective_inertia': {k: float(v) for k, v in self.effective_inertia.items()},
             'dof_status': {k: {kk: (_jnum(vv) if isinstance(vv, float) else vv)
                                for kk, vv in s.items()} for k, s in self.dof_status.items()},
-            'current_ned_mps': [float(v) for v in self.current],
+            'current_ned_mps': [_jnum(v) for v in self.current],
+            'current_not_identified': self.current_reason or None,
             'current_stderr_mps': [_jnum(v) for v in self.current_stderr],
             'current_blocks_ned_mps': [[float(x) for x in b] for b in self.current_blocks],
-            'current_runs_ned_mps': [[float(x) for x in b] for b in self.current_runs],
+            'current_runs_ned_mps': [[_jnum(x) for x in b] for b in self.current_runs],
             'residual_rms': [float(v) for v in self.residual_rms],
             'heldout_nrmse': {k: _jnum(v) for k, v in self.nrmse.items()},
             'speed_rms': [float(v) for v in self.speed_rms],
@@ -509,7 +514,7 @@ def _prepare(run, dt, window, segment, holdout_every, step, edge, current_block)
 def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0,
              rate=None, segment=10.0, holdout_every=4, fit_rate=10.0,
              min_excitation=MIN_EXCITATION, max_condition=MAX_CONDITION, compensate=True,
-             current_block=60.0):
+             current_block=60.0, progress=None):
     """
     Identify a vehicle model from measured attitude, velocity and applied wrench.
 
@@ -551,7 +556,10 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     current_block : float
         The current is estimated as constant over blocks of about this length (s): a
         slowly varying current (a Gauss-Markov process, a tide) is followed instead of
-        being averaged into the damping.
+        being averaged into the damping (at least ``identification_checks.MIN_CURRENT_BLOCK``).
+    progress : callable, optional
+        ``progress(evaluations, unknowns)``, called at every model evaluation of the
+        current's nonlinear fit (``unknowns``: its number of unknowns).
 
     Returns
     -------
@@ -560,10 +568,15 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     Raises
     ------
     IdentificationError
-        Too few samples, non-finite values, an unknown fixed name.
+        Too few samples, non-finite values, an unknown fixed name, a window too short for
+        the noise (see :mod:`uuv_smc.core.identification_checks`).
 
     """
+    from uuv_smc.core import identification_checks as checks
     fixed = _check_fixed(fixed)
+    checks.check_fixed_values(fixed)
+    if estimate_current:
+        checks.check_current_block(current_block)
     user_fixed = dict(fixed)
     if isinstance(t, (list, tuple)):
         runs = list(zip(t, q, nu, tau))
@@ -638,6 +651,8 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
             f'poorly conditioned (condition number {cond:.3g} > {max_condition:g})')
         status[d] = {'identified': ok, 'reason': reason, 'excitation': exc,
                      'condition': cond}
+    checks.check_window([r['nu'] for r in prep], dt, window,
+                        [status[d]['excitation'] >= min_excitation for d in DOFS])
 
     dof_params = {d: (f'added_mass.{d}', f'linear_damping.{d}', f'quadratic_damping.{d}')
                   for d in DOFS}
@@ -651,60 +666,57 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     lags = max(2, int(round(2.0 * window * rate / step)))
     fit = _Fit(model, qf, nuf, nudf, tauf, pvals, prior_m, lags,
                (noise / math.sqrt(max(1.0 - gain * gain, 1e-6)), gain,
-                _savgol_gain(dt, window, deriv=1)) if compensate else None, blocks)
-    sol = fit.solve(frozen, vc_fixed)
-    speed_rms = relative_speeds(sol['vc'])
-    # values whose interval is wider than themselves (and than 5 % of the DOF's forces)
-    # are not identified: keep the prior, refit
+                _savgol_gain(dt, window, deriv=1)) if compensate else None, blocks, progress)
     tau_rms = np.sqrt(np.mean(tauf ** 2, axis=0)) + 1e-9
-    changed = False
-    for d_i, d in enumerate(DOFS):
-        if not status[d]['identified']:
-            continue
-        name = f'added_mass.{d}'
-        m_eff = prior_m.M_RB[d_i, d_i] + sol['theta'][name]
-        if Z95 * sol['se'][name] > abs(m_eff):
-            status[d].update(identified=False, reason='effective inertia interval wider '
-                             'than its value')
-        else:
-            rel = _damping_rel(sol, d, speed_rms[d_i])
-            if not rel < 1.0:
-                status[d].update(identified=False, reason='damping interval wider than '
-                                 'the damping force')
-        if not status[d]['identified']:
-            changed = True
-            for name in dof_params[d]:
-                frozen.setdefault(name, pvals[name])
-    if changed:
-        _freeze_restoring(status, frozen, pvals)
-    dof_of = {'net_weight': 2, 'restoring_moment.x': 4, 'restoring_moment.y': 3,
-              'restoring_moment.z': 3}
-    for name, i in dof_of.items():
-        if name in frozen:
-            continue
-        half = Z95 * sol['se'][name]
-        if not half < max(abs(sol['theta'][name]), 0.05 * tau_rms[i]):
-            frozen[name] = pvals[name]
-            changed = True
-    if changed:
-        sol = fit.solve(frozen, vc_fixed)
-        speed_rms = relative_speeds(sol['vc'])
+    current_reason = ''
 
-    values, stderr, source = {}, {}, {}
-    for name in PARAMETER_NAMES:
-        values[name] = float(sol['theta'][name])
-        stderr[name] = float(sol['se'][name]) if name not in frozen else math.nan
-        if name in fixed:
-            source[name] = 'fixed'
-        elif name in frozen:
-            source[name] = 'prior'
-        else:
-            source[name] = 'identified'
-    vehicle = build_vehicle(prior_m, values)
+    def refuse(d, reason):
+        status[d].update(identified=False, reason=reason)
+        for name in dof_params[d]:
+            frozen.setdefault(name, pvals[name])
+
+    # judge, refuse (keep the prior), refit; every refit freezes more, so this ends
+    changed = True
+    while True:
+        if changed:
+            sol = fit.solve(frozen, vc_fixed)
+            speed_rms = relative_speeds(sol['vc'])
+        n_frozen, had_current = len(frozen), vc_fixed is None
+        checks.judge(sol, status, np.diag(prior_m.M_RB), speed_rms, tau_rms, frozen, pvals,
+                     refuse)
+        _freeze_restoring(status, frozen, pvals)
+        # a horizontal current is told from the damping by surge and sway together
+        if vc_fixed is None and not (status['surge']['identified']
+                                     and status['sway']['identified']):
+            current_reason = ('surge and sway not both identified: the run cannot tell a '
+                              'current from their damping')
+            vc_fixed = (0.0, 0.0) * len(used)
+        changed = len(frozen) > n_frozen or had_current != (vc_fixed is None)
+        if changed:
+            continue
+        values, stderr, source = {}, {}, {}
+        for name in PARAMETER_NAMES:
+            values[name] = float(sol['theta'][name])
+            stderr[name] = float(sol['se'][name]) if name not in frozen else math.nan
+            source[name] = ('fixed' if name in fixed else 'prior' if name in frozen
+                            else 'identified')
+        vehicle = build_vehicle(prior_m, values)
+        vc_blocks = np.asarray(sol['vc'], dtype=float).reshape(-1, 2)
+        nrmse, hold = checks.heldout(prep, segment, rate, used, vc_blocks, vehicle,
+                                     smoothed_noise)
+        # held-out validation: a model that predicts worse than the mean is refused
+        for d in DOFS:
+            if status[d]['identified'] and nrmse[d] > checks.MAX_NRMSE:
+                refuse(d, f'held-out NRMSE {nrmse[d]:.3g} > {checks.MAX_NRMSE:g}: the model '
+                       'predicts the held-out velocity worse than its mean')
+                changed = True
+        if not changed:
+            break
+        _freeze_restoring(status, frozen, pvals)
+
     eff = {d: float(vehicle.M[i, i]) for i, d in enumerate(DOFS)}
     damping_rel = {d: (_damping_rel(sol, d, speed_rms[i]) if status[d]['identified']
                        else math.nan) for i, d in enumerate(DOFS)}
-    vc_blocks = np.asarray(sol['vc'], dtype=float).reshape(-1, 2)
     vc_block_se = np.asarray(sol['vc_se'], dtype=float).reshape(-1, 2)
     weights = np.bincount(blocks, minlength=len(vc_blocks)) / len(blocks)
     v_c = np.r_[weights @ vc_blocks, 0.0]
@@ -714,31 +726,11 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     run_of = np.concatenate([np.full(r['n_blocks'], k) for k, r in enumerate(prep)])[used]
     vc_runs = np.array([counts[run_of == k] @ vc_blocks[run_of == k]
                         / max(counts[run_of == k].sum(), 1.0) for k in range(len(prep))])
-
-    # held-out validation: simulate the velocity on each held-out segment
-    nrmse = {d: math.nan for d in DOFS}
-    hold = {'t': np.zeros(0), 'measured': np.zeros((0, 6)), 'smoothed': np.zeros((0, 6)),
-            'simulated': np.zeros((0, 6)), 'segments': 0}
-    length = int(math.floor(segment * rate + 1e-9))
-    segs = [(r, ix) for r in prep for ix in r['segments'] if len(ix) == length]
-    if segs:
-        tg, qg, taug, nu_s, nu_dot, nug, blk = (
-            np.array([r[key][ix] for r, ix in segs])
-            for key in ('t', 'q', 'tau', 'nu_s', 'nu_dot', 'nu', 'block'))
-        # a held-out segment takes the current of its block (or of the nearest one)
-        idx = np.clip(np.searchsorted(used, blk), 0, len(used) - 1)
-        seg_current = np.concatenate([vc_blocks[idx], np.zeros(idx.shape + (1,))], axis=-1)
-        sim = simulate_velocity(vehicle, tg, qg, taug, nu_s, nu_dot, seg_current)
-        hold = {'t': tg.reshape(-1), 'measured': nug.reshape(-1, 6),
-                'smoothed': nu_s.reshape(-1, 6), 'simulated': sim.reshape(-1, 6),
-                'segments': len(segs)}
-        err = hold['simulated'] - hold['smoothed']
-        spread = np.std(hold['smoothed'], axis=0)
-        for i, d in enumerate(DOFS):
-            if spread[i] > 3.0 * smoothed_noise[i]:
-                nrmse[d] = float(np.sqrt(np.mean(err[:, i] ** 2)) / spread[i])
     notes = []
-    if vc_fixed is None:
+    if current_reason:
+        v_c, vc_runs = np.full(3, math.nan), np.full_like(vc_runs, math.nan)
+        notes.append(f'current not identified ({current_reason}); fitted as zero')
+    elif vc_fixed is None:
         notes.append('constant horizontal current estimated as a parameter')
     return IdentificationResult(
         values=values, stderr=stderr, source=source, effective_inertia=eff,
@@ -746,16 +738,20 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         current_runs=vc_runs,
         residual_rms=sol['residual_rms'], nrmse=nrmse, holdout=hold, vehicle=vehicle,
         speed_rms=speed_rms, damping_rel=damping_rel, mass=float(prior_m.mass),
-        samples=int(fit_rows), fixed=dict(user_fixed), notes=notes)
+        samples=int(fit_rows), fixed=dict(user_fixed), notes=notes,
+        current_reason=current_reason)
 
 
 def _freeze_restoring(status, frozen, pvals):
     """
-    Keep the prior's restoring moments that act only in DOFs that are not identified.
+    Keep the prior's restoring values that act only in DOFs that are not identified.
 
-    ``W r_g - B r_b`` acts in roll (its y and z components) and pitch (x and z): estimated
-    beside the prior's wrong roll/pitch inertia and damping it would absorb their error.
+    ``W r_g - B r_b`` acts in roll (its y and z components) and pitch (x and z), ``W - B``
+    in heave: estimated beside the prior's wrong inertia and damping of those DOFs they
+    would absorb their error.
     """
+    if not status['heave']['identified']:
+        frozen.setdefault('net_weight', pvals['net_weight'])
     if not status['roll']['identified']:
         frozen.setdefault('restoring_moment.y', pvals['restoring_moment.y'])
     if not status['pitch']['identified']:
@@ -782,8 +778,9 @@ class _Fit:
     """Weighted, bounded linear least squares with the current by variable projection."""
 
     def __init__(self, model, q, nu, nu_dot, tau, pvals, prior, lags, noise=None,
-                 blocks=None):
+                 blocks=None, progress=None):
         self.model = model
+        self.progress, self.evaluations = progress, 0
         self.lags = lags
         #: current block of each row (the current is constant within a block)
         self.blocks = np.zeros(len(nu), dtype=int) if blocks is None else blocks
@@ -869,6 +866,9 @@ class _Fit:
         for _ in range(2):
             if vc_fixed is None:
                 def resid(v, w=w):
+                    self.evaluations += 1
+                    if self.progress is not None:
+                        self.progress(self.evaluations, len(v))
                     A, b, theta, *_ = self._inner(v, frozen, w)
                     return b - A @ theta
                 vc = least_squares(resid, vc, x_scale=0.1, diff_step=1e-3).x

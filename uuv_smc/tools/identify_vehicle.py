@@ -27,14 +27,21 @@ and writes
   parameters file with the relative uncertainty bounds of ``smc.rho_mode: bounds``;
 * a table on stdout, ``--json`` (``-`` for stdout), ``--plot DIR`` (held-out velocity).
 
+Every output path is checked before the bags are read, and the files are written only
+once everything is computed (the vehicle file last), so a bad ``--plot`` or ``--bounds``
+leaves no half-written result; ``--out`` may not be the prior.
+
 Exit status: 0 on success, 1 when the bags cannot be identified (one line on stderr,
-no traceback), 2 for invalid arguments.
+no traceback), 2 for invalid arguments (also a ``--window`` too short for the noise of
+the bags, a ``--current-block`` below its minimum, an impossible ``--fix``), 130 on
+Ctrl-C.
 """
 
 import argparse
 import datetime
 import json
 import math
+import os
 from pathlib import Path
 import sys
 
@@ -44,6 +51,8 @@ from uuv_smc.core import frames
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.identification import DOFS, FIXABLE_NAMES, identify, PARAMETER_NAMES
 from uuv_smc.core.identification import IdentificationError, Z95
+from uuv_smc.core.identification_checks import MAX_SATURATED, MIN_CURRENT_BLOCK
+from uuv_smc.core.identification_checks import WARN_SATURATED
 
 PROG = 'identify_vehicle'
 EPILOG = """\
@@ -93,9 +102,10 @@ def _parser():
                    help='assume no current (default: estimate a constant horizontal current)')
     p.add_argument('--current-block', type=float, default=60.0, metavar='S',
                    help='the current is estimated as constant over blocks of about S seconds '
-                        '(default 60)')
+                        f'(default 60, at least {MIN_CURRENT_BLOCK:g})')
     p.add_argument('--window', type=float, default=1.0, metavar='S',
-                   help='Savitzky-Golay smoothing window (s) (default 1.0)')
+                   help='Savitzky-Golay smoothing window (s) (default 1.0); refused when too '
+                        'short for the velocity noise of the bags')
     p.add_argument('--name', help='vehicle name in the file (default: the --out stem)')
     p.add_argument('--json', metavar='PATH', help="write the report as JSON; '-' for stdout")
     p.add_argument('--plot', metavar='DIR',
@@ -208,6 +218,7 @@ def load_run(data, prior, convention=None, actuator_model=True):
                                   '(cmd_wrench / thruster_cmd)')
     order = np.argsort(t_cmd, kind='stable')
     t_cmd, cmd = t_cmd[order], cmd[order]
+    _check_saturation(data.path, cmd, thrusters, kind, info)
     if actuator_model and thrusters:
         tau = applied_wrench(t, t_cmd, cmd, thrusters, kind=kind)
         info['actuators'] = (f'command through the saturation and first-order lag of the '
@@ -219,6 +230,20 @@ def load_run(data, prior, convention=None, actuator_model=True):
         tau = np.where((t >= t_cmd[0])[:, None], cmd[k], 0.0)
         info['actuators'] = 'command taken as the applied wrench (no actuator model)'
     return t, q, nu, tau, info
+
+
+def _check_saturation(path, cmd, thrusters, kind, info):
+    """Refuse a command mostly beyond the prior's thrusters; note a frequent one."""
+    from uuv_smc.core.identification_checks import command_saturation
+    frac, ratio = command_saturation(cmd, thrusters, kind)
+    text = (f'{100 * frac:.0f} % of the commands exceed the thrust limits of the prior '
+            f'(up to {ratio:.3g} x)')
+    if frac > MAX_SATURATED:
+        raise IdentificationError(
+            f'{path}: {text}: the applied wrench would be the saturated thrust, not the '
+            'command; check the units of the command and the thrusters of the prior')
+    if frac > WARN_SATURATED:
+        info['warning'] = f'{text}: their wrench is taken as saturated by the prior'
 
 
 def format_table(result, truth=None):
@@ -271,6 +296,8 @@ def format_table(result, truth=None):
         if len(result.current_runs) > 1:
             lines.append('current per run (NED): ' + '; '.join(
                 f'{n:.3f}, {e:.3f} m/s' for n, e in result.current_runs))
+    elif result.current_reason:
+        lines.append(f'current: NOT identified ({result.current_reason})')
     else:
         lines.append('current: not estimated (calm water or fixed)')
     lines.append('NRMSE: RMS error of the velocity simulated by the model on held-out '
@@ -278,12 +305,13 @@ def format_table(result, truth=None):
     return '\n'.join(lines)
 
 
-def _read(args, prior):
+def _read(args, prior, bars):
     from uuv_smc.bag.reader import read_bag
     from uuv_smc.progress import ProgressBar
     runs, infos = [], []
     for bag in args.bags:
-        progress = None if args.no_progress else ProgressBar(Path(bag).name, min_total=20000)
+        progress = ProgressBar(Path(bag).name, min_total=20000, enabled=not args.no_progress)
+        bars.append(progress)
         data = read_bag(bag, namespace=args.namespace, progress=progress,
                         odom_topic=args.odom_topic, wrench_topic=args.wrench_topic,
                         thrust_topic=args.thrust_topic, require=('odom',))
@@ -295,35 +323,108 @@ def _read(args, prior):
     return runs, infos
 
 
-def run(args):
-    """Identify and write the files; return the report dict (raises UuvSmcError)."""
+def _fit_progress(args, bars):
+    """Return the ``progress`` callback of :func:`identify`: a bar over the current's fit."""
+    from uuv_smc.progress import ProgressBar
+    if args.calm_water or args.no_progress:
+        return None
+    bar = ProgressBar('fit', period=0.5, detail=lambda done, total, el: f'{el:.0f} s')
+    bars.append(bar)
+
+    def progress(evaluations, unknowns):
+        # an estimate: two passes of about 8 Jacobians of (unknowns + 1) evaluations
+        total = 16.0 * (unknowns + 1)
+        bar.update(min(evaluations, 0.99 * total), total)
+    return progress
+
+
+def _writable(option, path, directory=False):
+    """Raise unless ``path`` (a file, or a directory) can be created or overwritten."""
+    path = Path(path)
+    if path.exists():
+        if path.is_dir() != directory:
+            kind = 'is a directory' if path.is_dir() else 'is not a directory'
+            raise IdentificationError(f'{option} {path}: {kind}')
+        if not os.access(path, os.W_OK | (os.X_OK if directory else 0)):
+            raise IdentificationError(f'{option} {path}: not writable')
+        return
+    parent = path.parent
+    while not parent.exists():
+        parent = parent.parent
+    if not parent.is_dir():
+        raise IdentificationError(f'{option} {path}: {parent} is not a directory')
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise IdentificationError(f'{option} {path}: {parent} is not writable')
+
+
+def _outputs(args, prior):
+    """Check every output before any work; return ``(out, bounds)`` paths."""
+    out = Path(args.out)
+    bounds = Path(args.bounds) if args.bounds else out.with_name(out.stem + '_bounds.yaml')
+    files = {'--out': out, '--bounds': bounds}
+    if args.json and args.json != '-':
+        files['--json'] = Path(args.json)
+    seen = {Path(prior.source).resolve(): f'the prior ({args.prior})'} if prior.source else {}
+    for option, path in files.items():
+        real = path.resolve()
+        if real in seen:
+            raise IdentificationError(f'{option} {path}: the same file as {seen[real]}; '
+                                      'refusing to overwrite it')
+        seen[real] = f'{option} {path}'
+        _writable(option, path)
+    if args.plot:
+        _writable('--plot', args.plot, directory=True)
+        _writable('--plot', Path(args.plot) / 'identification_heldout.png')
+    return out, bounds
+
+
+def run(args, bars=None):
+    """Identify and write the files; return the result and the report dict."""
     from uuv_smc.core.identified_files import bounds_yaml, uncertainty_bounds, vehicle_yaml
     from uuv_smc.core.vehicle import load_vehicle
+    bars = [] if bars is None else bars
     fixed = _fixed(args.fix)
     prior = load_vehicle(args.prior)
-    runs, infos = _read(args, prior)
+    out, bounds = _outputs(args, prior)
+    runs, infos = _read(args, prior, bars)
     result = identify([r[0] for r in runs], [r[1] for r in runs], [r[2] for r in runs],
                       [r[3] for r in runs], prior, fixed=fixed,
                       estimate_current=not args.calm_water, window=args.window,
-                      current_block=args.current_block)
-    out = Path(args.out)
-    bounds = Path(args.bounds) if args.bounds else out.with_name(out.stem + '_bounds.yaml')
+                      current_block=args.current_block, progress=_fit_progress(args, bars))
+    for bar in bars:
+        if bar.shown and not bar.finished:
+            bar.update(bar.total, force=True)
     bags = [Path(b).resolve().name for b in args.bags]
     date = datetime.datetime.now(datetime.timezone.utc).strftime('%Y-%m-%d %H:%M UTC')
     notes = [f'Applied wrench: {a}.' for a in dict.fromkeys(i['actuators'] for i in infos)]
     notes += [f'Input of {Path(i["bag"]).name}: {i["input"]}.' for i in infos]
-    if not args.calm_water:
+    notes += [f'Warning, {Path(i["bag"]).name}: {i["warning"]}.' for i in infos
+              if 'warning' in i]
+    if result.current_reason:
+        notes.append(f'The current is not identified ({result.current_reason}); the fit '
+                     'took it as zero.')
+    elif not args.calm_water:
         runs = '; '.join(f'{n:.3f} N, {e:.3f} E' for n, e in result.current_runs)
         notes.append(f'The current was estimated as a parameter (constant over blocks of '
                      f'about {args.current_block:g} s), mean per bag (m/s): {runs}.')
     name = args.name or out.stem
-    out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(vehicle_yaml(result, prior, name, bags, date, prior_label=args.prior,
-                                notes=notes), encoding='utf-8')
-    bounds.write_text(bounds_yaml(result, str(out.resolve()), bags, date), encoding='utf-8')
     report = result.to_dict()
     report.update({'vehicle_file': str(out), 'bounds_file': str(bounds), 'bags': infos,
                    'bounds': uncertainty_bounds(result), 'prior': args.prior})
+    texts = [(bounds, bounds_yaml(result, str(out.resolve()), bags, date)),
+             (out, vehicle_yaml(result, prior, name, bags, date, prior_label=args.prior,
+                                notes=notes))]
+    if args.json and args.json != '-':
+        texts.insert(0, (Path(args.json), json.dumps(report, indent=2) + '\n'))
+    # everything computed: write, the plot first (it may fail), the vehicle file last
+    if args.plot:
+        from uuv_smc.tools.plotting import plot_identification
+        Path(args.plot).mkdir(parents=True, exist_ok=True)
+        report['plot'] = str(Path(args.plot) / 'identification_heldout.png')
+        plot_identification(result, report['plot'])
+    for path, text in texts:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        path.write_text(text, encoding='utf-8')
     return result, report
 
 
@@ -334,7 +435,8 @@ def main(argv=None):
     Returns
     -------
     int
-        0 on success, 1 when the bags cannot be identified, 2 for invalid arguments.
+        0 on success, 1 when the bags cannot be identified, 2 for invalid arguments,
+        130 on Ctrl-C.
 
     """
     args = _parser().parse_args(argv)
@@ -342,11 +444,17 @@ def main(argv=None):
         if not getattr(args, name) > 0.0:
             _error(f'--{name.replace("_", "-")}: must be positive, got {getattr(args, name)}')
             return 2
+    bars = []
     try:
-        result, report = run(args)
+        result, report = run(args, bars)
+    except KeyboardInterrupt:
+        if any(bar.shown and not bar.finished for bar in bars):
+            sys.stderr.write('\n')
+        print(f'{PROG}: interrupted', file=sys.stderr)
+        return 130
     except IdentificationError as exc:
         _error(str(exc))
-        return 2 if str(exc).startswith('--fix') else 1
+        return 2 if str(exc).startswith('--') else 1
     except (UuvSmcError, OSError) as exc:
         _error(str(exc))
         return 1
@@ -358,24 +466,13 @@ def main(argv=None):
     for info in report['bags']:
         print(f'{info["bag"]}: {info["input"]}; {info["actuators"]}; frames '
               f'{info["convention"]}', file=stream)
+        if 'warning' in info:
+            print(f'{PROG}: warning: {info["bag"]}: {info["warning"]}', file=sys.stderr)
     print(f'wrote {report["vehicle_file"]} and {report["bounds_file"]}', file=stream)
-    try:
-        if args.json:
-            text = json.dumps(report, indent=2)
-            if args.json == '-':
-                print(text)
-            else:
-                Path(args.json).parent.mkdir(parents=True, exist_ok=True)
-                Path(args.json).write_text(text + '\n', encoding='utf-8')
-        if args.plot:
-            from uuv_smc.tools.plotting import plot_identification
-            Path(args.plot).mkdir(parents=True, exist_ok=True)
-            path = Path(args.plot) / 'identification_heldout.png'
-            plot_identification(result, path)
-            print(f'plot: {path}', file=stream)
-    except OSError as exc:
-        _error(f'cannot write the report: {exc}')
-        return 1
+    if 'plot' in report:
+        print(f'plot: {report["plot"]}', file=stream)
+    if args.json == '-':
+        print(json.dumps(report, indent=2))
     return 0
 
 
