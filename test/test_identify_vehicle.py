@@ -156,6 +156,12 @@ def test_thruster_commands_through_the_prior_layout(vb, tmp_path, capsys):
     ('nan', [], 1, 'non-finite'),
     ('thrusters', [], 1, 'has 7 values per message, the prior has 8 thrusters'),
     ('wrench', ['--fix', 'mas=3'], 2, '--fix mas: unknown name'),
+    ('wrench', ['--fix', 'linear_damping.surge=-50'], 2,
+     '--fix linear_damping.surge=-50: must be >= 0'),
+    ('wrench', ['--current-block', '0.1'], 2, '--current-block 0.1: below the minimum of 10 s'),
+    ('wrench', ['--current-block', '3'], 2, '--current-block 3: below the minimum of 10 s'),
+    ('x1000', [], 1, '100 % of the commands exceed the thrust limits of the prior'),
+    ('x1000', ['--no-actuator-model'], 1, 'exceed the thrust limits of the prior'),
     ('wrench', ['--odom-topic', 'ground_truth'], 1, "no 'ground_truth' topic"),
 ])
 def test_bad_input_one_line_reason(vb, tmp_path, capsys, case, argv, code, message):
@@ -170,7 +176,8 @@ def test_bad_input_one_line_reason(vb, tmp_path, capsys, case, argv, code, messa
         bag = write_bag(tmp_path / 'b', vb, duration={'short': 3.0}.get(case, 12.0),
                         kind='thrust' if case == 'thrusters' else 'wrench',
                         n_values=7 if case == 'thrusters' else None,
-                        nan_at=100 if case == 'nan' else None)
+                        nan_at=100 if case == 'nan' else None,
+                        scale=1000.0 if case == 'x1000' else 1.0)
     got = identify_vehicle.main([str(bag), '--prior', 'bluerov2_heavy_wu', '--out',
                                  str(tmp_path / 'o.yaml'), '--no-progress', *argv])
     err = capsys.readouterr().err.strip().splitlines()
@@ -178,6 +185,120 @@ def test_bad_input_one_line_reason(vb, tmp_path, capsys, case, argv, code, messa
     assert len(err) == 1 and err[0].startswith('identify_vehicle: error: '), err
     assert message in err[0]
     assert 'Traceback' not in err[0]
+    assert not (tmp_path / 'o.yaml').exists()
+
+
+@pytest.fixture(scope='module')
+def feedback_bag(vb, tmp_path_factory):
+    # the demo's odometry noise fed back into the command, as the PID that flies the
+    # excitation run does
+    return write_bag(tmp_path_factory.mktemp('bags') / 'fb', vb, duration=30.0, noise=True,
+                     feedback=100.0)
+
+
+@pytest.mark.parametrize('window', [0.01, 0.2])
+def test_a_window_too_short_for_the_noise_is_refused(feedback_bag, tmp_path, capsys, window):
+    # before: exit 0 with inertias 24 % low (0.2 s) and negative added masses [ID] (0.01 s)
+    out = tmp_path / 'o.yaml'
+    got = identify_vehicle.main([str(feedback_bag), '--prior', 'bluerov2_heavy_wu', '--out',
+                                 str(out), '--calm-water', '--no-progress', '--window',
+                                 str(window)])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert got == 2 and len(err) == 1, err
+    assert f'--window {window:g}: too short for the velocity noise' in err[0]
+    assert 'use --window 0.' in err[0]
+    assert not out.exists()
+
+
+def test_the_default_window_identifies_the_noisy_feedback_run(vb, feedback_bag, tmp_path):
+    report = tmp_path / 'r.json'
+    assert identify_vehicle.main([str(feedback_bag), '--prior', 'bluerov2_heavy_wu', '--out',
+                                  str(tmp_path / 'o.yaml'), '--calm-water', '--no-progress',
+                                  '--json', str(report)]) == 0
+    res = json.loads(report.read_text())
+    for d in ('surge', 'sway', 'heave', 'yaw'):
+        i = DOFS.index(d)
+        assert res['dof_status'][d]['identified'], res['dof_status'][d]
+        assert_allclose(res['effective_inertia'][d], vb.M[i, i], rtol=0.05, err_msg=d)
+        assert res['values'][f'added_mass.{d}'] >= 0.0
+
+
+def test_station_keeping_identifies_no_current(vb, tmp_path, capsys):
+    # holding station in a 0.21 N, 0.21 E current: the velocity is only noise, nothing is
+    # identified, and neither is the current (before: 0.60 N, 0.01 E m/s +- 0.002) nor
+    # W - B (before: 1.02 +- 0.037 [ID] although heave was not identified)
+    cur = np.array([0.21, 0.21, 0.0])
+    plant = Plant(vb, current=cur)
+    q0 = np.array([1.0, 0.0, 0.0, 0.0])
+    hold = -np.asarray(vb.M) @ plant.model.acceleration(q0, np.zeros(6), np.zeros(6), cur)
+    bag = write_bag(tmp_path / 'sk', vb, duration=30.0, noise=True, feedback=100.0,
+                    current=cur, command=lambda t: np.tile(hold, (len(t), 1)))
+    out, report = tmp_path / 'o.yaml', tmp_path / 'r.json'
+    assert identify_vehicle.main([str(bag), '--prior', 'bluerov2_heavy_wu', '--out', str(out),
+                                  '--no-progress', '--json', str(report)]) == 0
+    table = capsys.readouterr().out
+    res = json.loads(report.read_text())
+    assert not any(s['identified'] for s in res['dof_status'].values())
+    assert 'current: NOT identified (surge and sway not both identified' in table
+    assert res['current_ned_mps'][:2] == [None, None]
+    assert res['source']['net_weight'] == 'prior'
+    text = out.read_text()
+    assert 'The current is not identified' in text
+    assert 'from W - B = -1.962 [PRIOR' in text
+
+
+def _copy_prior(tmp_path):
+    prior = tmp_path / 'prior.yaml'
+    prior.write_text(open(load_vehicle('bluerov2_heavy_wu').source).read())
+    return prior
+
+
+@pytest.mark.parametrize('case', ['out_is_prior', 'bounds_is_prior', 'plot_is_a_file',
+                                  'bounds_is_a_dir', 'out_under_a_file'])
+def test_outputs_are_checked_before_anything_is_written(wrench_bag, tmp_path, capsys, case):
+    prior = _copy_prior(tmp_path)
+    before = prior.read_text()
+    (tmp_path / 'afile').write_text('x')
+    (tmp_path / 'adir').mkdir()
+    out = tmp_path / 'o.yaml'
+    extra = {'out_is_prior': [],
+             'bounds_is_prior': ['--bounds', str(tmp_path / 'sub' / '..' / 'prior.yaml')],
+             'plot_is_a_file': ['--plot', str(tmp_path / 'afile')],
+             'bounds_is_a_dir': ['--bounds', str(tmp_path / 'adir')],
+             'out_under_a_file': []}[case]
+    if case == 'out_is_prior':
+        out = tmp_path / '.' / 'prior.yaml'
+    elif case == 'out_under_a_file':
+        out = tmp_path / 'afile' / 'o.yaml'
+    got = identify_vehicle.main([str(wrench_bag), '--prior', str(prior), '--out', str(out),
+                                 '--calm-water', '--no-progress', *extra])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert got == 2 and len(err) == 1, err
+    message = {'out_is_prior': 'the same file as the prior',
+               'bounds_is_prior': 'the same file as the prior',
+               'plot_is_a_file': 'is not a directory',
+               'bounds_is_a_dir': 'is a directory',
+               'out_under_a_file': 'is not a directory'}[case]
+    assert message in err[0], err
+    assert prior.read_text() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ['adir', 'afile', 'prior.yaml']
+
+
+def test_ctrl_c_prints_one_line_and_exits_130(wrench_bag, tmp_path, capsys, monkeypatch):
+    def interrupted(*args, **kwargs):
+        raise KeyboardInterrupt
+    monkeypatch.setattr(identify_vehicle, 'identify', interrupted)
+    got = identify_vehicle.main([str(wrench_bag), '--prior', 'bluerov2_heavy_wu', '--out',
+                                 str(tmp_path / 'o.yaml'), '--no-progress'])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert got == 130 and err == ['identify_vehicle: interrupted'], err
+
+
+def test_the_current_fit_shows_progress(wrench_bag, tmp_path, capsys):
+    assert identify_vehicle.main([str(wrench_bag), '--prior', 'bluerov2_heavy_wu', '--out',
+                                  str(tmp_path / 'o.yaml'), '--current-block', '10']) == 0
+    err = capsys.readouterr().err
+    assert 'fit: [' in err and err.endswith('\n'), err
 
 
 def test_lockstep_excitation_run_identifies_the_plant(domain_id, tmp_path):
