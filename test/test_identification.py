@@ -212,9 +212,9 @@ def test_a_model_worse_than_the_heldout_mean_is_refused(wu, calm, monkeypatch):
         assert not res.dof_status[d]['identified'] or res.nrmse[d] <= 0.02, (d, res.nrmse)
 
 
-@pytest.mark.parametrize('name, value', [('linear_damping.surge', -50.0),
-                                          ('quadratic_damping.yaw', -1.0),
-                                          ('added_mass.heave', -3.0)])
+@pytest.mark.parametrize('name, value', [
+    ('linear_damping.surge', -50.0), ('quadratic_damping.yaw', -1.0),
+    ('added_mass.heave', -3.0)])
 def test_an_impossible_fixed_value_names_the_fix(wu, calm, name, value):
     t, q, nu, cmd, delivered = calm
     with pytest.raises(IdentificationError, match=f'--fix {name}={value:g}: must be >= 0'):

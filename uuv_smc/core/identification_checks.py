@@ -137,7 +137,7 @@ def check_fixed_values(fixed):
 
 
 def check_current_block(current_block):
-    """Refuse current blocks shorter than :data:`MIN_CURRENT_BLOCK` (message ``--current-block``)."""
+    """Refuse current blocks shorter than :data:`MIN_CURRENT_BLOCK` (``--current-block``)."""
     if not current_block >= MIN_CURRENT_BLOCK:
         raise IdentificationError(
             f'--current-block {current_block:g}: below the minimum of {MIN_CURRENT_BLOCK:g} s '
