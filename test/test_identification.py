@@ -233,3 +233,22 @@ def test_command_saturation_counts_commands_beyond_the_thrusters(vb):
     thrust[0, 2] = vb.thrusters[2].max_thrust * 3.0
     frac, ratio = command_saturation(thrust, vb.thrusters, kind='thrust')
     assert_allclose([frac, ratio], [0.25, 3.0], rtol=1e-9)
+
+
+def test_the_window_is_judged_against_the_noise_per_dof():
+    from uuv_smc.core.identification_checks import check_window
+    t = np.arange(3000) / RATE
+    clean = 0.2 * np.sin(np.outer(t, 0.5 + 0.1 * np.arange(6)))
+    noise = np.random.default_rng(3).normal(0.0, 0.01, clean.shape)
+    one = clean + noise * (np.arange(6) == 5) * 5.0       # only yaw is very noisy
+    assert check_window([one], 1.0 / RATE, 1.0, [True] * 6) == {}
+    reasons = check_window([one], 1.0 / RATE, 0.3, [True] * 6)
+    assert list(reasons) == ['yaw'], reasons
+    assert 'window too short for its noise' in reasons['yaw']
+    # a DOF the run does not excite is not judged
+    assert check_window([one], 1.0 / RATE, 0.3, [True] * 5 + [False]) == {}
+    # the window too short for most of the excited DOFs: the run is refused
+    with pytest.raises(IdentificationError, match=r'--window 0.1: too short for the '
+                       r'velocity noise \(5 samples\) in 6 of the 6 excited DOFs.*use '
+                       r'--window [0-9.]+ or longer'):
+        check_window([clean + noise * 5.0], 1.0 / RATE, 0.1, [True] * 6)

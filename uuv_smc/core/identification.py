@@ -568,8 +568,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
     Raises
     ------
     IdentificationError
-        Too few samples, non-finite values, an unknown fixed name, a window too short for
-        the noise (see :mod:`uuv_smc.core.identification_checks`).
+        Too few samples, non-finite values, an unknown name, :mod:`.identification_checks`.
 
     """
     from uuv_smc.core import identification_checks as checks
@@ -651,8 +650,9 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
             f'poorly conditioned (condition number {cond:.3g} > {max_condition:g})')
         status[d] = {'identified': ok, 'reason': reason, 'excitation': exc,
                      'condition': cond}
-    checks.check_window([r['nu'] for r in prep], dt, window,
-                        [status[d]['excitation'] >= min_excitation for d in DOFS])
+    for d, why in checks.check_window([r['nu'] for r in prep], dt, window,
+                                      [status[d]['identified'] for d in DOFS]).items():
+        status[d].update(identified=False, reason=why)
 
     dof_params = {d: (f'added_mass.{d}', f'linear_damping.{d}', f'quadratic_damping.{d}')
                   for d in DOFS}

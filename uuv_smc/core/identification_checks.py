@@ -80,14 +80,16 @@ def _accel_noise_ratio(velocities, dt, window):
 
 def check_window(velocities, dt, window, excited):
     """
-    Refuse a smoothing window too short for the velocity noise.
+    Judge the smoothing window against the velocity noise, per excited DOF.
 
     The Savitzky-Golay derivative of white velocity noise ``sigma`` has the standard
     deviation ``sigma * g_d`` (``g_d`` the filter's white-noise gain, which grows as
     ``window**-1.5``). Where it exceeds :data:`MAX_ACCEL_NOISE` times the RMS of the
     smoothed acceleration of an excited DOF, the acceleration regressor is mostly noise:
     the errors-in-variables bias then exceeds what the bias compensation corrects, and
-    the inertia comes out several times too low.
+    the inertia comes out several times too low. When that holds for most of the excited
+    DOFs the window is refused; otherwise the DOFs it fails are returned (they are not
+    identified).
 
     Parameters
     ----------
@@ -100,6 +102,11 @@ def check_window(velocities, dt, window, excited):
     excited : sequence of bool, shape (6,)
         The DOFs the check applies to (those excited beyond their noise).
 
+    Returns
+    -------
+    dict
+        DOF -> reason, for the excited DOFs the window fails (when they are a minority).
+
     Raises
     ------
     IdentificationError
@@ -110,18 +117,28 @@ def check_window(velocities, dt, window, excited):
     ratio = _accel_noise_ratio(velocities, dt, window)
     bad = excited & (ratio > MAX_ACCEL_NOISE)
     if not np.any(bad):
-        return ratio
-    worst = int(np.argmax(np.where(bad, ratio, -1.0)))
-    hint = 'no window up to 10 s is long enough: the run does not excite it beyond its noise'
+        return {}
+    hint = {}
     for w in np.geomspace(max(window, 5 * dt) * 1.25, 10.0, 24):
-        if np.all(_accel_noise_ratio(velocities, dt, w)[excited] <= MAX_ACCEL_NOISE):
-            hint = f'use --window {math.ceil(w * 10.0) / 10.0:g} or longer'
+        r = _accel_noise_ratio(velocities, dt, w)
+        for i in np.flatnonzero(bad & (r <= MAX_ACCEL_NOISE)):
+            hint.setdefault(int(i), f'--window {math.ceil(w * 10.0) / 10.0:g} or longer')
+        if len(hint) == int(bad.sum()):
             break
+    if 2 * int(bad.sum()) <= int(excited.sum()):
+        return {DOFS[i]: (f'window too short for its noise (acceleration noise '
+                          f'{ratio[i]:.2f} of its RMS > {MAX_ACCEL_NOISE:g}; needs '
+                          f'{hint.get(i, "a longer window")})') for i in np.flatnonzero(bad)}
+    worst = int(np.argmax(np.where(bad, ratio, -1.0)))
+    need = [hint[i] for i in np.flatnonzero(bad) if i in hint]
     n = max(5, int(round(window / dt)))
     raise IdentificationError(
-        f'--window {window:g}: too short for the velocity noise ({n + 1 - n % 2} samples): '
-        f'the noise of the smoothed {DOFS[worst]} acceleration is {ratio[worst]:.2f} of its '
-        f'RMS (at most {MAX_ACCEL_NOISE:g}), which biases the inertia low; {hint}')
+        f'--window {window:g}: too short for the velocity noise ({n + 1 - n % 2} samples) in '
+        f'{int(bad.sum())} of the {int(excited.sum())} excited DOFs: the noise of the '
+        f'smoothed {DOFS[worst]} acceleration is {ratio[worst]:.2f} of its RMS (at most '
+        f'{MAX_ACCEL_NOISE:g}), which biases the inertia low; '
+        + (f'use {max(need, key=lambda h: float(h.split()[1]))}' if need else
+           'no window up to 10 s is long enough'))
 
 
 def check_fixed_values(fixed):
