@@ -184,3 +184,50 @@ def unbounded_part(e, active):
     if active & 2:
         e[5] = 0.0
     return e
+
+
+class SpeedGovernor:
+    """
+    Finds the speed the vehicle can really hold, when the nominal model overrates it.
+
+    The bound of :func:`velocity_bound` comes from the nominal model; a model whose
+    damping is a third of the vehicle's (the WU BlueROV2 against the VB data) overrates
+    the top speed threefold, and the vehicle then cruises with the wrench saturated and
+    a large ``s'``, whose ``M_hat a`` carries the model's coupling errors into roll and
+    pitch. While the translation is bounded and the wrench saturates, the governor
+    shrinks the translation ellipsoid by ``kappa`` toward the speed actually flown, never
+    below it plus :attr:`MARGIN` (so the vehicle keeps accelerating); otherwise ``kappa``
+    recovers toward 1. It never acts while the bound is inactive (ordinary tracking is
+    unchanged).
+    """
+
+    #: Shrink rate while saturated (1/s), recovery rate otherwise (1/s).
+    SHRINK, RECOVER = 1.0, 0.2
+    #: Normalised speed margin above the flown speed (-).
+    MARGIN = 0.1
+
+    def __init__(self):
+        self.kappa = 1.0
+
+    def reset(self):
+        """Return to the full bound."""
+        self.kappa = 1.0
+
+    def scaled(self, v_max):
+        """Return ``v_max`` with the translation scaled by ``kappa`` (``v_max`` if 1)."""
+        if self.kappa >= 1.0:
+            return v_max
+        out = v_max.copy()
+        out[:3] *= self.kappa
+        return out
+
+    def update(self, v_max, nu, limited, saturated, dt):
+        """Advance ``kappa`` by one period ``dt`` after an output."""
+        k = self.kappa
+        if limited & 1 and saturated:
+            flown = math.sqrt(float(np.sum((np.asarray(nu[:3]) / v_max[:3]) ** 2)))
+            k = max(k - self.SHRINK * dt, min(1.0, flown + self.MARGIN))
+        elif k < 1.0:
+            k = min(1.0, k + self.RECOVER * dt)
+        if math.isfinite(k):
+            self.kappa = min(k, self.kappa) if limited & 1 and saturated else k

@@ -143,7 +143,9 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
         Apply the wrench directly (no thruster allocation or lag).
     wrench_limits : 'auto', None or array_like
         Controller wrench bound; ``'auto'``: the nominal thrusters' limits, as the node
-        has them (:func:`uuv_smc.core.builder.wrench_limits`).
+        has them (:func:`uuv_smc.core.builder.wrench_limits`), and with thrusters
+        simulated (not ``ideal_actuators``) the roll/pitch-first cut to what they deliver
+        together.
     controller : Controller, optional
         Use this controller instead of building one (its gains are kept).
     substep : float, optional
@@ -165,7 +167,9 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
     if controller is None:
         alloc, limits = builder.wrench_limits(nominal_params) if isinstance(wrench_limits, str) \
             else (None, wrench_limits)
-        controller = make_controller(controller_type, nominal_params, gains, limits, alloc)
+        # ideal actuators apply any wrench: no thrusters to cut it for (per-axis limits only)
+        controller = make_controller(controller_type, nominal_params, gains, limits,
+                                     None if ideal_actuators else alloc)
     if x0 is None:
         d0 = reference.sample(0.0)
         Rt = quat_to_rotmat(d0.q).T

@@ -44,6 +44,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.approach import bound_reference_velocity
+from uuv_smc.core.approach import SpeedGovernor
 from uuv_smc.core.approach import unbounded_part
 from uuv_smc.core.approach import velocity_bound
 from uuv_smc.core.dynamics import VehicleModel
@@ -178,6 +179,7 @@ class Controller:
 
     def reset(self):
         """Clear every internal state (integrators, adaptation, filters)."""
+        self.governor = SpeedGovernor()
         self.reset_integral()
 
     def reset_integral(self):
@@ -308,7 +310,8 @@ class SlidingModeController(Controller):
             self._kappa6 = np.repeat(self._kappa, 3)
 
     def reset(self):
-        """Clear the integral, the super-twisting state and the adaptive gain."""
+        """Clear the integral, the super-twisting state, the adaptive gain, the governor."""
+        self.governor = SpeedGovernor()
         self._kappa = np.ones(2)
         self._kappa6 = np.ones(6)
         self.reset_integral()
@@ -366,7 +369,7 @@ class SlidingModeController(Controller):
         limited = 0
         if self.velocity_bound is not None:
             nu_r, nu_r_dot, limited = bound_reference_velocity(
-                s + nu, nu_r_dot, self.velocity_bound)
+                s + nu, nu_r_dot, self.governor.scaled(self.velocity_bound))
             if limited:
                 s = nu_r - nu
         a_eq = nu_r_dot + self._k * s
@@ -407,6 +410,8 @@ class SlidingModeController(Controller):
             self._est = None        # the applied wrench is unknown: no estimate
         elif est is not None and 0.0 < dt < math.inf:
             est.integrate(tau - (cor + dmp + res), dt)
+        if self.velocity_bound is not None and 0.0 < dt < math.inf:
+            self.governor.update(self.velocity_bound, nu, limited, saturated, dt)
         if 0.0 < dt < math.inf and not saturated:
             self._integrate(e, s, sigma, dt, limited)
         elif 0.0 < dt < math.inf and self._adaptive and not limited:
@@ -496,15 +501,17 @@ class PidController(Controller):
             # tau = Kd (nu_r - nu), nu_r = nu + tau_eq / Kd, bounded (theory eq. 7.3)
             nu = np.asarray(nu, dtype=float)
             nu_r, _, limited = bound_reference_velocity(
-                nu + tau_eq * self._inv_kd, self._zero6, self._bound)
+                nu + tau_eq * self._inv_kd, self._zero6, self.governor.scaled(self._bound))
             if limited:
                 tau_eq = self._kd * (nu_r - nu)
         if self._ff:
             tau_eq = tau_eq + self.nominal.g(q)
         tau, saturated = self._saturate(tau_eq)
+        if self._bound is not None and 0.0 < dt < math.inf:
+            self.governor.update(self._bound, nu, limited, saturated, dt)
         if 0.0 < dt < math.inf and not saturated:
-            e = unbounded_part(e, limited)
-            z = np.minimum(np.maximum(self._z + e * dt, -self._z_lim), self._z_lim)
+            e_int = unbounded_part(e, limited)
+            z = np.minimum(np.maximum(self._z + e_int * dt, -self._z_lim), self._z_lim)
             if math.isfinite(float(z @ z)):
                 self._z = z
         return ControlOutput(tau, nu_tilde.copy(), e, nu_tilde, tau_eq, np.zeros(6), saturated)
