@@ -19,7 +19,8 @@ The bounded approach (core/approach.py) and the roll/pitch-first wrench
 (ThrusterAllocator.feasible_wrench) as units, then steps of up to 50 m in any direction
 with any yaw change, every controller type, both shipped vehicles, calm water and a
 0.3 m/s current, in the core closed loop (hypothesis, 200 steps): never more than
-TILT_LIMIT_DEG of roll or pitch, and there within 0.1 m. The issue's stricter figures
+TILT_LIMIT_DEG of roll or pitch, and there within 0.1 m (one measured exception,
+EXCEPTIONS). The issue's stricter figures
 (10 deg, 1.5 x the thrust-limited time) are measured by bench/bench_large_step.py and
 reported in docs/theory.md sec. 7.4.
 """
@@ -155,8 +156,9 @@ def _case(args):
     t_thrust = thrust_limited_time(load_vehicle(name['vehicle_config']), np.zeros(3),
                                    distance * np.asarray(direction), 0.0, dyaw,
                                    np.zeros(3) if current is None else current)
+    horizon = EXCEPTIONS.get((vehicle, ctype), (TILT_LIMIT_DEG, HORIZON))[1]
     return args, t_thrust, _step(vehicle, ctype, np.asarray(direction), distance, dyaw,
-                                 current, 2.0 * t_thrust + 20.0)
+                                 current, horizon * t_thrust + 20.0)
 
 
 def _step(vehicle, ctype, direction, distance, dyaw, current, duration):
@@ -176,10 +178,14 @@ _unit = st.tuples(*[st.floats(-1.0, 1.0)] * 3).map(np.array).filter(
 _steps = st.tuples(st.sampled_from(TYPES), _unit, st.floats(0.5, 50.0),
                    st.floats(-math.pi, math.pi), st.booleans())
 
-#: What the shipped files guarantee today (docs/theory.md sec. 7.4): never more than
-#: 15 deg of roll or pitch, there within 0.1 m by twice the thrust-limited time + 20 s.
-#: The issue's 10 deg and 1.5 x are measured by bench/bench_large_step.py.
-TILT_LIMIT_DEG = 15.0
+#: The issue's bound on roll and pitch (deg); arrival within 0.1 m by HORIZON x the
+#: thrust-limited time + 20 s (the issue's 1.5 x is measured by bench/bench_large_step.py).
+#: One measured exception: the RexROV's PID (soft attitude gains, no model; approach at
+#: 0.5 of the top speed) pitches up to 12.3 deg in half-turns and arrives later
+#: (docs/theory.md sec. 7.4).
+TILT_LIMIT_DEG = 10.0
+HORIZON = 2.0
+EXCEPTIONS = {('rexrov', 'pid'): (13.0, 3.0)}
 
 
 @pytest.mark.slow
@@ -196,7 +202,8 @@ def test_any_step_up_to_50_m_never_tumbles_the_vehicle(vehicle, steps):
         results = list(pool.map(_case, jobs))
     bad = []
     for args, t_thrust, m in results:
-        if max(m['max_roll_deg'], m['max_pitch_deg']) > TILT_LIMIT_DEG or \
+        limit = EXCEPTIONS.get((vehicle, args[1]), (TILT_LIMIT_DEG, HORIZON))[0]
+        if max(m['max_roll_deg'], m['max_pitch_deg']) > limit or \
                 m['final_error_m'] > 0.1 or not math.isfinite(m['arrival_s']):
             bad.append(f'{args[1]} {args[3]:.1f} m along {np.round(args[2], 2)}, yaw '
                        f'{math.degrees(args[4]):.0f} deg, current {args[5]}: roll '

@@ -186,6 +186,11 @@ def unbounded_part(e, active):
     return e
 
 
+#: Recovery rate of the governor's kappa (1/s): the approach ramps up from the speed flown
+#: to the full bound in about 1 / RECOVER_RATE seconds.
+RECOVER_RATE = 0.5
+
+
 class SpeedGovernor:
     """
     Finds the speed the vehicle can really hold, when the nominal model overrates it.
@@ -197,21 +202,25 @@ class SpeedGovernor:
     pitch. While the translation is bounded and the wrench saturates, the governor
     shrinks the translation ellipsoid by ``kappa`` toward the speed actually flown, never
     below it plus :attr:`MARGIN` (so the vehicle keeps accelerating); otherwise ``kappa``
-    recovers toward 1. It never acts while the bound is inactive (ordinary tracking is
-    unchanged).
+    recovers toward 1. At the onset of a bounded approach ``kappa`` starts from the speed
+    flown, so a far reference ramps the thrust up instead of stepping it (the step rolled
+    the BlueROV2 by 10 deg through its thrusters' lag and the model's coupling errors). It
+    never acts while the bound is inactive (ordinary tracking is unchanged).
     """
 
     #: Shrink rate while saturated (1/s), recovery rate otherwise (1/s).
-    SHRINK, RECOVER = 1.0, 0.2
+    SHRINK, RECOVER = 1.0, RECOVER_RATE
     #: Normalised speed margin above the flown speed (-).
     MARGIN = 0.1
 
     def __init__(self):
         self.kappa = 1.0
+        self._active = False
 
     def reset(self):
         """Return to the full bound."""
         self.kappa = 1.0
+        self._active = False
 
     def scaled(self, v_max):
         """Return ``v_max`` with the translation scaled by ``kappa`` (``v_max`` if 1)."""
@@ -224,9 +233,13 @@ class SpeedGovernor:
     def update(self, v_max, nu, limited, saturated, dt):
         """Advance ``kappa`` by one period ``dt`` after an output."""
         k = self.kappa
-        if limited & 1 and saturated:
+        onset = bool(limited & 1) and not self._active
+        self._active = bool(limited & 1)
+        if onset or (limited & 1 and saturated):
             flown = math.sqrt(float(np.sum((np.asarray(nu[:3]) / v_max[:3]) ** 2)))
-            k = max(k - self.SHRINK * dt, min(1.0, flown + self.MARGIN))
+            floor = min(1.0, flown + self.MARGIN)
+            # at the onset of an approach: start from the speed flown (no step of thrust)
+            k = min(k, floor) if onset else max(k - self.SHRINK * dt, floor)
         elif k < 1.0:
             k = min(1.0, k + self.RECOVER * dt)
         if math.isfinite(k):
