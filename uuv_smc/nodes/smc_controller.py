@@ -78,41 +78,19 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from uuv_smc.core.builder import build_controller
-from uuv_smc.core.builder import DEFAULT_CONTROLLER_TYPE
-from uuv_smc.core.builder import DEFAULT_VEHICLE
-from uuv_smc.core.builder import split_parameters
-from uuv_smc.core.builder import wrench_limits
-from uuv_smc.core.control import CONTROLLER_TYPES
-from uuv_smc.core.control import GAIN_SCHEMAS
-from uuv_smc.core.control import make_controller
-from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.frames import TWIST_FRAMES
 from uuv_smc.core.sampled import SampledTrajectory
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.state import reference_continues
-from uuv_smc.core.vehicle import apply_vehicle_parameters
-from uuv_smc.core.vehicle import load_vehicle
-from uuv_smc.core.vehicle import VEHICLE_PARAMETERS
-from uuv_smc.core.vehicle import vehicle_parameters
 from uuv_smc.nodes import common
+from uuv_smc.nodes import controller_params
 from uuv_smc.nodes import conversions
+from uuv_smc.nodes.controller_params import SmcControllerError
 
 ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'out_of_range', 'stale',
                 'future')
-#: Shortest accepted ``odom_timeout`` (s); below it the watchdog timer alone loads a core.
-MIN_ODOM_TIMEOUT = 0.01
 #: The watchdog never fires before this many observed odometry periods.
 TIMEOUT_PERIODS = 2.0
-WRENCH_OUTPUTS = ('stamped', 'plain')
-
-
-class SmcControllerError(UuvSmcError):
-    """A smc_controller parameter is invalid (the message names the parameter)."""
-
-
-def _schema_prefix(controller_type):
-    return 'pid' if controller_type == 'pid' else 'smc'
 
 
 class SmcController(Node):
@@ -141,75 +119,21 @@ class SmcController(Node):
 
     def __init__(self, node_name=DEFAULT_NAME, **kwargs):
         super().__init__(node_name, **kwargs)
-        self._frames = common.declare_frame_parameters(self)
-        vehicle_config = self.declare_parameter(
-            'vehicle_config', DEFAULT_VEHICLE, common.descriptor(
-                'nominal vehicle model: a name in the package config/ folder or a path',
-                read_only=True)).value
-        self._controller_type = self.declare_parameter(
-            'controller_type', DEFAULT_CONTROLLER_TYPE, common.descriptor(
-                'control law: smc (sliding mode), inverse_dynamics (same law without '
-                'the robust term), pid (body-frame PID baseline)', read_only=True,
-                additional_constraints='one of: ' + ', '.join(CONTROLLER_TYPES))).value
-        if self._controller_type not in CONTROLLER_TYPES:
-            raise SmcControllerError(
-                f'parameter controller_type: {self._controller_type!r} is not one of '
-                f'{", ".join(CONTROLLER_TYPES)}')
-        self._odom_timeout = common.declare_numeric(
-            self, 'odom_timeout', 0.5, common.descriptor(
-                'odometry older than this (node clock, s) -> zero wrench',
-                float_range=(MIN_ODOM_TIMEOUT, 3600.0)))
-        self._zero_rate = common.declare_numeric(
-            self, 'zero_wrench_rate', 10.0, common.descriptor(
-                'rate of the zero wrench published while odometry is missing (Hz)',
-                float_range=(0.1, 1000.0), read_only=True))
-        self._max_lead_ns = int(conversions.NS_PER_S * common.declare_numeric(
-            self, 'max_stamp_lead', 0.5, common.descriptor(
-                'odometry stamped more than this ahead of the node clock (s) is dropped, so '
-                'one future stamp cannot make the following valid messages stale',
-                float_range=(0.0, 3600.0), read_only=True)))
-        self._max_points = common.declare_numeric(
-            self, 'max_trajectory_points', 20000, common.descriptor(
-                'a trajectory with more points is refused before it is deserialized',
-                int_range=(2, 10_000_000), read_only=True))
-        self._enabled = self.declare_parameter(
-            'start_enabled', True, common.descriptor(
-                'start armed (true) or disarmed (false, zero wrench until ~/enable)',
-                read_only=True)).value
-        self._allocate = self.declare_parameter(
-            'thruster_allocation', False, common.descriptor(
-                'also publish thruster_cmd (one force per thruster, N)',
-                read_only=True)).value
-        odom_reliability = self.declare_parameter(
-            'odom_reliability', 'best_effort', common.descriptor(
-                'QoS reliability of the odometry subscription: best_effort connects to '
-                'both reliable and best-effort (sensor-data) publishers',
-                read_only=True, additional_constraints='one of: reliable, best_effort')).value
-        self._twist_frame = self._declare_choice(
-            'odom_twist_frame', 'child', TWIST_FRAMES,
-            'frame of the odometry twist: child (child_frame_id, as nav_msgs/Odometry '
-            'specifies) or world (header.frame_id, as the pose_gt of uuv_simulator and '
-            'Plankton)')
-        wrench_output = self._declare_choice(
-            'wrench_output', 'stamped', WRENCH_OUTPUTS,
-            'message of cmd_wrench: stamped (geometry_msgs/WrenchStamped, stamp of the '
-            'odometry it answers) or plain (geometry_msgs/Wrench, as vortex-auv and '
-            'several thruster managers take)')
-
-        # The file's values are the defaults of the vehicle.* parameters.
-        for name, value in vehicle_parameters(load_vehicle(vehicle_config)).items():
-            desc, read_only = VEHICLE_PARAMETERS[name]
-            common.declare_numeric(self, 'vehicle.' + name, value,
-                                   common.descriptor(desc, read_only=read_only))
-        self._gains = {prefix: self._declare_gains(prefix) for prefix in GAIN_SCHEMAS}
-        flat = {'vehicle_config': vehicle_config, 'controller_type': self._controller_type}
-        flat.update({'vehicle.' + n: self.get_parameter('vehicle.' + n).value
-                     for n in VEHICLE_PARAMETERS})
-        flat.update({f'{prefix}.{n}': v for prefix, gains in self._gains.items()
-                     for n, v in gains.items()})
-        flat['thrusters.disabled'] = self._declare_disabled()
+        cfg = controller_params.declare_parameters(self)
+        self._frames = cfg['frames']
+        self._controller_type = cfg['controller_type']
+        self._odom_timeout = cfg['odom_timeout']
+        self._zero_rate = cfg['zero_wrench_rate']
+        self._max_lead_ns = cfg['max_lead_ns']
+        self._max_points = cfg['max_trajectory_points']
+        self._enabled = cfg['start_enabled']
+        self._allocate = cfg['thruster_allocation']
+        odom_reliability = cfg['odom_reliability']
+        self._twist_frame = cfg['odom_twist_frame']
+        wrench_output = cfg['wrench_output']
+        self._gains = cfg['gains']
         common.add_parameter_callbacks(self, self._validate_parameters, self._apply_parameters)
-        built = build_controller(flat)
+        built = build_controller(cfg['flat'])
         self._disabled = built.allocator.disabled if built.allocator is not None else ()
         self._vehicle = built.vehicle
         self._allocator = built.allocator
@@ -285,122 +209,16 @@ class SmcController(Node):
         self._steady_watchdog = self.create_timer(period, self._on_steady_watchdog,
                                                   clock=self._steady)
 
-    def _declare_disabled(self):
-        """Declare ``thrusters.disabled``; return the indices at start (list of int)."""
-        value = self.declare_parameter('thrusters.disabled', None, common.descriptor(
-            "failed thrusters (indices into the vehicle file's thruster list, 0-based): the "
-            'wrench is allocated over the others and saturated to their limits; refused '
-            'when the rest cannot control every DOF (integer array, optional)',
-            dynamic_typing=True)).value
-        return self._disabled_list(value)
-
-    @staticmethod
-    def _disabled_list(value):
-        if value is None:
-            return []
-        if isinstance(value, int) and not isinstance(value, bool):
-            return [value]
-        if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
-            return list(value)
-        raise SmcControllerError(
-            f'parameter thrusters.disabled: expected thruster indices, got {value!r}')
-
-    def _declare_choice(self, name, default, choices, description):
-        value = self.declare_parameter(name, default, common.descriptor(
-            description, read_only=True,
-            additional_constraints='one of: ' + ', '.join(choices))).value
-        if value not in choices:
-            raise SmcControllerError(
-                f'parameter {name}: {value!r} is not one of {", ".join(choices)}')
-        return value
-
-    def _declare_gains(self, prefix):
-        gains = {}
-        for name, spec in GAIN_SCHEMAS[prefix].items():
-            kwargs = {}
-            constraints = ''
-            if spec.kind == 'float':
-                lo = -np.inf if spec.min is None else spec.min
-                hi = np.inf if spec.max is None else spec.max
-                kwargs['float_range'] = (lo, hi)
-                default = float(spec.default)
-            elif spec.kind == 'float6':
-                constraints = '6 values [X, Y, Z, K, M, N]'
-                if spec.min is not None or spec.max is not None:
-                    constraints += f', each in [{spec.min}, {spec.max}]'
-                default = [float(v) for v in spec.default]
-            elif spec.kind == 'bool':
-                default = bool(spec.default)
-            else:
-                default = str(spec.default)
-                if spec.choices:
-                    constraints = 'one of: ' + ', '.join(spec.choices)
-            value = common.declare_numeric(
-                self, f'{prefix}.{name}', default, common.descriptor(
-                    spec.description, additional_constraints=constraints, **kwargs))
-            gains[name] = list(value) if spec.kind == 'float6' else value
-        return gains
-
-    @staticmethod
-    def _split(params):
-        """Sort parameter updates into gains per schema, vehicle values and others."""
-        values = {}
-        for param in params:
-            value = param.value
-            if isinstance(value, (list, tuple)) or hasattr(value, 'tolist'):
-                value = list(value)
-            values[param.name] = value
-        return split_parameters(values)
-
-    def _candidate(self, params):
-        """Build the configuration ``params`` would produce; raise ValueError if invalid."""
-        gains, vehicle_values, other = self._split(params)
-        for prefix, changes in gains.items():
-            for name, value in changes.items():
-                spec = GAIN_SCHEMAS[prefix][name]
-                if spec.kind == 'float' and isinstance(value, int) \
-                        and not isinstance(value, bool):
-                    changes[name] = float(value)
-        new_gains = {prefix: dict(self._gains[prefix], **gains[prefix])
-                     for prefix in GAIN_SCHEMAS}
-        vehicle = self._vehicle
-        if vehicle_values:
-            vehicle = apply_vehicle_parameters(vehicle, vehicle_values)
-        allocation = None
-        limits = self._limits
-        if 'thrusters.disabled' in other:
-            if self._allocator is None:
-                raise SmcControllerError(
-                    f'parameter thrusters.disabled: vehicle {self._vehicle.name!r} has no '
-                    f'thrusters')
-            allocation = wrench_limits(vehicle, self._disabled_list(
-                other['thrusters.disabled']))
-            limits = allocation[1]
-        odom_timeout = self._odom_timeout
-        if 'odom_timeout' in other:
-            odom_timeout = other['odom_timeout']
-            if not isinstance(odom_timeout, float) or not odom_timeout >= MIN_ODOM_TIMEOUT:
-                raise SmcControllerError(
-                    f'odom_timeout must be a number of seconds >= {MIN_ODOM_TIMEOUT:g}')
-        # A trial controller validates every gain and the nominal model together.
-        make_controller(self._controller_type, vehicle,
-                        new_gains[_schema_prefix(self._controller_type)], limits)
-        for prefix in GAIN_SCHEMAS:
-            if prefix != _schema_prefix(self._controller_type) and gains[prefix]:
-                make_controller('pid' if prefix == 'pid' else 'smc', vehicle,
-                                new_gains[prefix], limits)
-        return new_gains, (vehicle if vehicle_values else None), odom_timeout, allocation
-
     def _validate_parameters(self, params):
         try:
-            self._candidate(params)
+            controller_params.candidate(self, params)
         except (ValueError, TypeError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
         return SetParametersResult(successful=True)
 
     def _apply_parameters(self, params):
-        new_gains, vehicle, odom_timeout, allocation = self._candidate(params)
-        prefix = _schema_prefix(self._controller_type)
+        new_gains, vehicle, odom_timeout, allocation = controller_params.candidate(self, params)
+        prefix = controller_params.schema_prefix(self._controller_type)
         with self._lock:
             if allocation is not None:
                 self._allocator, self._limits = allocation
