@@ -26,7 +26,8 @@
 Cases are drawn and flown by :mod:`uuv_smc.core.study`; this module runs them on a
 ``concurrent.futures`` executor (a process pool, or the executor of a Dask distributed
 client: the same code), and writes in ``DIR``: ``cases.jsonl`` (one line per run),
-``summary.json``, ``report.md`` and ``plots/``.
+``summary.json``, ``report.md`` (:mod:`uuv_smc.tools.study_report`) and ``plots/``
+(:mod:`uuv_smc.tools.study_plots`).
 
 Exit status: 0 when the study ran (failed runs are recorded in the output, not an
 error), 2 for invalid input (one line on stderr), 1 when the executor cannot be reached
@@ -57,6 +58,16 @@ from uuv_smc.tools.study_guards import PARTIAL
 from uuv_smc.tools.study_guards import prepare_out
 from uuv_smc.tools.study_guards import stop
 from uuv_smc.tools.study_guards import STUDY_FILE
+from uuv_smc.tools.study_plots import plot_boxes
+from uuv_smc.tools.study_plots import plot_sensitivity
+from uuv_smc.tools.study_plots import plot_tradeoff
+from uuv_smc.tools.study_plots import plot_worst
+from uuv_smc.tools.study_report import goals_markdown  # noqa: F401 - scripts/study_tables
+from uuv_smc.tools.study_report import report_markdown
+from uuv_smc.tools.study_report import scenario_table  # noqa: F401 - scripts/study_tables
+from uuv_smc.tools.study_report import sensitivity_text  # noqa: F401 - scripts/study_tables
+from uuv_smc.tools.study_report import tradeoff_markdown
+from uuv_smc.tools.study_report import tradeoff_points
 
 DEFAULT_SPREAD = 'study_spread'
 SWEEP_GAINS = ('boundary_layer', 'rho', 'k', 'lambda', 'sta_k1', 'sta_k2')
@@ -303,294 +314,9 @@ def _json_line(record):
     return json.dumps(_jsonable(record), sort_keys=True) + '\n'
 
 
-# -- report ------------------------------------------------------------------------------
-def _fmt(x, scale=1.0, digits=3):
-    if x is None or (isinstance(x, float) and math.isnan(x)):
-        return 'n/a'
-    if isinstance(x, str) or math.isinf(x):
-        return 'failed'
-    return f'{x * scale:.{digits}g}'
-
-
-TABLE_COLUMNS = ('cases (saturated)', 'RMSE mm: median / p95 / worst',
-                 'max error mm: median / p95 / worst', 'attitude RMSE deg median',
-                 'force RMS N median', 'chattering N/step median',
-                 'time at saturation % median / p95', 'within 0.1 m max',
-                 'transient max mm median / p95')
-
-
-def _table_row(name, e, stats, followable):
-    def cell(key, scale, parts=('median', 'p95', 'worst'), digits=3):
-        return ' / '.join(_fmt(stats[key][p], scale, digits) for p in parts)
-    runs = e['runs'] - (e['saturated'] if followable else 0)
-    sat = 0 if followable else e['saturated']
-    within = e['within_fraction_followable' if followable else 'within_fraction']
-    failed = f', {e["failed"]} failed' if e['failed'] else ''
-    cells = [f'{runs} ({sat}{failed})', cell('position_rmse_m', 1e3),
-             cell('position_max_m', 1e3),
-             cell('attitude_rmse_deg', 1.0, ('median',), 2),
-             cell('effort_force_rms_n', 1.0, ('median',)),
-             cell('chattering_mean', 1.0, ('median',)),
-             cell('saturation_fraction', 100.0, ('median', 'p95'), 2),
-             f'{100 * within:.0f} %',
-             cell('transient_position_max_m', 1e3, ('median', 'p95'))]
-    return f'| {name} | ' + ' | '.join(cells) + ' |'
-
-
-def scenario_table(by_ctrl):
-    """
-    Return the Markdown table of one scenario's summary (report and docs/benchmarks.md).
-
-    One row per controller over all cases, and one over the followable cases where some
-    were thrust-saturated.
-    """
-    lines = ['| controller | ' + ' | '.join(TABLE_COLUMNS) + ' |',
-             '|---' * (len(TABLE_COLUMNS) + 1) + '|']
-    for ctrl, e in by_ctrl.items():
-        lines.append(_table_row(ctrl, e, e['all'], False))
-        if e['saturated']:
-            lines.append(_table_row(f'{ctrl} (followable)', e, e['followable'], True))
-    return '\n'.join(lines)
-
-
-def sensitivity_text(by_ctrl, top=3):
-    """Return the first controller's ``top`` rank correlations: ```key` +0.92, ...``."""
-    sens = next(iter(by_ctrl.values()))['sensitivity']
-    best = sorted(sens.items(), key=lambda kv: -abs(kv[1]))[:top]
-    return ', '.join(f'`{k}` {v:+.2f}' for k, v in best)
-
-
-def goals_markdown(goals):
-    """
-    Return the Markdown goal table and the explanation of every missed comparison.
-
-    The explanation (:func:`uuv_smc.core.study.ratio_breakdown`) gives both controllers'
-    medians in groups of cases by the perturbation that decides the comparison.
-    """
-    lines = ['| goal | scenario | value | target | met | what decides it |',
-             '|---|---|---|---|---|---|']
-    for g in goals:
-        mm = 'RMSE' in g['goal'] or 'max error' in g['goal']
-        fmt = (lambda x: f'{_fmt(x, 1e3)} mm') if mm else _fmt
-        lines.append(f'| {g["goal"]} | {g["scenario"]} | {fmt(g["value"])} | '
-                     f'{fmt(g["target"])} | {"yes" if g["met"] else "**no**"} | '
-                     f'{"" if g["met"] else g["cause"]} |')
-    lines.append('')
-    for g in goals:
-        bd = g.get('breakdown')
-        if g['met'] or not bd:
-            continue
-        scale = 1e3 if bd['metric'].startswith('position') else 1.0
-        lines.append(f'- {g["goal"]}, {g["scenario"]}: by `{bd["cause"]}` (rank correlation '
-                     f'{bd["rho"]:+.2f} with the per-case ratio): ' + '; '.join(
-                         f'{b["label"]}: {_fmt(b["num"], scale)} vs {_fmt(b["den"], scale)}'
-                         f' ({b["cases"]} cases)' for b in bd['groups']) + '.')
-    return '\n'.join(lines) + '\n'
-
-
-def report_markdown(info, summary, goals, timing, command):
-    """Return the Markdown report of a study."""
-    lines = [f'# Robustness study: {Path(info["params"]).name}', '',
-             f'Command: `{command}`', '',
-             f'Nominal model `{info["nominal"]}`, plants drawn from `{info["plant_vehicle"]}` '
-             f'with the spread `{info["spread_file"]}`; {info["cases"]} cases from index '
-             f'{info["first_case"]}, seed {info["seed"]}, {info["duration_s"]:g} s per run, '
-             f'steady phase after {info["settle_s"]:g} s. Statistics are nearest-rank; a '
-             'failed run counts as an infinite error (shown as "failed"), never dropped. '
-             '"Saturated" cases are those whose reference needs more thrust than the '
-             "plant's thrusters give (feedforward of the case's plant in its mean current) "
-             f'more than {100 * st.SATURATED_FRACTION:g} % of the steady phase: they show '
-             "the vehicle's limit, not the law's; the `followable` rows leave them out. "
-             '"Time at saturation": steps with the controller\'s wrench clipped or a thruster '
-             'asked for more than its limit.',
-             '',
-             f'{timing["runs"]} runs (this invocation) in {timing["wall_s"]:.0f} s on '
-             f'{timing["workers"]} '
-             f'workers: {timing["runs_per_minute_per_core"]:.1f} runs per minute per core, '
-             f'{timing["real_time_factor_per_core"]:.0f}x real time per core.', '']
-    for scenario, by_ctrl in summary.items():
-        lines += [f'## {scenario}', '', scenario_table(by_ctrl), '']
-        hurts = sensitivity_text(by_ctrl, 4)
-        if hurts:
-            lines += ['Which uncertainty hurts the first controller most (Spearman rank '
-                      'correlation of its steady position RMSE with each perturbation): '
-                      + hurts + '.', '']
-    if goals:
-        lines += ['## Goals', '', 'Missed comparisons are explained by the perturbation '
-                  'whose rank correlation with the per-case ratio is largest, with the '
-                  'medians of both controllers in groups of cases by it.', '',
-                  goals_markdown(goals)]
-    lines += ['## Plots', '', '- `plots/box.png`: steady RMSE and max error per controller '
-              'and scenario (log scale; red crosses: thrust-saturated runs).',
-              '- `plots/sensitivity_<scenario>.png`: steady RMSE against each perturbed '
-              'parameter (crosses: saturated).',
-              '- `plots/worst_case.png`: the worst run of the first controller, re-flown '
-              'from its case seed (red: thrust-saturated steps); '
-              '`plots/worst_followable_case.png`: the worst of its runs on the cases the '
-              'thrusters can follow, when the worst run is not one of them.', '']
-    return '\n'.join(lines)
-
-
-# -- plots -------------------------------------------------------------------------------
-def _pyplot():
-    from uuv_smc.tools.plotting import _pyplot as pyplot
-    return pyplot()
-
-
-def plot_boxes(records, scenarios, controllers, path):
-    """Box plots of the steady RMSE and max error, per scenario and controller."""
-    plt = _pyplot()
-    fig, axes = plt.subplots(2, len(scenarios), figsize=(4.5 * len(scenarios), 7),
-                             squeeze=False)
-    for j, scen in enumerate(scenarios):
-        for i, key in enumerate(('position_rmse_m', 'position_max_m')):
-            ax = axes[i][j]
-            data, labels = [], []
-            for k, ctrl in enumerate(controllers):
-                recs = [r for r in records if r['scenario'] == scen and r['controller'] == ctrl]
-                ok = [r for r in recs if r['status'] == 'ok']
-                data.append([r[key] for r in ok] or [math.nan])
-                nf = len(recs) - len(ok)
-                labels.append(ctrl + (f'\n({nf} failed)' if nf else ''))
-                sat = [r[key] for r in ok if r['saturated']]
-                ax.plot([k + 1] * len(sat), sat, 'x', color='red', ms=5,
-                        label='thrust-saturated' if sat and k == 0 else None)
-            ax.boxplot(data, whis=(5, 95), showfliers=True)
-            ax.set_xticks(range(1, len(labels) + 1), labels, rotation=30, fontsize=7)
-            ax.set_yscale('log')
-            ax.set_title(f'{scen}: steady {"RMSE" if "rmse" in key else "max"} position '
-                         'error', fontsize=9)
-            ax.set_ylabel('m')
-            ax.grid(True, which='both', alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_sensitivity(records, scenario, controllers, keys, path):
-    """Steady RMSE against each perturbed parameter, saturated runs marked."""
-    from uuv_smc.tools.plotting import _colors
-    plt = _pyplot()
-    n = len(keys)
-    cols = min(4, n)
-    rows = -(-n // cols)
-    fig, axes = plt.subplots(rows, cols, figsize=(3.6 * cols, 2.8 * rows), squeeze=False)
-    colors = _colors(len(controllers))
-    for idx, key in enumerate(keys):
-        ax = axes[idx // cols][idx % cols]
-        for c, ctrl in enumerate(controllers):
-            ok = [r for r in records if r['scenario'] == scenario and r['controller'] == ctrl
-                  and r['status'] == 'ok']
-            for sat, marker in ((False, '.'), (True, 'x')):
-                pts = [(r['params'][key], r['position_rmse_m']) for r in ok
-                       if r['saturated'] == sat]
-                if pts:
-                    x, y = zip(*pts)
-                    ax.plot(x, y, marker, color=colors[c], ms=4, alpha=0.6,
-                            label=(ctrl if not sat else f'{ctrl} saturated')
-                            if idx == 0 else None)
-        ax.set_yscale('log')
-        ax.set_xlabel(key, fontsize=8)
-        ax.grid(True, alpha=0.3)
-    for idx in range(n, rows * cols):
-        axes[idx // cols][idx % cols].axis('off')
-    axes[0][0].set_ylabel(f'{scenario} RMSE (m)')
-    fig.legend(loc='lower right', fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def plot_worst(spec, record, path, title='worst run'):
-    """Re-fly a run (the worst) from its case seed and plot its path and error."""
-    plt = _pyplot()
-    flat = dict(spec.controllers)[record['controller']]
-    _, plant, out = st.simulate_run(spec, record['case'], record['scenario'], flat)
-    sat = st.thrust_saturation(out, plant)
-    ep = np.linalg.norm(out['p_d'] - out['p'], axis=1)
-    fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4.2))
-    a1.plot(out['p_d'][:, 1], out['p_d'][:, 0], 'k--', lw=1, label='reference')
-    a1.plot(out['p'][:, 1], out['p'][:, 0], lw=1.2, label='vehicle')
-    a1.plot(out['p'][sat, 1], out['p'][sat, 0], '.', color='red', ms=2,
-            label='thrust-saturated')
-    a1.set_xlabel('east (m)')
-    a1.set_ylabel('north (m)')
-    a1.axis('equal')
-    a1.legend(fontsize=8)
-    a2.plot(out['t'], ep * 1e3, lw=1)
-    a2.plot(out['t'][sat], ep[sat] * 1e3, '.', color='red', ms=2)
-    a2.axvline(spec.settle, color='grey', ls=':', lw=1)
-    a2.set_xlabel('t (s)')
-    a2.set_ylabel('position error (mm)')
-    a2.grid(True, alpha=0.3)
-    fig.suptitle(f'{title}: {record["controller"]} on {record["scenario"]}, case '
-                 f'{record["case"]} (max {record["position_max_m"] * 1e3:.0f} mm)', fontsize=10)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
-def tradeoff_points(records):
-    """
-    Return the trade-off curves of swept controllers: ``{(base, gain): [point, ...]}``.
-
-    Each point (one controller, sorted by factor) holds ``factor`` and the medians over
-    its runs of the steady ``chattering``, ``position_max_m``, ``position_rmse_m`` and
-    ``ultimate_bound_m`` (failed runs count as infinite); the unswept ``base`` is the
-    point of factor 1 of every curve.
-    """
-    names = []
-    for r in records:
-        if r['controller'] not in names:
-            names.append(r['controller'])
-    curves = {}
-    for name in names:
-        if ':' in name:
-            base, _, rest = name.partition(':')
-            gain, _, factor = rest.rpartition('x')
-            curves.setdefault((base, gain), {})[float(factor)] = name
-    for (base, _), pts in curves.items():
-        if base in names:
-            pts.setdefault(1.0, base)
-    out = {}
-    for key, pts in curves.items():
-        out[key] = []
-        for factor in sorted(pts):
-            recs = [r for r in records if r['controller'] == pts[factor]]
-            med = {k: st.percentile([r.get(k) for r in recs], 50)
-                   for k in ('chattering_mean', 'position_max_m', 'position_rmse_m',
-                             'ultimate_bound_m')}
-            out[key].append(dict(factor=factor, **med))
-    return out
-
-
-def plot_tradeoff(curves, path):
-    """Tracking error against chattering along each sweep, with the theory's bound."""
-    from uuv_smc.tools.plotting import _colors
-    plt = _pyplot()
-    fig, ax = plt.subplots(figsize=(7, 4.8))
-    for color, ((base, gain), pts) in zip(_colors(len(curves)), curves.items()):
-        x = [p['chattering_mean'] for p in pts]
-        ax.plot(x, [p['position_max_m'] for p in pts], 'o-', color=color,
-                label=f'{base}: {gain} swept, median steady max error')
-        for p in pts:
-            ax.annotate(f'x{p["factor"]:g}', (p['chattering_mean'], p['position_max_m']),
-                        fontsize=7, textcoords='offset points', xytext=(3, 3))
-        bound = [p['ultimate_bound_m'] for p in pts]
-        if all(math.isfinite(b) for b in bound):
-            ax.plot(x, bound, '--', color=color, label=f'{base}: {gain}, ultimate bound')
-    ax.set_xlabel('median chattering (N/step)')
-    ax.set_ylabel('position error (m)')
-    ax.set_yscale('log')
-    ax.grid(True, which='both', alpha=0.3)
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-
-
 def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
-    """Write ``cases.jsonl``, ``summary.json``, ``report.md`` and ``plots/``."""
+    """Write ``cases.jsonl``, ``summary.json``, ``report.md`` (:mod:`uuv_smc.tools.study_report`) and ``plots/``
+(:mod:`uuv_smc.tools.study_plots`)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / 'cases.jsonl', 'w', encoding='utf-8') as stream:
@@ -608,13 +334,7 @@ def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
         doc['tradeoff'] = {f'{b}:{g}': pts for (b, g), pts in curves.items()}
         (out / 'summary.json').write_text(json.dumps(_jsonable(doc), indent=1) + '\n',
                                           encoding='utf-8')
-        report += '\n## Trade-off (medians over the cases)\n\n| sweep | factor | chattering ' \
-            '(N/step) | max error (mm) | RMSE (mm) | ultimate bound (mm) |\n' \
-            '|---|---|---|---|---|---|\n' + ''.join(
-                f'| {b}: {g} | {p["factor"]:g} | {_fmt(p["chattering_mean"])} | '
-                f'{_fmt(p["position_max_m"], 1e3)} | {_fmt(p["position_rmse_m"], 1e3)} | '
-                f'{_fmt(p["ultimate_bound_m"], 1e3)} |\n'
-                for (b, g), pts in curves.items() for p in pts)
+        report += tradeoff_markdown(curves)
     (out / 'report.md').write_text(report, encoding='utf-8')
     if plots:
         pdir = out / 'plots'
