@@ -36,14 +36,10 @@ import sys
 from uuv_smc.bag.topics import DEFAULT_TOPICS
 from uuv_smc.core.control import CONTROLLER_TYPES
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.tools.demo_common import VEHICLES
 from uuv_smc.tools.scenario import EXECUTORS
 from uuv_smc.tools.scenario import run_scenario
 from uuv_smc.tools.scenario import Scenario
-
-VEHICLES = {
-    'bluerov2_heavy': ('plant_bluerov2_heavy_current', 'smc_bluerov2_heavy'),
-    'rexrov': ('plant_rexrov_current', 'smc_rexrov'),
-}
 
 
 class _Tee(io.TextIOBase):

@@ -37,6 +37,7 @@ from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.identification import DOFS
+from uuv_smc.tools.demo_common import VEHICLES
 
 #: vehicle -> the identification prior (a realistic wrong model of it)
 PRIORS = {'bluerov2_heavy': 'bluerov2_heavy_wu', 'rexrov': 'rexrov_rough'}
@@ -77,7 +78,6 @@ def run(args, out):
     from uuv_smc.tools import evaluate_bag
     from uuv_smc.tools import identify_vehicle
     from uuv_smc.tools.scenario import Scenario
-    from uuv_smc.tools.demo import VEHICLES
     plant_config, controller_config = VEHICLES[args.vehicle]
     prior = PRIORS[args.vehicle]
     plant_config = args.plant or plant_config
