@@ -315,8 +315,7 @@ def _json_line(record):
 
 
 def write_outputs(out_dir, spec, info, records, timing, command, plots=True):
-    """Write ``cases.jsonl``, ``summary.json``, ``report.md`` (:mod:`uuv_smc.tools.study_report`) and ``plots/``
-(:mod:`uuv_smc.tools.study_plots`)."""
+    """Write ``cases.jsonl``, ``summary.json``, ``report.md`` and ``plots/``."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     with open(out / 'cases.jsonl', 'w', encoding='utf-8') as stream:
