@@ -119,20 +119,25 @@ class Answerer(Node):
 
 def test_lockstep_plant_zeroes_the_input_after_cmd_timeout_of_simulated_time(
         ros_context, executor):
+    # lockstep_timeout 0.2 s wall: long enough that a loaded machine still delivers the
+    # three answers in time (at 5 ms a late answer was not applied, and the test measured
+    # from a command the plant never used); the silence after them is then 0.2 s a step
     plant = PlantSimulator(context=ros_context, parameter_overrides=_params(
-        mode='lockstep', ideal_actuators=True, lockstep_timeout=0.005, cmd_timeout=0.1))
+        mode='lockstep', ideal_actuators=True, lockstep_timeout=0.2, cmd_timeout=0.1))
     answerer = Answerer(ros_context, n=3)
     executor.add_node(plant)
     executor.add_node(answerer)
     assert spin_until(executor, lambda: len(answerer.stamps) == 3 and plant.timeouts > 0,
-                      10.0)
+                      30.0)
     assert plant.plant.wrench[0] == 5.0      # the last answer holds while it is young
-    assert spin_until(executor, lambda: plant.command_timed_out, 10.0)
-    last = answerer.stamps[-1] * 1e-9
+    assert spin_until(executor, lambda: plant.command_timed_out, 30.0)
+    # measured from the last command the plant applied (its stamp), whatever arrived late
+    last = plant._cmd_stamp_ns * 1e-9
+    assert last <= answerer.stamps[-1] * 1e-9
     # decided on simulated time: the step from last + 0.12 s (age > 0.1 s) is the first
     # with zero input; one more step may have run before the condition was seen
     assert last + 0.14 - 1e-9 <= plant.sim_time <= last + 0.16 + 1e-9
-    assert spin_until(executor, lambda: plant.sim_time > last + 0.2, 10.0)
+    assert spin_until(executor, lambda: plant.sim_time > last + 0.2, 30.0)
     np.testing.assert_array_equal(plant.plant.wrench, 0.0)
 
 
