@@ -125,11 +125,12 @@ _SMC_SPECS = (
              '(theory eq. 6.4; not while the wrench saturates); 0 = off'),
     GainSpec('approach_fraction', 0.8, 'float', 0.0, 1.0,
              'bounded approach (theory section 7): the reference velocity nu_r = nu + s '
-             'is bounded per 3-block to this fraction of the thrust-limited speed of the '
-             'nominal model (the velocity_limit entries left at 0); 0 = off (-)'),
+             'is bounded (translation in an ellipsoid, yaw rate alone, roll and pitch '
+             'never) to this fraction of the nominal thrust-limited speeds (velocity_limit '
+             'entries left at 0); 0 = off (-)'),
     GainSpec('velocity_limit', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
-             'bound of the reference velocity nu_r per DOF (m/s, rad/s); 0 = '
-             'approach_fraction x the thrust-limited speed along that DOF'),
+             'bound of the reference velocity nu_r per DOF (m/s, rad/s; entries 4-5, roll '
+             'and pitch, unused); 0 = approach_fraction x the thrust-limited speed'),
 )
 
 _PID_SPECS = (
@@ -145,11 +146,12 @@ _PID_SPECS = (
              'add the nominal restoring force g_hat(q) to the wrench'),
     GainSpec('approach_fraction', 0.8, 'float', 0.0, 1.0,
              'bounded approach (theory section 7): the reference velocity nu_r = nu + s '
-             'is bounded per 3-block to this fraction of the thrust-limited speed of the '
-             'nominal model (the velocity_limit entries left at 0); 0 = off (-)'),
+             'is bounded (translation in an ellipsoid, yaw rate alone, roll and pitch '
+             'never) to this fraction of the nominal thrust-limited speeds (velocity_limit '
+             'entries left at 0); 0 = off (-)'),
     GainSpec('velocity_limit', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
-             'bound of the reference velocity nu_r per DOF (m/s, rad/s); 0 = '
-             'approach_fraction x the thrust-limited speed along that DOF'),
+             'bound of the reference velocity nu_r per DOF (m/s, rad/s; entries 4-5, roll '
+             'and pitch, unused); 0 = approach_fraction x the thrust-limited speed'),
 )
 
 #: Gain schemas by controller type (``'inverse_dynamics'`` uses ``'smc'``).
