@@ -32,8 +32,8 @@ from numpy.testing import assert_allclose
 import pytest
 from rosbags.rosbag2 import StoragePlugin
 from rosbags.rosbag2 import Writer
-from uuv_smc.bag.reader import _read_pose_fast
-from uuv_smc.bag.reader import _read_pose_slow
+from uuv_smc.bag.cdr import read_pose_fast as _read_pose_fast
+from uuv_smc.bag.cdr import read_pose_slow as _read_pose_slow
 from uuv_smc.bag.reader import read_bag
 from uuv_smc.bag.topics import typestore
 from uuv_smc.core import frames
