@@ -36,15 +36,15 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from rosbags.rosbag2 import Reader
-from uuv_smc.bag.messages import float_array_bag_msg
-from uuv_smc.bag.messages import odometry_bag_msg
-from uuv_smc.bag.messages import trajectory_bag_msg
-from uuv_smc.bag.messages import wrench_bag_msg
 from uuv_smc.bag.cdr import read_arrays as _read_arrays
 from uuv_smc.bag.cdr import read_arrays_fast as _read_arrays_fast
 from uuv_smc.bag.cdr import read_odometry_fast as _read_odometry_fast
 from uuv_smc.bag.cdr import read_odometry_slow as _read_odometry_slow
 from uuv_smc.bag.cdr import read_wrench as _read_wrench
+from uuv_smc.bag.messages import float_array_bag_msg
+from uuv_smc.bag.messages import odometry_bag_msg
+from uuv_smc.bag.messages import trajectory_bag_msg
+from uuv_smc.bag.messages import wrench_bag_msg
 from uuv_smc.bag.reader import read_bag
 from uuv_smc.bag.topics import FLOAT_ARRAY
 from uuv_smc.bag.topics import ODOMETRY

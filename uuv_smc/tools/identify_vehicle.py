@@ -154,7 +154,7 @@ def load_run(data, prior, convention=None, actuator_model=True):
 
     """
     from uuv_smc.core.identification import applied_wrench
-    from uuv_smc.tools.evaluate_bag import infer_convention
+    from uuv_smc.tools.bag_input import infer_convention
     odom = data.odom
     if convention is None:
         convention, how = infer_convention(odom.frame_id, odom.child_frame_id)

@@ -151,7 +151,7 @@ def write_plots(evaluations, out_dir):
 
     Parameters
     ----------
-    evaluations : list of uuv_smc.tools.evaluate_bag.BagEvaluation
+    evaluations : list of uuv_smc.core.evaluation.recorded.BagEvaluation
         The evaluated bags (overlaid in each figure).
     out_dir : str or os.PathLike
         Folder, created if needed.

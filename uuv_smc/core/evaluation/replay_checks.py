@@ -24,10 +24,12 @@ at them where the recorded one did not. :func:`replay_saturation_warnings` says 
 
 import numpy as np
 
-from uuv_smc.core import metrics
+from uuv_smc.core.evaluation.replay import matched_commands
+from uuv_smc.core.metrics import saturation
 
 AXES = ('X', 'Y', 'Z', 'K', 'M', 'N')
-#: A component is at its limit from ``(1 - REL_TOL) * limit`` (as :func:`metrics.saturation`).
+#: A component is at its limit from ``(1 - REL_TOL) * limit`` (as
+#: :func:`uuv_smc.core.metrics.saturation`).
 REL_TOL = 1e-3
 #: Replay-only saturation below this fraction of the matched samples (or 3) is not warned
 #: about: a replay of the recorded controller may cross a limit a sample earlier or later.
@@ -43,8 +45,7 @@ def _matched(ev):
     """Return ``(rows of ev.t, recorded wrench)`` of the samples with a recorded command."""
     if ev.tau is None or ev.tau.shape[0] == 0:
         return None, None
-    idx = np.clip(np.searchsorted(ev.tau_t, ev.t), 0, ev.tau_t.size - 1)
-    match = np.abs(ev.tau_t[idx] - ev.t) < 1e-6
+    idx, match = matched_commands(ev.tau_t, ev.t)
     return np.flatnonzero(match), ev.tau[idx[match]]
 
 
@@ -72,9 +73,9 @@ def replay_saturation_warnings(ev, replay):
 
     Parameters
     ----------
-    ev : uuv_smc.tools.evaluate_bag.BagEvaluation
+    ev : uuv_smc.core.evaluation.recorded.BagEvaluation
         With ``tau_replay`` set (aligned with ``ev.t``).
-    replay : uuv_smc.tools.evaluate_bag.Replay
+    replay : uuv_smc.core.evaluation.replay.Replay
         The replay (``wrench_limits``, ``vehicle``, ``source``).
 
     Returns
@@ -88,7 +89,7 @@ def replay_saturation_warnings(ev, replay):
         return []
     lim = _limits(limits)
     tau_r = ev.tau_replay
-    ev.metrics['replay_saturation_time_s'] = metrics.saturation(
+    ev.metrics['replay_saturation_time_s'] = saturation(
         ev.t, tau_r, lim)['saturation_time_s']
     rows, tau_rec = _matched(ev)
     if rows is None or rows.size < 2:
@@ -113,7 +114,7 @@ def replay_saturation_warnings(ev, replay):
                      '--wrench-limits')
         out.append(text)
     sat_r = np.abs(tau_r[rows]) >= (1.0 - REL_TOL) * lim
-    own = _limits(metrics.saturation(t, tau_rec)['saturation_limits'])
+    own = _limits(saturation(t, tau_rec)['saturation_limits'])
     sat_rec = np.any(np.abs(tau_rec) >= (1.0 - REL_TOL) * own, axis=1)
     only = np.any(sat_r, axis=1) & ~sat_rec
     if _enough(only):
