@@ -185,6 +185,28 @@ def ned_odometry(odom, convention):
             frames.twist_to_frd(odom.nu, convention), qn)
 
 
+def frd_commands(wrench, convention):
+    """
+    Convert a recorded ``cmd_wrench`` to the FRD body frame.
+
+    Parameters
+    ----------
+    wrench : uuv_smc.bag.reader.WrenchSeries
+        The recorded commands, body frame of the messages.
+    convention : str
+        Frame convention of the bag.
+
+    Returns
+    -------
+    uuv_smc.core.evaluation.recorded.CommandSeries
+        The same stamps, the wrench in FRD.
+
+    """
+    return CommandSeries(t=wrench.t, log_t=wrench.log_t,
+                         tau=frames.wrench_to_frd(wrench.tau, convention),
+                         stamped=getattr(wrench, 'stamped', True))
+
+
 def recorded_run(data, convention=None, twist_frame='child'):
     """
     Convert a read bag into the NED/FRD arrays the evaluation takes.
@@ -234,10 +256,7 @@ def recorded_run(data, convention=None, twist_frame='child'):
         info={'state_type': odom.msgtype, 'twist_source': odom.twist_source,
               'reference_type': data.reference_type, 'twist_frame': twist_frame})
     if data.wrench is not None:
-        w = data.wrench
-        run.wrench = CommandSeries(t=w.t, log_t=w.log_t,
-                                   tau=frames.wrench_to_frd(w.tau, convention),
-                                   stamped=getattr(w, 'stamped', True))
+        run.wrench = frd_commands(data.wrench, convention)
     if data.sliding_surface is not None:
         run.sliding_log_t = data.sliding_surface.log_t
         run.sliding = data.sliding_surface.values

@@ -153,8 +153,9 @@ def load_run(data, prior, convention=None, actuator_model=True):
         applied wrench (FRD) at the odometry stamps, and a dict describing the input.
 
     """
+    from uuv_smc.core.evaluation.answered import answering_stamps, held_command
     from uuv_smc.core.identification import applied_wrench
-    from uuv_smc.tools.bag_input import infer_convention
+    from uuv_smc.tools.bag_input import frd_commands, infer_convention, ned_odometry
     odom = data.odom
     if convention is None:
         convention, how = infer_convention(odom.frame_id, odom.child_frame_id)
@@ -172,8 +173,7 @@ def load_run(data, prior, convention=None, actuator_model=True):
     if np.any(qn < 1e-6):
         raise IdentificationError(f'{data.path}: odometry holds a zero quaternion')
     t = odom.t
-    q = frames.quat_to_ned_frd(odom.q / qn[:, None], convention)
-    nu = frames.twist_to_frd(odom.nu, convention)
+    _, q, nu, _ = ned_odometry(odom, convention)
     info = {'convention': f'{convention} ({how})'}
     if getattr(odom, 'twist_source', 'message') != 'message':
         info['convention'] += f'; velocity: {odom.twist_source}'
@@ -183,15 +183,15 @@ def load_run(data, prior, convention=None, actuator_model=True):
         if not np.all(np.isfinite(cmd)):
             raise IdentificationError(f'{data.path}: {data.topics["cmd_wrench"]} holds '
                                       'non-finite values')
-        cmd = frames.wrench_to_frd(cmd, convention)
+        wrench = frd_commands(data.wrench, convention)
+        cmd = wrench.tau
         kind = 'wrench'
-        if getattr(data.wrench, 'stamped', True):
-            t_cmd = data.wrench.t
+        if wrench.stamped:
+            t_cmd = wrench.t
             info['input'] = f'{data.topics["cmd_wrench"]} (WrenchStamped, {len(t_cmd)} msgs)'
         else:   # geometry_msgs/Wrench: no stamp, it answers the last odometry received
-            idx = np.searchsorted(odom.log_t, data.wrench.log_t, side='right') - 1
-            keep = idx >= 0
-            t_cmd, cmd = odom.t[idx[keep]], cmd[keep]
+            t_cmd, keep = answering_stamps(odom.t, odom.log_t, wrench.log_t)
+            cmd = cmd[keep]
             info['input'] = (f'{data.topics["cmd_wrench"]} (Wrench, {len(t_cmd)} msgs, '
                              'stamped by the odometry they answer)')
     elif getattr(data, 'thruster_cmd', None) is not None and len(data.thruster_cmd.log_t):
@@ -207,9 +207,8 @@ def load_run(data, prior, convention=None, actuator_model=True):
             raise IdentificationError(f'{data.path}: {data.topics["thruster_cmd"]} holds '
                                       'non-finite values')
         # no stamp: each command answers the last odometry received before it
-        idx = np.searchsorted(odom.log_t, data.thruster_cmd.log_t, side='right') - 1
-        keep = idx >= 0
-        t_cmd, cmd = odom.t[idx[keep]], cmd[keep]
+        t_cmd, keep = answering_stamps(odom.t, odom.log_t, data.thruster_cmd.log_t)
+        cmd = cmd[keep]
         kind = 'thrust'
         info['input'] = (f'{data.topics["thruster_cmd"]} (Float64MultiArray, '
                          f'{len(t_cmd)} msgs, stamped by the odometry they answer)')
@@ -224,10 +223,8 @@ def load_run(data, prior, convention=None, actuator_model=True):
         info['actuators'] = (f'command through the saturation and first-order lag of the '
                              f'{len(thrusters)} thrusters of the prior')
     else:
-        if kind == 'thrust':
-            cmd = cmd @ np.asarray(prior.allocation_matrix).T
-        k = np.clip(np.searchsorted(t_cmd, t + 1e-9, side='right') - 1, 0, None)
-        tau = np.where((t >= t_cmd[0])[:, None], cmd[k], 0.0)
+        tau = held_command(t, t_cmd, cmd,
+                           prior.allocation_matrix if kind == 'thrust' else None)
         info['actuators'] = 'command taken as the applied wrench (no actuator model)'
     return t, q, nu, tau, info
 

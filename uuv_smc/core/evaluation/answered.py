@@ -19,8 +19,9 @@ The controller drops odometry with non-finite values or a (near) zero quaternion
 odometry whose stamp is not newer than the last accepted one; it station keeps until the
 first trajectory message. :func:`answered_odometry` reproduces that selection on the
 recorded arrays and picks the samples to evaluate, :func:`check_dropped` refuses a run
-whose stamps are mostly out of order, and :func:`answered_commands` stamps commands
-without a header with the odometry they answer.
+whose stamps are mostly out of order, :func:`answered_commands` (with
+:func:`answering_stamps`) stamps commands without a header with the odometry they answer,
+and :func:`held_command` holds a command between its stamps, as the vehicle applies it.
 """
 
 from dataclasses import dataclass
@@ -159,9 +160,60 @@ def answered_commands(wrench, t, log_t, notes):
     """
     if wrench is None or wrench.stamped:
         return wrench
-    idx = np.searchsorted(log_t, wrench.log_t, side='right') - 1
-    keep = idx >= 0
+    stamps, keep = answering_stamps(t, log_t, wrench.log_t)
     notes.append(f'unstamped wrench (geometry_msgs/Wrench): each of {int(keep.sum())} '
                  'commands stamped with the last odometry received before it')
-    return replace(wrench, t=t[idx[keep]], log_t=wrench.log_t[keep], tau=wrench.tau[keep],
+    return replace(wrench, t=stamps, log_t=wrench.log_t[keep], tau=wrench.tau[keep],
                    stamped=True)
+
+
+def answering_stamps(t, log_t, cmd_log_t):
+    """
+    Return the stamp of the odometry each unstamped command answers.
+
+    A command answers the last odometry message received (log time) up to it.
+
+    Parameters
+    ----------
+    t, log_t : ndarray, shape (N,)
+        Odometry stamps and log times (s), log times increasing.
+    cmd_log_t : ndarray, shape (K,)
+        Log times of the commands (s).
+
+    Returns
+    -------
+    tuple
+        ``(stamps, keep)``: the stamps of the commands kept, and the mask (K,) of the
+        commands received after the first odometry (the others answer none).
+
+    """
+    idx = np.searchsorted(log_t, cmd_log_t, side='right') - 1
+    keep = idx >= 0
+    return t[idx[keep]], keep
+
+
+def held_command(t, t_cmd, cmd, allocation=None):
+    """
+    Return the command in force at each time: each held until the next (zero-order hold).
+
+    Parameters
+    ----------
+    t : ndarray, shape (N,)
+        Sample times (s).
+    t_cmd : ndarray, shape (K,)
+        Command stamps (s), increasing, K >= 1.
+    cmd : ndarray, shape (K, 6) or (K, n)
+        Body wrench commands (FRD), or per-thruster thrusts with ``allocation``.
+    allocation : ndarray, shape (6, n), optional
+        Allocation matrix mapping thrusts to the body wrench (``tau = B u``).
+
+    Returns
+    -------
+    ndarray, shape (N, 6)
+        The commanded wrench at the samples, zero before the first command.
+
+    """
+    if allocation is not None:
+        cmd = cmd @ np.asarray(allocation).T
+    k = np.clip(np.searchsorted(t_cmd, t + 1e-9, side='right') - 1, 0, None)
+    return np.where((t >= t_cmd[0])[:, None], cmd[k], 0.0)
