@@ -20,6 +20,6 @@ Bag I/O without rclpy: rosbag2 reading and writing with the ``rosbags`` library.
 :mod:`~uuv_smc.bag.reader` (:func:`~uuv_smc.bag.reader.read_bag`, with its topic
 selection in :mod:`~uuv_smc.bag.selection` and its CDR decoders in
 :mod:`~uuv_smc.bag.cdr`) and :mod:`~uuv_smc.bag.messages` (message factories for tests,
-benchmarks and the demo). Layering: ``core`` <- ``bag`` <- ``nodes`` <- ``tools``; this package imports
-only ``uuv_smc.core`` (and :mod:`uuv_smc.progress`).
+benchmarks and the demo). Layering: ``core`` <- ``bag`` <- ``nodes`` <- ``tools``; this
+package imports only ``uuv_smc.core`` (and :mod:`uuv_smc.progress`).
 """
