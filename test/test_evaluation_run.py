@@ -40,9 +40,10 @@ def _run(n=101, dt=0.1, traj_log=0.25, **kw):
     p_ref = np.column_stack([0.5 * t, np.zeros(n), np.ones(n)])
     q = np.tile([1.0, 0.0, 0.0, 0.0], (n, 1))
     traj = SampledTrajectory(t, p_ref, q, v=np.tile([0.5, 0.0, 0.0], (n, 1)))
-    fields = dict(path='run', convention='ned_frd', convention_source='given', t=t,
-                  log_t=t.copy(), p=p_ref + OFFSET, q=q, nu=np.zeros((n, 6)),
-                  q_norm=np.ones(n), trajectories=[(traj_log, traj)], trajectory_messages=1)
+    fields = {'path': 'run', 'convention': 'ned_frd', 'convention_source': 'given', 't': t,
+              'log_t': t.copy(), 'p': p_ref + OFFSET, 'q': q, 'nu': np.zeros((n, 6)),
+              'q_norm': np.ones(n), 'trajectories': [(traj_log, traj)],
+              'trajectory_messages': 1}
     fields.update(kw)
     return RecordedRun(**fields)
 
