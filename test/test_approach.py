@@ -44,6 +44,7 @@ from uuv_smc.core.approach import thrust_limited_speeds
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
 from uuv_smc.core.dynamics import VehicleModel
+from uuv_smc.core.metrics import thrusters_at_limit
 from uuv_smc.core.rotations import quat_from_euler
 from uuv_smc.core.state import DesiredState
 from uuv_smc.core.step_response import step_metrics
@@ -130,6 +131,8 @@ def test_feasible_wrench_serves_roll_and_pitch_first(vehicle, seed):
     idx = [0, 1, 2, 5]
     more[idx] = tau[idx] * min(rest[0] * 1.01 + 1e-6, 1.0)
     assert alloc.scale_factor(alloc.T_pinv @ more) < 1.0
+    # the evaluator counts such a cut wrench as saturated, and the inside one not
+    assert_allclose(thrusters_at_limit(np.stack((out, inside)), alloc), [True, False])
 
 
 @pytest.mark.parametrize('ctype', TYPES)

@@ -448,9 +448,10 @@ def _write_controlled_run(path, duration=6.0, rate=50.0):
     from uuv_smc.core.thrusters import ThrusterAllocator
     from uuv_smc.core.vehicle import load_vehicle
     vehicle = load_vehicle('bluerov2_heavy_wu')
-    limits = ThrusterAllocator(vehicle.thrusters).wrench_limits
+    alloc = ThrusterAllocator(vehicle.thrusters)
+    # as the node builds it (builder.build_controller): limits and the thrusters behind them
     ctrl = make_controller('smc', vehicle, {'lambda': [1.0, 1.0, 1.0, 2.0, 2.0, 1.5]},
-                           limits)
+                           alloc.wrench_limits, alloc)
     n = int(round(duration * rate)) + 1
     t = np.arange(n) / rate
     tp = np.arange(0.0, duration + 1.0, 0.5)

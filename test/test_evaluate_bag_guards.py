@@ -114,7 +114,7 @@ def test_faithful_replay_warns_about_nothing(tmp_path):
     bag = _write_controlled_run(tmp_path / 'bag')
     replay = evaluate_bag.load_replay(_params_file(tmp_path / 'p.yaml'))
     ev = evaluate_bag.evaluate(read_bag(bag), replay=replay,
-                               wrench_limits=replay.wrench_limits)
+                               wrench_limits=replay.wrench_limits, allocator=replay.allocator)
     assert _warnings(ev) == []
     # it saturates, as the recording did, at the same samples
     assert ev.metrics['replay_saturation_time_s'] > 1.0

@@ -270,7 +270,29 @@ SATURATION_BELOW_FRACTION = 0.05
 SATURATION_BELOW_LEVEL = 0.9
 
 
-def saturation(t, tau, limits=None, rel_tol=1e-3):
+def thrusters_at_limit(tau, allocator, rel_tol=1e-3):
+    """
+    Return, per wrench, whether one of its thrusts ``T_pinv tau`` is at its limit, (N,).
+
+    Parameters
+    ----------
+    tau : ndarray, shape (N, 6)
+        Wrenches (N, N m).
+    allocator : uuv_smc.core.thrusters.ThrusterAllocator
+        The thrusters.
+    rel_tol : float
+        At the limit from ``(1 - rel_tol)`` of it.
+
+    """
+    tau = np.asarray(tau, dtype=float).reshape(-1, 6)
+    f = tau @ np.asarray(allocator.T_pinv).T
+    hi = np.where(allocator.f_max > 0.0, allocator.f_max, np.inf)
+    lo = np.where(allocator.f_min < 0.0, allocator.f_min, -np.inf)
+    use = np.maximum(np.where(f > 0.0, f / hi, 0.0), np.where(f < 0.0, f / lo, 0.0))
+    return np.max(use, axis=1) >= 1.0 - rel_tol if tau.shape[0] else np.zeros(0, bool)
+
+
+def saturation(t, tau, limits=None, rel_tol=1e-3, allocator=None):
     """
     Return the time the wrench spent at saturation.
 
@@ -287,6 +309,10 @@ def saturation(t, tau, limits=None, rel_tol=1e-3):
         below :data:`SATURATION_BELOW_LEVEL` times it (a constant is not a clip).
     rel_tol : float
         A component is saturated when ``|tau_i| >= (1 - rel_tol) * limit_i``.
+    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+        The thrusters behind the limits: a wrench is also saturated when one of its
+        thrusts (``T_pinv tau``) is within ``rel_tol`` of its limit, as the controller's
+        roll/pitch-first cut leaves it (docs/theory.md sec. 7.2).
 
     Returns
     -------
@@ -321,6 +347,8 @@ def saturation(t, tau, limits=None, rel_tol=1e-3):
             raise UuvSmcError('wrench limits must be 6 non-negative values')
         lim = np.where(lim == 0.0, np.inf, lim)
     sat = np.any(mag >= (1.0 - rel_tol) * lim[None, :], axis=1)
+    if allocator is not None:
+        sat |= thrusters_at_limit(tau, allocator, rel_tol)
     dt = _hold_times(t)
     total = float(t[-1] - t[0]) if t.size > 1 else 0.0
     time_sat = float(np.sum(dt[sat]))
@@ -387,7 +415,7 @@ def tracking_metrics(t, p, q, p_d, q_d, band_abs=0.05, band_rel=0.02):
     return out
 
 
-def wrench_metrics(t, tau, limits=None):
+def wrench_metrics(t, tau, limits=None, allocator=None):
     """
     Return control effort, chattering and saturation metrics of a wrench sequence.
 
@@ -399,6 +427,8 @@ def wrench_metrics(t, tau, limits=None):
         Commanded body wrenches ``[X, Y, Z, K, M, N]`` (N, N m).
     limits : array_like, shape (6,), optional
         Per-axis limits for :func:`saturation` (detected when omitted).
+    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+        The thrusters behind ``limits`` (:func:`saturation`).
 
     Returns
     -------
@@ -421,5 +451,5 @@ def wrench_metrics(t, tau, limits=None):
            'force_rms_N': float(np.sqrt(np.mean(fn * fn))),
            'torque_rms_Nm': float(np.sqrt(np.mean(mn * mn)))}
     out.update(chattering_index(tau))
-    out.update(saturation(t, tau, limits))
+    out.update(saturation(t, tau, limits, allocator=allocator))
     return out

@@ -90,7 +90,7 @@ line each on stderr), 2 invalid arguments or --replay file."""
 
 
 def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=None,
-             label=None, twist_frame='child'):
+             label=None, twist_frame='child', allocator=None):
     """
     Evaluate one bag: convert it once (:func:`~uuv_smc.tools.bag_input.recorded_run`).
 
@@ -116,6 +116,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     twist_frame : str
         Frame of the recorded odometry twist, ``'child'`` or ``'world'``
         (:func:`uuv_smc.tools.bag_input.body_twist`).
+    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+        The thrusters behind ``wrench_limits`` (a thrust at its limit is saturation too).
 
     Returns
     -------
@@ -131,7 +133,8 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     """
     run = recorded_run(data, convention, twist_frame)
     return evaluate_run(run, settle_time=settle_time, wrench_limits=wrench_limits,
-                        replay=replay, label=label or Path(run.path).name)
+                        replay=replay, label=label or Path(run.path).name,
+                        allocator=allocator)
 
 
 # --------------------------------------------------------------------------- output
@@ -326,16 +329,17 @@ def main(argv=None):
             _error(f'--replay {args.replay}: '
                    f'{text[0] if text else type(exc).__name__}')
             return 2
-    limits = args.wrench_limits
+    limits, allocator = args.wrench_limits, None
     if limits is None and replay is not None and replay.wrench_limits is not None:
-        limits = replay.wrench_limits     # the replayed vehicle's thruster limits
-    evaluations, failed = _evaluate_bags(args, replay, limits)
+        # the replayed vehicle's thruster limits, and its thrusters behind them
+        limits, allocator = replay.wrench_limits, replay.allocator
+    evaluations, failed = _evaluate_bags(args, replay, limits, allocator)
     if evaluations and _write_outputs(args, evaluations):
         return 1
     return 1 if failed else 0
 
 
-def _evaluate_bags(args, replay, limits):
+def _evaluate_bags(args, replay, limits, allocator=None):
     """Read and evaluate every bag; return the evaluations and the number that failed."""
     labels = args.label or _labels(args.bags)
     evaluations = []
@@ -349,7 +353,7 @@ def _evaluate_bags(args, replay, limits):
                             wrench_topic=args.wrench_topic, velocity_window=args.velocity_window)
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
-                wrench_limits=limits, replay=replay, label=label, twist_frame=args.twist_frame))
+                wrench_limits=limits, allocator=allocator, replay=replay, label=label, twist_frame=args.twist_frame))
             for note in evaluations[-1].notes:
                 if note.startswith('warning: '):
                     print(f'evaluate_bag: {bag}: {note}', file=sys.stderr)

@@ -39,7 +39,8 @@ from uuv_smc.core.metrics import tracking_metrics
 from uuv_smc.core.metrics import wrench_metrics
 
 
-def evaluate_run(run, settle_time=0.0, wrench_limits=None, replay=None, label=''):
+def evaluate_run(run, settle_time=0.0, wrench_limits=None, replay=None, label='',
+                 allocator=None):
     """
     Evaluate one recorded run.
 
@@ -56,6 +57,9 @@ def evaluate_run(run, settle_time=0.0, wrench_limits=None, replay=None, label=''
         over the odometry the controller answered (``index``: trajectory message in
         force, -1 while station keeping); see
         :class:`uuv_smc.core.evaluation.replay.Replay`.
+    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+        The thrusters behind ``wrench_limits``: a command with a thrust at its limit
+        also counts as saturated (the controller's roll/pitch-first cut).
     label : str
         Column name in the table.
 
@@ -79,7 +83,7 @@ def evaluate_run(run, settle_time=0.0, wrench_limits=None, replay=None, label=''
     ev = tracking_evaluation(run, answered, settle_time, label, notes)
     ev.metrics.update(run.info)
     add_wrench(ev, answered_commands(run.wrench, run.t, run.log_t, ev.notes),
-               run.t[answered.window], wrench_limits)
+               run.t[answered.window], wrench_limits, allocator)
     add_sliding(ev, run.sliding_log_t, run.sliding, run.log_t[answered.window])
     if replay is not None:
         add_replay(ev, replay, run, answered)
@@ -131,7 +135,7 @@ def tracking_evaluation(run, answered, settle_time, label, notes):
                          e_p=p - des['p'], e_att=attitude_errors(q, des['q']), notes=notes)
 
 
-def add_wrench(ev, wrench, t_window, wrench_limits=None):
+def add_wrench(ev, wrench, t_window, wrench_limits=None, allocator=None):
     """
     Add the recorded wrench and its metrics (effort, chattering, saturation) to ``ev``.
 
@@ -145,6 +149,8 @@ def add_wrench(ev, wrench, t_window, wrench_limits=None):
         Stamps of the evaluated odometry (s); commands stamped inside count.
     wrench_limits : array_like, shape (6,), optional
         Per-axis limits for the time at saturation (detected when omitted).
+    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+        The thrusters behind ``wrench_limits`` (:func:`uuv_smc.core.metrics.saturation`).
 
     """
     if wrench is None:
@@ -161,7 +167,7 @@ def add_wrench(ev, wrench, t_window, wrench_limits=None):
     if not np.any(sel):
         ev.notes.append('no cmd_wrench inside the evaluated time window')
         return
-    ev.metrics.update(wrench_metrics(wt[sel], tau[sel], wrench_limits))
+    ev.metrics.update(wrench_metrics(wt[sel], tau[sel], wrench_limits, allocator))
     ev.tau_t = wt[sel] - t_window[0]
     ev.tau = tau[sel]
 

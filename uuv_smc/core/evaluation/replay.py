@@ -56,6 +56,7 @@ class Replay:
         self.controller_type = built.controller_type
         self.vehicle = built.vehicle
         self.wrench_limits = built.wrench_limits
+        self.allocator = built.allocator
         self.controller = built.controller
         self.source = str(params_path)
 

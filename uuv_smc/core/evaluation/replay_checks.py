@@ -26,6 +26,7 @@ import numpy as np
 
 from uuv_smc.core.evaluation.replay import matched_commands
 from uuv_smc.core.metrics import saturation
+from uuv_smc.core.metrics import thrusters_at_limit
 
 AXES = ('X', 'Y', 'Z', 'K', 'M', 'N')
 #: A component is at its limit from ``(1 - REL_TOL) * limit`` (as
@@ -88,9 +89,10 @@ def replay_saturation_warnings(ev, replay):
     if limits is None or ev.tau_replay is None or ev.t.size < 2:
         return []
     lim = _limits(limits)
+    alloc = getattr(replay, 'allocator', None)
     tau_r = ev.tau_replay
     ev.metrics['replay_saturation_time_s'] = saturation(
-        ev.t, tau_r, lim)['saturation_time_s']
+        ev.t, tau_r, lim, allocator=alloc)['saturation_time_s']
     rows, tau_rec = _matched(ev)
     if rows is None or rows.size < 2:
         return []
@@ -116,9 +118,15 @@ def replay_saturation_warnings(ev, replay):
     sat_r = np.abs(tau_r[rows]) >= (1.0 - REL_TOL) * lim
     own = _limits(saturation(t, tau_rec)['saturation_limits'])
     sat_rec = np.any(np.abs(tau_rec) >= (1.0 - REL_TOL) * own, axis=1)
-    only = np.any(sat_r, axis=1) & ~sat_rec
+    cut_r = np.zeros(rows.size, dtype=bool)
+    if alloc is not None:
+        # the roll/pitch-first cut leaves a thrust at its limit, not an axis
+        cut_r = thrusters_at_limit(tau_r[rows], alloc, REL_TOL)
+        sat_rec |= thrusters_at_limit(tau_rec, alloc, REL_TOL)
+    only = (np.any(sat_r, axis=1) | cut_r) & ~sat_rec
     if _enough(only):
-        axes = ', '.join(AXES[i] for i in range(6) if np.any(sat_r[only, i]))
+        axes = ', '.join([AXES[i] for i in range(6) if np.any(sat_r[only, i])]
+                         + (['thrusters'] if np.any(cut_r[only]) else []))
         out.append(f'warning: replay: the replayed controller saturates at {what} on '
                    f'{axes} during {_hold(t, only):.2f} s of {span} where the recorded '
                    'command did not: are these the recorded vehicle and gains?')
