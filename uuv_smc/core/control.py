@@ -360,18 +360,28 @@ class SlidingModeController(Controller):
         e, e_dot, nu_tilde, _, nu_d_dot = tracking_errors(p, q, nu, desired)
         lam = self._lam
         # s = nu_r - nu with the reference velocity nu_r (eqs. 3.1-3.3, 7.1)
+        zi = None
         if self._integral:
-            s = nu_tilde + 2.0 * lam * e + self._lam2 * self._z
+            zi = self._lam2 * self._z
+            s = nu_tilde + 2.0 * lam * e + zi
             nu_r_dot = nu_d_dot + 2.0 * lam * e_dot + self._lam2 * e
         else:
             s = nu_tilde + lam * e
             nu_r_dot = nu_d_dot + lam * e_dot
         limited = 0
         if self.velocity_bound is not None:
-            nu_r, nu_r_dot, limited = bound_reference_velocity(
-                s + nu, nu_r_dot, self.governor.scaled(self.velocity_bound))
+            # the approach part nu_d + 2 Lambda e is bounded (eq. 7.1); the integral term
+            # Lambda^2 z stays whole (it holds on a bounded block, so adds no derivative)
+            if zi is None:
+                ap, ap_dot = s + nu, nu_r_dot
+            else:
+                ap, ap_dot = s + nu - zi, nu_r_dot - self._lam2 * e
+            b, b_dot, limited = bound_reference_velocity(
+                ap, ap_dot, self.governor.scaled(self.velocity_bound))
             if limited:
-                s = nu_r - nu
+                s = b - nu if zi is None else b + zi - nu
+                nu_r_dot = b_dot if zi is None else \
+                    b_dot + self._lam2 * unbounded_part(e, limited)
         a_eq = nu_r_dot + self._k * s
         model = self.nominal
         cor = model.coriolis_forces(nu)
@@ -498,12 +508,14 @@ class PidController(Controller):
         tau_eq = self._kp * e + self._ki * self._z + self._kd * nu_tilde
         limited = 0
         if self._bound is not None:
-            # tau = Kd (nu_r - nu), nu_r = nu + tau_eq / Kd, bounded (theory eq. 7.3)
+            # tau = Kd (nu_r - nu) + Ki z, nu_r = nu_d + Kd^-1 Kp e bounded (theory eq. 7.3)
             nu = np.asarray(nu, dtype=float)
+            zi = self._ki * self._z
             nu_r, _, limited = bound_reference_velocity(
-                nu + tau_eq * self._inv_kd, self._zero6, self.governor.scaled(self._bound))
+                nu + (tau_eq - zi) * self._inv_kd, self._zero6,
+                self.governor.scaled(self._bound))
             if limited:
-                tau_eq = self._kd * (nu_r - nu)
+                tau_eq = self._kd * (nu_r - nu) + zi
         if self._ff:
             tau_eq = tau_eq + self.nominal.g(q)
         tau, saturated = self._saturate(tau_eq)
