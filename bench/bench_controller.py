@@ -28,14 +28,14 @@ import time
 
 import numpy as np
 
-from uuv_smc.core.control import make_controller
-from uuv_smc.core.rotations import quat_conjugate
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_multiply
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.rotations import skew
-from uuv_smc.core.state import DesiredState
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.control.laws import make_controller
+from uuv_smc.core.geometry.rotations import quat_conjugate
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_multiply
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.rotations import skew
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.vehicle import load_vehicle
 
 
 class NaiveSmc:

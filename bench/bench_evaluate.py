@@ -48,7 +48,7 @@ from uuv_smc.bag.topics import typestore
 from uuv_smc.bag.topics import WRENCH
 from uuv_smc.bag.writer import BagWriter
 from uuv_smc.bag.writer import STORAGES
-from uuv_smc.core.rotations import quat_from_axis_angle
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle
 from uuv_smc.tools import evaluate_bag
 
 

@@ -18,7 +18,7 @@ Large steps of the reference (issue 16): how upright, how close, how fast.
 Random steps of 0.5-50 m in any direction with any heading change, from rest, with the
 shipped files of both vehicles, every controller type, calm water or a 0.3 m/s current
 (along the new heading), flown in the core closed loop
-(:func:`uuv_smc.core.step_response.step_case`). Prints, per vehicle and controller, the
+(:func:`uuv_smc.core.simulation.step_response.step_case`). Prints, per vehicle and controller, the
 largest roll and pitch, and the share of steps that keep both within 10 deg, end within
 0.1 m, and arrive by 1.5 x the thrust-limited time plus the law's own linear-range time
 (docs/theory.md sec. 7.3).
@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.step_response import step_case
+from uuv_smc.core.simulation.step_response import step_case
 
 TYPES = ('smc', 'inverse_dynamics', 'pid')
 

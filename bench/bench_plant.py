@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Benchmark and accuracy study of the core plant (uuv_smc.core.dynamics.Plant).
+Benchmark and accuracy study of the core plant (uuv_smc.core.model.dynamics.Plant).
 
 Prints
   1. microseconds per RK4 substep and per plant step (one 20 ms control period) at the
@@ -34,10 +34,10 @@ import math
 import time
 
 import numpy as np
-from uuv_smc.core.dynamics import DEFAULT_SUBSTEP, Plant, VehicleModel
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.thrusters import ThrusterAllocator
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.model.dynamics import DEFAULT_SUBSTEP, Plant, VehicleModel
+from uuv_smc.core.model.thrusters import ThrusterAllocator
+from uuv_smc.core.model.vehicle import load_vehicle
 
 VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov')
 CONTROL_DT = 0.02

@@ -19,7 +19,7 @@ Real-time factor of the whole closed loop, in process, against the ROS-free core
 Runs the demo's scenario (simulator in lockstep with current and noise, smc_controller
 with the [WU] nominal model, trajectory_generator helix, bag_recorder) at 50 Hz and
 100 Hz control with both rclpy executors, and the same plant + controller + reference
-through :func:`uuv_smc.core.closed_loop.simulate` (no ROS, no bag): the baseline, i.e.
+through :func:`uuv_smc.core.simulation.closed_loop.simulate` (no ROS, no bag): the baseline, i.e.
 what the mathematics costs. Prints simulated seconds per wall second and the ratios.
 
 Usage: ``.venv/bin/python bench/bench_scenario.py [--seconds S]``.
@@ -35,9 +35,9 @@ os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_bench_log_
 
 from benchlib import reserve_domain_id  # noqa: E402
 
-from uuv_smc.core import closed_loop  # noqa: E402
-from uuv_smc.core.builder import load_controller_config  # noqa: E402
-from uuv_smc.core.vehicle import load_vehicle  # noqa: E402
+from uuv_smc.core.control.builder import load_controller_config  # noqa: E402
+from uuv_smc.core.model.vehicle import load_vehicle  # noqa: E402
+from uuv_smc.core.simulation import closed_loop  # noqa: E402
 from uuv_smc.tools.scenario import EXECUTORS  # noqa: E402
 from uuv_smc.tools.scenario import run_scenario  # noqa: E402
 from uuv_smc.tools.scenario import Scenario  # noqa: E402

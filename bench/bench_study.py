@@ -34,10 +34,10 @@ import os
 import statistics
 import time
 
-from uuv_smc.core import study as st
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.simulation import study as st
 from uuv_smc.tools.study import run_study
 
 

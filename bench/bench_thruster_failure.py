@@ -29,7 +29,7 @@ import sys
 
 import benchlib  # noqa: F401  (puts test/ on sys.path)
 from test_thruster_failure import _helix_with_failure  # noqa: I100
-from uuv_smc.core import closed_loop as cl
+from uuv_smc.core.simulation import closed_loop as cl
 
 
 def main():

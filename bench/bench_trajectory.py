@@ -32,10 +32,10 @@ import time
 
 import numpy as np
 
-from uuv_smc.core.sampled import from_trajectory
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory import Limits
 from uuv_smc.core.trajectory import plan_trajectory
+from uuv_smc.core.trajectory.sampled import from_trajectory
 
 
 def _best(fn, repeat):

@@ -38,7 +38,7 @@ from rclpy.serialization import deserialize_message
 from rclpy.serialization import serialize_message
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from uuv_smc.core.sampled import SampledTrajectory
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes.common import FrameConfig
 

@@ -40,7 +40,7 @@ import sys
 
 import numpy as np
 
-from uuv_smc.core import closed_loop as cl
+from uuv_smc.core.simulation import closed_loop as cl
 
 BUDGET = 3.0
 DURATION = 40.0
@@ -88,10 +88,10 @@ def load_scenario(vehicle='bluerov2_heavy'):
     The nominal vehicle is the one the shipped controller file of ``vehicle`` gives the
     node (``vehicle_config`` with its ``vehicle.*`` overrides).
     """
-    from uuv_smc.core.builder import nominal_vehicle
     from uuv_smc.core.config import read_ros_params
     from uuv_smc.core.config import resolve_config
-    from uuv_smc.core.vehicle import load_vehicle
+    from uuv_smc.core.control.builder import nominal_vehicle
+    from uuv_smc.core.model.vehicle import load_vehicle
     plant, params_file = VEHICLES[vehicle][:2]
     nominal = nominal_vehicle(read_ros_params(resolve_config(params_file)))
     return load_vehicle(plant), nominal
@@ -102,7 +102,7 @@ def use_vehicle(vehicle):
     global BUDGET, STARTS
     _, params_file, BUDGET, from_file = VEHICLES[vehicle]
     if from_file:
-        from uuv_smc.core.builder import load_controller_config
+        from uuv_smc.core.control.builder import load_controller_config
         cfg = load_controller_config(params_file)
         STARTS = [{'smc': cfg['smc'], 'pid': cfg['pid']}]
 
@@ -156,7 +156,7 @@ STARTS = [
 
 def tune(name, plant, nominal, start=None, sweeps=SWEEPS, log=print):
     """Coordinate-descent tuning of candidate ``name``; return ``(gains, details)``."""
-    from uuv_smc.core.control import validate_gains
+    from uuv_smc.core.control.laws import validate_gains
     ctype, overrides, groups = CANDIDATES[name]
     gains = validate_gains(ctype, dict(overrides, **(start or {})))
     best, info = evaluate(ctype, gains, plant, nominal)
@@ -182,7 +182,7 @@ def tune_from_starts(name, plant, nominal, log=print):
     """Tune from every start in ``STARTS`` and return the best ``(gains, details)``."""
     ctype = CANDIDATES[name][0]
     schema = 'pid' if ctype == 'pid' else 'smc'
-    from uuv_smc.core.control import GAIN_SCHEMAS
+    from uuv_smc.core.control.laws import GAIN_SCHEMAS
     best = None
     for start in STARTS:
         start = start.get(schema, start)  # a start may give each schema its own gains

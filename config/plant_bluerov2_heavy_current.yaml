@@ -1,6 +1,6 @@
 # plant_simulator parameters: BlueROV2 Heavy ([VB]) in a 0.3 m/s ocean current with odometry
 # noise -- the robustness scenario of the demo and of the controller tests
-# (uuv_smc.core.closed_loop.ROBUSTNESS_CURRENT / ROBUSTNESS_NOISE hold the same values):
+# (uuv_smc.core.simulation.closed_loop.ROBUSTNESS_CURRENT / ROBUSTNESS_NOISE hold the same values):
 #   plant_simulator --ros-args --params-file config/plant_bluerov2_heavy_current.yaml
 # Vectors are in the node's frame convention (default enu_flu: world ENU, body FLU).
 /**:

@@ -20,14 +20,15 @@ Print the Markdown tables of docs/benchmarks.md from a study's output directory.
 the page (median / p95 / worst of the errors, the effort, chattering, saturation, the
 fraction within 0.1 m and the transient), the perturbations that hurt the first controller
 most and, with ``--goals``, the goal table with the explanation of every missed comparison
-(:func:`uuv_smc.core.study.ratio_breakdown`). The statistics are recomputed from the runs.
+(:func:`uuv_smc.core.simulation.study.ratio_breakdown`). The statistics are recomputed from
+the runs.
 """
 
 import argparse
 import json
 from pathlib import Path
 
-from uuv_smc.core import study as st
+from uuv_smc.core.simulation import study as st
 from uuv_smc.tools.study import goals_markdown
 from uuv_smc.tools.study import scenario_table
 from uuv_smc.tools.study import sensitivity_text

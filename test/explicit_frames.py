@@ -15,14 +15,14 @@
 """
 REP-103 conventions written out with explicit matrices, for the drop-in tests.
 
-Independent of :mod:`uuv_smc.core.frames` on purpose: a test vehicle or mission planner
+Independent of :mod:`uuv_smc.core.geometry.frames` on purpose: a test vehicle or mission planner
 that converts with these cannot share a convention error with the controller.
 """
 
 import numpy as np
 
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.rotations import rotmat_to_quat
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.rotations import rotmat_to_quat
 
 A_W = np.array([[0.0, 1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, -1.0]])  # NED <-> ENU
 A_B = np.diag([1.0, -1.0, -1.0])                                       # FRD <-> FLU

@@ -15,7 +15,7 @@
 """
 Never lose the vehicle: large steps of the reference under thrust saturation (issue 16).
 
-The bounded approach (core/approach.py) and the roll/pitch-first wrench
+The bounded approach (core/control/approach.py) and the roll/pitch-first wrench
 (ThrusterAllocator.feasible_wrench) as units, then steps of up to 50 m in any direction
 with any yaw change, every controller type, both shipped vehicles, calm water and a
 0.3 m/s current, in the core closed loop (hypothesis, 200 steps): never more than
@@ -36,20 +36,20 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from uuv_smc.core import builder
-from uuv_smc.core import closed_loop as cl
-from uuv_smc.core.approach import bound_reference_velocity
-from uuv_smc.core.approach import thrust_limited_speeds
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.dynamics import VehicleModel
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.state import DesiredState
-from uuv_smc.core.step_response import step_metrics
-from uuv_smc.core.step_response import SUBSTEP
-from uuv_smc.core.step_response import thrust_limited_time
-from uuv_smc.core.thrusters import ThrusterAllocator
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.control import builder
+from uuv_smc.core.control.approach import bound_reference_velocity
+from uuv_smc.core.control.approach import thrust_limited_speeds
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.thrusters import ThrusterAllocator
+from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.simulation import closed_loop as cl
+from uuv_smc.core.simulation.step_response import step_metrics
+from uuv_smc.core.simulation.step_response import SUBSTEP
+from uuv_smc.core.simulation.step_response import thrust_limited_time
 
 VEHICLES = ('bluerov2_heavy', 'rexrov')
 TYPES = ('smc', 'inverse_dynamics', 'pid')

@@ -32,17 +32,17 @@ from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from uuv_smc.core.builder import build_controller
-from uuv_smc.core.builder import nominal_vehicle
-from uuv_smc.core.closed_loop import AnalyticHelix
 from uuv_smc.core.config import config_dir
 from uuv_smc.core.config import read_ros_params
+from uuv_smc.core.control.builder import build_controller
+from uuv_smc.core.control.builder import nominal_vehicle
 from uuv_smc.core.errors import ControllerConfigError
 from uuv_smc.core.errors import VehicleConfigError
-from uuv_smc.core.sampled import SampledTrajectory
-from uuv_smc.core.vehicle import load_vehicle
-from uuv_smc.core.vehicle import VEHICLE_PARAMETERS
-from uuv_smc.core.vehicle import vehicle_parameters
+from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle import VEHICLE_PARAMETERS
+from uuv_smc.core.model.vehicle import vehicle_parameters
+from uuv_smc.core.simulation.closed_loop import AnalyticHelix
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes.common import FrameConfig
 from uuv_smc.nodes.common import LATCHED_QOS

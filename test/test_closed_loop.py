@@ -19,15 +19,15 @@ import math
 import numpy as np
 import pytest
 
-from uuv_smc.core import closed_loop as cl
-from uuv_smc.core.builder import load_controller_config
-from uuv_smc.core.control import validate_gains
-from uuv_smc.core.dynamics import VehicleModel
-from uuv_smc.core.rotations import quat_angle
-from uuv_smc.core.rotations import quat_from_axis_angle
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.state import DesiredState
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.control.builder import load_controller_config
+from uuv_smc.core.control.laws import validate_gains
+from uuv_smc.core.geometry.rotations import quat_angle
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.simulation import closed_loop as cl
 
 CONFIG = load_controller_config('smc_bluerov2_heavy')
 

@@ -20,14 +20,14 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from uuv_smc.core.control import ControllerConfigError
-from uuv_smc.core.control import default_gains
-from uuv_smc.core.control import GAIN_SCHEMAS
-from uuv_smc.core.control import make_controller
-from uuv_smc.core.control import validate_gains
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.state import DesiredState
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.control.laws import ControllerConfigError
+from uuv_smc.core.control.laws import default_gains
+from uuv_smc.core.control.laws import GAIN_SCHEMAS
+from uuv_smc.core.control.laws import make_controller
+from uuv_smc.core.control.laws import validate_gains
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.vehicle import load_vehicle
 
 TYPES = ('smc', 'inverse_dynamics', 'pid')
 RHO = [0.3, 0.3, 0.3, 1.0, 1.0, 1.0]
@@ -139,8 +139,8 @@ def test_wrench_limits_are_validated(vb):
 def test_hot_path_terms_match_the_readable_model(vb, wu, rexrov):
     # The controller's vector forms of C, D and g equal the readable matrices of the one
     # model (and g the rotation-matrix form of eq. 4.6), to round-off.
-    from uuv_smc.core.dynamics import VehicleModel
-    from uuv_smc.core.rotations import quat_to_rotmat
+    from uuv_smc.core.geometry.rotations import quat_to_rotmat
+    from uuv_smc.core.model.dynamics import VehicleModel
     for params in (vb, wu, rexrov):
         model = VehicleModel(params)
         for seed in range(5):
@@ -163,9 +163,9 @@ def test_inverse_dynamics_decouples_with_the_exact_model(vb, variant):
     # With the exact model the commanded acceleration is M^-1 (tau - n(nu, q)) and
     # equals the outer loop a = nu_d_dot + 2 Lambda e_dot + Lambda^2 e + K s + delta_a:
     # check a - delta_a against the definition computed here from the errors.
-    from uuv_smc.core.tracking import tracking_errors
+    from uuv_smc.core.control.tracking import tracking_errors
     ctrl = make_controller('smc', vb, variant)
-    from uuv_smc.core.dynamics import VehicleModel
+    from uuv_smc.core.model.dynamics import VehicleModel
     nom = VehicleModel(vb)
     p, q, nu, d = _state(3)
     out = ctrl.update(0.0, p, q, nu, d, 0.02)
@@ -317,7 +317,7 @@ def test_set_nominal_swaps_the_model(vb, wu):
 
 @pytest.mark.parametrize('name', ['smc_bluerov2_heavy', 'smc_rexrov'])
 def test_shipped_configs_are_valid(name):
-    from uuv_smc.core.builder import load_controller_config
+    from uuv_smc.core.control.builder import load_controller_config
     cfg = load_controller_config(name)
     assert cfg['controller_type'] in TYPES
     params = load_vehicle(cfg['vehicle_config'])
@@ -326,7 +326,7 @@ def test_shipped_configs_are_valid(name):
 
 
 def test_config_with_a_bad_gain_names_file_and_gain(tmp_path):
-    from uuv_smc.core.builder import load_controller_config
+    from uuv_smc.core.control.builder import load_controller_config
     path = tmp_path / 'bad.yaml'
     path.write_text('/**:\n  ros__parameters:\n    controller_type: smc\n'
                     '    smc: {boundary_layer: [0.1, 0.1, 0.1, 0.1, 0.1, 0.0]}\n')
@@ -339,10 +339,10 @@ def test_config_with_a_bad_gain_names_file_and_gain(tmp_path):
 
 @pytest.mark.parametrize('name', ['smc_rexrov'])
 def test_start_estimate_reduces_the_transient_of_a_heavier_plant(name):
-    from uuv_smc.core import closed_loop as cl
-    from uuv_smc.core.builder import build_controller
     from uuv_smc.core.config import read_ros_params
     from uuv_smc.core.config import resolve_config
+    from uuv_smc.core.control.builder import build_controller
+    from uuv_smc.core.simulation import closed_loop as cl
     flat = read_ros_params(resolve_config(name))
     shipped = flat['smc.start_estimate']
     assert shipped > 0.0
@@ -386,9 +386,9 @@ def test_start_estimate_is_not_fooled_by_the_thruster_lag(vb):
     # the exact model and weak rotational gains without a super-twisting integral (so
     # nothing would unlearn a wrong v) the vehicle must recover as it does without the
     # estimate.
-    from uuv_smc.core import closed_loop as cl
-    from uuv_smc.core.rotations import quat_angle
-    from uuv_smc.core.rotations import quat_from_axis_angle
+    from uuv_smc.core.geometry.rotations import quat_angle
+    from uuv_smc.core.geometry.rotations import quat_from_axis_angle
+    from uuv_smc.core.simulation import closed_loop as cl
     q0 = quat_from_axis_angle([1.0, 0.0, 0.0], math.radians(20.0))
     x0 = np.concatenate(([0.0, 0.0, 2.0], q0, np.zeros(6)))
     weak = {'start_estimate': 0.3, 'lambda': [1.0, 1.0, 1.0, 0.3, 0.3, 0.3],

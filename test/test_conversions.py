@@ -22,8 +22,8 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.nodes.common import DEFAULT_FRAMES
 from uuv_smc.nodes.common import FrameConfig
 from uuv_smc.nodes.conversions import fill_odometry

@@ -19,14 +19,14 @@ import math
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
-from uuv_smc.core.current import OceanCurrent
-from uuv_smc.core.dynamics import coriolis_matrix, DEFAULT_SUBSTEP, Plant, PlantError
-from uuv_smc.core.dynamics import VehicleModel
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import (
+from uuv_smc.core.geometry.rotations import (
     quat_angle, quat_from_euler, quat_normalize, quat_to_euler, quat_to_rotmat)
-from uuv_smc.core.sensors import OdometryNoise
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.model.current import OceanCurrent
+from uuv_smc.core.model.dynamics import coriolis_matrix, DEFAULT_SUBSTEP, Plant, PlantError
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.sensors import OdometryNoise
+from uuv_smc.core.model.vehicle import load_vehicle
 
 VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov')
 

@@ -54,8 +54,8 @@ from uuv_smc.bag.topics import typestore
 from uuv_smc.bag.topics import WRENCH
 from uuv_smc.bag.writer import BagWriter
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import quat_from_axis_angle
-from uuv_smc.core.rotations import quat_multiply
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle
+from uuv_smc.core.geometry.rotations import quat_multiply
 from uuv_smc.tools import evaluate_bag
 import yaml
 
@@ -442,11 +442,11 @@ def _params_file(path, nested=True, **gains):
 
 def _write_controlled_run(path, duration=6.0, rate=50.0):
     """Write a run whose cmd_wrench is what the core controller commands (computed here)."""
-    from uuv_smc.core import frames
-    from uuv_smc.core.control import make_controller
-    from uuv_smc.core.state import DesiredState
-    from uuv_smc.core.thrusters import ThrusterAllocator
-    from uuv_smc.core.vehicle import load_vehicle
+    from uuv_smc.core.control.laws import make_controller
+    from uuv_smc.core.geometry import frames
+    from uuv_smc.core.geometry.state import DesiredState
+    from uuv_smc.core.model.thrusters import ThrusterAllocator
+    from uuv_smc.core.model.vehicle import load_vehicle
     vehicle = load_vehicle('bluerov2_heavy_wu')
     limits = ThrusterAllocator(vehicle.thrusters).wrench_limits
     ctrl = make_controller('smc', vehicle, {'lambda': [1.0, 1.0, 1.0, 2.0, 2.0, 1.5]},

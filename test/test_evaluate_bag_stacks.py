@@ -36,11 +36,11 @@ from uuv_smc.bag.reader import _read_pose_fast
 from uuv_smc.bag.reader import _read_pose_slow
 from uuv_smc.bag.reader import read_bag
 from uuv_smc.bag.topics import typestore
-from uuv_smc.core import frames
 from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import BagError
-from uuv_smc.core.rotations import quat_from_axis_angle
-from uuv_smc.core.rotations import quat_rotate_many
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle
+from uuv_smc.core.geometry.rotations import quat_rotate_many
 from uuv_smc.tools import evaluate_bag
 import yaml
 

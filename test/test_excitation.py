@@ -20,8 +20,8 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_from_euler, quat_multiply, quat_to_euler
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_from_euler, quat_multiply, quat_to_euler
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.excitation import EXCITATION_DOFS, ExcitationTrajectory
 
 LIMITS = {'max_speed': 0.8, 'max_accel': 0.5, 'max_yaw_rate': 0.8, 'max_yaw_accel': 1.0}

@@ -12,15 +12,15 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of the ENU/FLU <-> NED/FRD conversions in uuv_smc.core.frames."""
+"""Tests of the ENU/FLU <-> NED/FRD conversions in uuv_smc.core.geometry.frames."""
 
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from uuv_smc.core import frames
 from uuv_smc.core.errors import FrameError
-from uuv_smc.core.rotations import (
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.geometry.rotations import (
     quat_angle, quat_from_axis_angle, quat_from_euler, quat_normalize, quat_to_rotmat)
 
 RNG = np.random.default_rng(7)
@@ -158,8 +158,8 @@ def test_bad_shapes(func, bad):
 
 def test_plant_driven_forward_in_enu_moves_along_flu_x():
     # Through the whole chain: ENU/FLU pose and wrench -> NED/FRD plant -> back to ENU.
-    from uuv_smc.core.dynamics import Plant
-    from uuv_smc.core.vehicle import load_vehicle
+    from uuv_smc.core.model.dynamics import Plant
+    from uuv_smc.core.model.vehicle import load_vehicle
     v = load_vehicle('bluerov2_heavy')
     v = v.replace(volume=v.mass / v.rho)  # neutrally buoyant: no sinking
     q_enu = quat_from_euler(0.0, 0.0, np.deg2rad(-120.0))

@@ -71,7 +71,7 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 from trajectory_msgs.msg import MultiDOFJointTrajectoryPoint
 
-from uuv_smc.core.thrusters import thrust_limits
+from uuv_smc.core.model.thrusters import thrust_limits
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes import trajectory_cdr
 from uuv_smc.nodes.plant_simulator import PlantSimulator

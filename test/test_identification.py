@@ -19,12 +19,12 @@ import math
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
-from uuv_smc.core.dynamics import Plant
-from uuv_smc.core.identification import applied_wrench, DOFS, identify
-from uuv_smc.core.identification import IdentificationError, prior_values
-from uuv_smc.core.identified_files import BOUND_FLOOR, bounds_yaml, uncertainty_bounds
-from uuv_smc.core.identified_files import vehicle_yaml
-from uuv_smc.core.vehicle import load_vehicle, vehicle_from_dict
+from uuv_smc.core.identification.files import BOUND_FLOOR, bounds_yaml, uncertainty_bounds
+from uuv_smc.core.identification.files import vehicle_yaml
+from uuv_smc.core.identification.fit import applied_wrench, DOFS, identify
+from uuv_smc.core.identification.fit import IdentificationError, prior_values
+from uuv_smc.core.model.dynamics import Plant
+from uuv_smc.core.model.vehicle import load_vehicle, vehicle_from_dict
 import yaml
 
 RATE = 50.0
@@ -200,7 +200,7 @@ def test_an_effective_inertia_below_the_rigid_body_is_refused(wu, calm):
 def test_a_model_worse_than_the_heldout_mean_is_refused(wu, calm, monkeypatch):
     # the held-out NRMSE judges the model: above the limit a DOF is refused and refitted
     # with the prior's values (the limit lowered so that the noise-free fit fails it)
-    from uuv_smc.core import identification_checks
+    from uuv_smc.core.identification import checks as identification_checks
     t, q, nu, cmd, delivered = calm
     monkeypatch.setattr(identification_checks, 'MAX_NRMSE', 0.02)
     res = identify(t, q, nu, delivered, wu, estimate_current=False)
@@ -222,7 +222,7 @@ def test_an_impossible_fixed_value_names_the_fix(wu, calm, name, value):
 
 
 def test_command_saturation_counts_commands_beyond_the_thrusters(vb):
-    from uuv_smc.core.identification_checks import command_saturation
+    from uuv_smc.core.identification.checks import command_saturation
     cmd = np.zeros((10, 6))
     cmd[:, 0] = 1.0                        # 1 N surge: far inside
     cmd[:3, 0] = 1e4                        # 3 of 10 far beyond
@@ -236,7 +236,7 @@ def test_command_saturation_counts_commands_beyond_the_thrusters(vb):
 
 
 def test_the_window_is_judged_against_the_noise_per_dof():
-    from uuv_smc.core.identification_checks import check_window
+    from uuv_smc.core.identification.checks import check_window
     t = np.arange(3000) / RATE
     clean = 0.2 * np.sin(np.outer(t, 0.5 + 0.1 * np.arange(6)))
     noise = np.random.default_rng(3).normal(0.0, 0.01, clean.shape)

@@ -29,10 +29,10 @@ from uuv_smc.bag.topics import FLOAT_ARRAY
 from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import WRENCH
 from uuv_smc.bag.writer import BagWriter
-from uuv_smc.core import frames
-from uuv_smc.core.dynamics import Plant
-from uuv_smc.core.identification import DOFS
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.identification.fit import DOFS
+from uuv_smc.core.model.dynamics import Plant
+from uuv_smc.core.model.vehicle import load_vehicle
 from uuv_smc.tools import identify_vehicle
 from uuv_smc.tools.identify_demo import CALM
 from uuv_smc.tools.scenario import run_scenario

@@ -19,7 +19,7 @@ The test vehicle behaves like a robot running robot_localization and a thruster 
 it publishes ENU/FLU odometry (``odom`` -> ``base_link``, twist in the child frame) with the
 sensor-data QoS (best effort) on the wall clock, and applies whatever ``cmd_wrench`` it
 receives (FLU) to its own simulated body. Its conversions are written with explicit
-matrices (``explicit_frames.py``), independently of :mod:`uuv_smc.core.frames`, so a
+matrices (``explicit_frames.py``), independently of :mod:`uuv_smc.core.geometry.frames`, so a
 convention error in the controller cannot cancel out. A mission planner (also this test)
 sends a waypoint plan as an ENU trajectory; the vehicle must end on the last waypoint.
 """
@@ -41,12 +41,12 @@ from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.dynamics import Plant
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.dynamics import Plant
+from uuv_smc.core.model.vehicle import load_vehicle
 from uuv_smc.core.trajectory import plan_trajectory
-from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.nodes.smc_controller import SmcController
 
 RATE = 50.0

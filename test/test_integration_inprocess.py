@@ -126,7 +126,7 @@ def test_enu_and_ned_conventions_give_the_same_motion(domain_id, tmp_path):
     # The same physical scenario, once with every node in ENU/FLU (the shipped files) and
     # once in NED/FRD: positions, yaws and the current are restated by hand in NED, the
     # frame ids follow the convention. The recorded motions, both expressed in NED, agree.
-    from uuv_smc.core import frames
+    from uuv_smc.core.geometry import frames
     ned_frames = {'frame_convention': 'ned_frd', 'world_frame': 'odom_ned',
                   'body_frame': 'base_link_frd'}
     ned = Scenario(

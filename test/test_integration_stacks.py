@@ -16,7 +16,7 @@
 The controller flies two real stacks as shipped, with only their parameter file and remaps.
 
 Each test plays one stack's role with that stack's conventions, written with explicit
-matrices (here and in ``explicit_frames.py``), independently of :mod:`uuv_smc.core.frames`
+matrices (here and in ``explicit_frames.py``), independently of :mod:`uuv_smc.core.geometry.frames`
 (as ``test_integration_dropin.py`` does for REP-103):
 
 * **uuv_simulator / Plankton RexROV** (Gazebo): ``/rexrov/pose_gt`` (nav_msgs/Odometry
@@ -58,12 +58,12 @@ from rosgraph_msgs.msg import Clock
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.dynamics import Plant
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.dynamics import Plant
+from uuv_smc.core.model.vehicle import load_vehicle
 from uuv_smc.core.trajectory import plan_trajectory
-from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.nodes.common import LATCHED_QOS
 from uuv_smc.nodes.smc_controller import SmcController
 

@@ -34,7 +34,7 @@ import numpy as np
 import pytest
 
 from uuv_smc.bag.reader import read_bag
-from uuv_smc.core.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.tools.scenario import node_arguments
 from uuv_smc.tools.scenario import subscriber_counts
 

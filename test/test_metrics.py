@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of uuv_smc.core.metrics against closed-form values."""
+"""Tests of uuv_smc.core.evaluation.metrics against closed-form values."""
 
 import math
 
@@ -20,10 +20,10 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from uuv_smc.core import metrics
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import quat_from_axis_angle
-from uuv_smc.core.rotations import quat_multiply
+from uuv_smc.core.evaluation import metrics
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle
+from uuv_smc.core.geometry.rotations import quat_multiply
 
 RNG = np.random.default_rng(11)
 

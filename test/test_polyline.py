@@ -18,8 +18,8 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.polyline import PolylineReference
-from uuv_smc.core.rotations import quat_from_axis_angle
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle
+from uuv_smc.core.trajectory.polyline import PolylineReference
 
 
 def test_nearest_point_segment_fraction_and_attitude():

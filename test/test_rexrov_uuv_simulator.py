@@ -28,7 +28,7 @@ adds, per step:
   applied as ``FromNED(tau)`` (the same flip) in the link frame;
 
 and ``BuoyantObject`` applies ``rho g V`` upwards at ``center_of_buoyancy``, Gazebo the
-weight at the CG. Nothing below uses :mod:`uuv_smc.core.frames` or the loader's
+weight at the CG. Nothing below uses :mod:`uuv_smc.core.geometry.frames` or the loader's
 conversion: the matrices are typed in as published.
 """
 
@@ -36,12 +36,12 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from uuv_smc.core.dynamics import VehicleModel
 from uuv_smc.core.errors import VehicleConfigError
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.vehicle import load_vehicle
-from uuv_smc.core.vehicle import vehicle_from_dict
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle import vehicle_from_dict
 
 # rexrov_base.xacro / rexrov.gazebo.xacro, as published (FLU base_link, CG at the origin)
 MASS = 1862.87

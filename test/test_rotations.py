@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Tests of the quaternion algebra in uuv_smc.core.rotations."""
+"""Tests of the quaternion algebra in uuv_smc.core.geometry.rotations."""
 
 import math
 
@@ -21,7 +21,7 @@ from numpy.testing import assert_allclose
 import pytest
 
 from uuv_smc.core.errors import FrameError
-from uuv_smc.core.rotations import (
+from uuv_smc.core.geometry.rotations import (
     quat_angle, quat_conjugate, quat_from_axis_angle, quat_from_euler, quat_multiply,
     quat_normalize, quat_rate_matrix, quat_rotate, quat_slerp, quat_to_euler,
     quat_to_rotmat, rotmat_to_quat, skew)

@@ -21,12 +21,12 @@ from numpy.testing import assert_allclose
 import pytest
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_from_axis_angle
-from uuv_smc.core.sampled import from_trajectory
-from uuv_smc.core.sampled import SampledTrajectory
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory import Limits
 from uuv_smc.core.trajectory import plan_trajectory
+from uuv_smc.core.trajectory.sampled import from_trajectory
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 
 AXIS = np.array([0.3, -0.5, 0.8]) / np.linalg.norm([0.3, -0.5, 0.8])
 RATE = 0.4   # rad/s about AXIS (world frame)

@@ -19,12 +19,12 @@ import math
 import numpy as np
 import pytest
 
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.state import continues
-from uuv_smc.core.state import CONTINUITY_ANGLE_RAD
-from uuv_smc.core.state import CONTINUITY_POSITION_M
-from uuv_smc.core.state import desired_distance
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.state import continues
+from uuv_smc.core.geometry.state import CONTINUITY_ANGLE_RAD
+from uuv_smc.core.geometry.state import CONTINUITY_POSITION_M
+from uuv_smc.core.geometry.state import desired_distance
+from uuv_smc.core.geometry.state import DesiredState
 
 
 def test_distance_is_position_and_rotation_angle():

@@ -24,10 +24,10 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 import uuv_smc
-from uuv_smc.core import study as st
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.simulation import study as st
 from uuv_smc.tools import study as cli
 import yaml
 

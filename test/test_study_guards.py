@@ -24,8 +24,8 @@ import time
 
 from numpy.testing import assert_allclose
 import pytest
-from uuv_smc.core import study as st
-from uuv_smc.core import study_limits as lim
+from uuv_smc.core.simulation import study as st
+from uuv_smc.core.simulation import study_limits as lim
 from uuv_smc.tools import study as cli
 from uuv_smc.tools import study_guards as guards
 import yaml

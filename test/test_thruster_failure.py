@@ -17,19 +17,19 @@
 import numpy as np
 from numpy.testing import assert_allclose
 import pytest
-from uuv_smc.core import closed_loop as cl
-from uuv_smc.core.builder import load_controller_config
-from uuv_smc.core.builder import wrench_limits
-from uuv_smc.core.control import make_controller
-from uuv_smc.core.dynamics import Plant
-from uuv_smc.core.dynamics import PlantError
+from uuv_smc.core.control.builder import load_controller_config
+from uuv_smc.core.control.builder import wrench_limits
+from uuv_smc.core.control.laws import make_controller
 from uuv_smc.core.errors import ThrusterFailureError
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.thrusters import allocator_without
-from uuv_smc.core.thrusters import check_controllable
-from uuv_smc.core.thrusters import ThrusterAllocator
-from uuv_smc.core.vehicle import load_vehicle
-from uuv_smc.core.vehicle import Thruster
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.model.dynamics import Plant
+from uuv_smc.core.model.dynamics import PlantError
+from uuv_smc.core.model.thrusters import allocator_without
+from uuv_smc.core.model.thrusters import check_controllable
+from uuv_smc.core.model.thrusters import ThrusterAllocator
+from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle import Thruster
+from uuv_smc.core.simulation import closed_loop as cl
 
 HEAVY_VERTICAL = (4, 5, 6, 7)   # t5 .. t8 of config/bluerov2_heavy.yaml
 
@@ -134,7 +134,7 @@ def _helix_with_failure(failed, reallocate, t_fail=20.0, duration=40.0, rate=50.
     The controller allocates its wrench to thrusters itself (the plant takes thrusts);
     with ``reallocate`` it learns of the failure at once (``thrusters.disabled``: the
     allocator over the rest and its wrench limits). ``current``: a
-    :data:`uuv_smc.core.closed_loop.ROBUSTNESS_CURRENT`-like dict. Returns the position
+    :data:`uuv_smc.core.simulation.closed_loop.ROBUSTNESS_CURRENT`-like dict. Returns the position
     error RMS from 5 s to the failure, RMS after it and the largest error after it (m).
     """
     cfg = load_controller_config('smc_bluerov2_heavy')

@@ -20,8 +20,8 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.errors import VehicleConfigError
-from uuv_smc.core.thrusters import allocation_matrix, ThrusterAllocator, ThrusterBank
-from uuv_smc.core.vehicle import load_vehicle, Thruster
+from uuv_smc.core.model.thrusters import allocation_matrix, ThrusterAllocator, ThrusterBank
+from uuv_smc.core.model.vehicle import load_vehicle, Thruster
 
 VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov')
 

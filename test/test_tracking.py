@@ -20,13 +20,13 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from uuv_smc.core.rotations import attitude_error
-from uuv_smc.core.rotations import quat_from_axis_angle
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_multiply
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.state import DesiredState
-from uuv_smc.core.tracking import tracking_errors
+from uuv_smc.core.control.tracking import tracking_errors
+from uuv_smc.core.geometry.rotations import attitude_error
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_multiply
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.state import DesiredState
 
 
 def _actual(t):

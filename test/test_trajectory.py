@@ -33,8 +33,8 @@ from numpy.testing import assert_allclose
 import pytest
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory import Limits
 from uuv_smc.core.trajectory import plan_trajectory
 

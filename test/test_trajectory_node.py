@@ -30,7 +30,7 @@ from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from uuv_smc.core.config import config_dir
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.sampled import SampledTrajectory
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator

@@ -43,7 +43,7 @@ from rclpy.qos import ReliabilityPolicy
 from rclpy.signals import SignalHandlerOptions
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.frames import check_convention
+from uuv_smc.core.geometry.frames import check_convention
 from uuv_smc.nodes import declarations
 
 COMMAND_QOS = QoSProfile(

@@ -30,8 +30,8 @@ import math
 
 import numpy as np
 
-from uuv_smc.core import frames
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.geometry import frames
 
 #: Nanoseconds per second (ROS stamps are integer nanoseconds).
 NS_PER_S = 1_000_000_000

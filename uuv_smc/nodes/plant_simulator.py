@@ -63,15 +63,15 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
-from uuv_smc.core import frames
-from uuv_smc.core import rotations
-from uuv_smc.core.current import OceanCurrent
-from uuv_smc.core.dynamics import DEFAULT_SUBSTEP
-from uuv_smc.core.dynamics import Plant
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.sensors import OdometryNoise
-from uuv_smc.core.thrusters import disabled_indices
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.geometry import rotations
+from uuv_smc.core.model.current import OceanCurrent
+from uuv_smc.core.model.dynamics import DEFAULT_SUBSTEP
+from uuv_smc.core.model.dynamics import Plant
+from uuv_smc.core.model.sensors import OdometryNoise
+from uuv_smc.core.model.thrusters import disabled_indices
+from uuv_smc.core.model.vehicle import load_vehicle
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 

@@ -73,18 +73,18 @@ from rclpy.clock import ClockType
 from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from uuv_smc.core import frames
 from uuv_smc.core.errors import TrajectoryError
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_to_euler
-from uuv_smc.core.sampled import from_trajectory
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_to_euler
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory import Limits
 from uuv_smc.core.trajectory import PATTERNS
 from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.core.trajectory import YAW_MODES
 from uuv_smc.core.trajectory.excitation import EXCITATION_DEFAULTS
+from uuv_smc.core.trajectory.sampled import from_trajectory
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 

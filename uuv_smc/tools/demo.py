@@ -34,7 +34,7 @@ from pathlib import Path
 import sys
 
 from uuv_smc.bag.topics import DEFAULT_TOPICS
-from uuv_smc.core.control import CONTROLLER_TYPES
+from uuv_smc.core.control.laws import CONTROLLER_TYPES
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.tools.scenario import EXECUTORS
 from uuv_smc.tools.scenario import run_scenario

@@ -60,14 +60,14 @@ from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import PATH
 from uuv_smc.bag.topics import POSE_STAMPED
 from uuv_smc.bag.topics import TRAJECTORY
-from uuv_smc.core import frames
-from uuv_smc.core import metrics
 from uuv_smc.core import smoothing
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.polyline import PolylineReference
-from uuv_smc.core.rotations import quat_rotate_many
-from uuv_smc.core.sampled import SampledTrajectory
+from uuv_smc.core.evaluation import metrics
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.geometry.rotations import quat_rotate_many
+from uuv_smc.core.trajectory.polyline import PolylineReference
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.progress import ProgressBar
 from uuv_smc.tools.replay_checks import replay_saturation_warnings
 
@@ -897,7 +897,7 @@ class Replay:
     """
 
     def __init__(self, params_path, controller_type=None):
-        from uuv_smc.core.builder import build_controller
+        from uuv_smc.core.control.builder import build_controller
         built = build_controller(read_ros_params(params_path), controller_type)
         self.controller_type = built.controller_type
         self.vehicle = built.vehicle
@@ -925,8 +925,8 @@ class Replay:
             resets the integral states).
 
         """
-        from uuv_smc.core.state import DesiredState
-        from uuv_smc.core.state import reference_continues
+        from uuv_smc.core.geometry.state import DesiredState
+        from uuv_smc.core.geometry.state import reference_continues
         ctrl = self.controller
         ctrl.reset()
         n = t.size

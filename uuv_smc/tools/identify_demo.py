@@ -36,7 +36,7 @@ import sys
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.identification import DOFS
+from uuv_smc.core.identification.fit import DOFS
 
 #: vehicle -> the identification prior (a realistic wrong model of it)
 PRIORS = {'bluerov2_heavy': 'bluerov2_heavy_wu', 'rexrov': 'rexrov_rough'}
@@ -48,7 +48,7 @@ CALM = {'current.mean': [0.0, 0.0, 0.0], 'current.sigma': [0.0, 0.0, 0.0]}
 
 def excitation_duration(trajectory_config='trajectory_excitation', overrides=None):
     """Return the duration (s) of the excitation plan of a trajectory_generator file."""
-    from uuv_smc.core.state import DesiredState
+    from uuv_smc.core.geometry.state import DesiredState
     from uuv_smc.core.trajectory.excitation import ExcitationTrajectory
     params = read_ros_params(resolve_config(trajectory_config), 'trajectory_generator')
     params.update(overrides or {})
@@ -73,11 +73,11 @@ def _fly(scenario, bag, args, label):
 def run(args, out):
     """Run the identification demo into the folder ``out``; return the exit code."""
     from uuv_smc.bag.topics import DEFAULT_TOPICS
-    from uuv_smc.core.vehicle import load_vehicle
+    from uuv_smc.core.model.vehicle import load_vehicle
     from uuv_smc.tools import evaluate_bag
     from uuv_smc.tools import identify_vehicle
-    from uuv_smc.tools.scenario import Scenario
     from uuv_smc.tools.demo import VEHICLES
+    from uuv_smc.tools.scenario import Scenario
     plant_config, controller_config = VEHICLES[args.vehicle]
     prior = PRIORS[args.vehicle]
     plant_config = args.plant or plant_config

@@ -47,12 +47,12 @@ import sys
 
 import numpy as np
 
-from uuv_smc.core import frames
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.identification import DOFS, FIXABLE_NAMES, identify, PARAMETER_NAMES
-from uuv_smc.core.identification import IdentificationError, Z95
-from uuv_smc.core.identification_checks import MAX_SATURATED, MIN_CURRENT_BLOCK
-from uuv_smc.core.identification_checks import WARN_SATURATED
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.identification.checks import MAX_SATURATED, MIN_CURRENT_BLOCK
+from uuv_smc.core.identification.checks import WARN_SATURATED
+from uuv_smc.core.identification.fit import DOFS, FIXABLE_NAMES, identify, PARAMETER_NAMES
+from uuv_smc.core.identification.fit import IdentificationError, Z95
 
 PROG = 'identify_vehicle'
 EPILOG = """\
@@ -153,7 +153,7 @@ def load_run(data, prior, convention=None, actuator_model=True):
         applied wrench (FRD) at the odometry stamps, and a dict describing the input.
 
     """
-    from uuv_smc.core.identification import applied_wrench
+    from uuv_smc.core.identification.fit import applied_wrench
     from uuv_smc.tools.evaluate_bag import infer_convention
     odom = data.odom
     if convention is None:
@@ -234,7 +234,7 @@ def load_run(data, prior, convention=None, actuator_model=True):
 
 def _check_saturation(path, cmd, thrusters, kind, info):
     """Refuse a command mostly beyond the prior's thrusters; note a frequent one."""
-    from uuv_smc.core.identification_checks import command_saturation
+    from uuv_smc.core.identification.checks import command_saturation
     frac, ratio = command_saturation(cmd, thrusters, kind)
     text = (f'{100 * frac:.0f} % of the commands exceed the thrust limits of the prior '
             f'(up to {ratio:.3g} x)')
@@ -380,8 +380,8 @@ def _outputs(args, prior):
 
 def run(args, bars=None):
     """Identify and write the files; return the result and the report dict."""
-    from uuv_smc.core.identified_files import bounds_yaml, uncertainty_bounds, vehicle_yaml
-    from uuv_smc.core.vehicle import load_vehicle
+    from uuv_smc.core.identification.files import bounds_yaml, uncertainty_bounds, vehicle_yaml
+    from uuv_smc.core.model.vehicle import load_vehicle
     bars = [] if bars is None else bars
     fixed = _fixed(args.fix)
     prior = load_vehicle(args.prior)

@@ -24,7 +24,7 @@ at them where the recorded one did not. :func:`replay_saturation_warnings` says 
 
 import numpy as np
 
-from uuv_smc.core import metrics
+from uuv_smc.core.evaluation import metrics
 
 AXES = ('X', 'Y', 'Z', 'K', 'M', 'N')
 #: A component is at its limit from ``(1 - REL_TOL) * limit`` (as :func:`metrics.saturation`).

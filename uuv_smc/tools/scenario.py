@@ -36,7 +36,7 @@ import time
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import quat_yaw
+from uuv_smc.core.geometry.rotations import quat_yaw
 from uuv_smc.progress import ProgressBar
 
 

@@ -46,11 +46,11 @@ import time
 
 import numpy as np
 
-from uuv_smc.core import study as st
-from uuv_smc.core.builder import build_controller
+from uuv_smc.core.control.builder import build_controller
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.study_limits import check_timing
-from uuv_smc.core.study_limits import study_substep
+from uuv_smc.core.simulation import study as st
+from uuv_smc.core.simulation.study_limits import check_timing
+from uuv_smc.core.simulation.study_limits import study_substep
 from uuv_smc.progress import ProgressBar
 from uuv_smc.tools.study_guards import make_executor
 from uuv_smc.tools.study_guards import PARTIAL
@@ -165,15 +165,15 @@ def _overrides(items, flat):
 
 
 def _scaled(flat, gain, factor):
-    from uuv_smc.core.control import default_gains
+    from uuv_smc.core.control.laws import default_gains
     key = 'smc.' + gain
     base = flat.get(key, default_gains('smc')[gain])
     return dict(flat, **{key: [float(v) * factor for v in base]})
 
 
 def _read_spread(name):
-    import yaml
     from uuv_smc.core.config import resolve_config
+    import yaml
     path = resolve_config(name)
     try:
         doc = yaml.safe_load(Path(path).read_text(encoding='utf-8'))
@@ -197,7 +197,7 @@ def build_spec(args):
     """
     from uuv_smc.core.config import read_ros_params
     from uuv_smc.core.config import resolve_config
-    from uuv_smc.core.vehicle import load_vehicle
+    from uuv_smc.core.model.vehicle import load_vehicle
     if args.cases < 1:
         raise st.StudyError(f'--cases: must be a positive integer, got {args.cases}')
     if args.first_case < 0:

@@ -35,7 +35,7 @@ import signal
 import sys
 import tempfile
 
-from uuv_smc.core.study import StudyError
+from uuv_smc.core.simulation.study import StudyError
 
 #: Runs of the cases completed so far, one JSON line each, appended as they complete;
 #: ``cases.jsonl`` replaces it when the study ends. ``--resume`` reads both.

@@ -21,9 +21,9 @@ Used when a new plan cannot start from the current state within the limits
 
 import numpy as np
 
-from uuv_smc.core.rotations import quat_from_yaw_many
-from uuv_smc.core.rotations import quat_multiply_many
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_from_yaw_many
+from uuv_smc.core.geometry.rotations import quat_multiply_many
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.attitude import split_attitude
 from uuv_smc.core.trajectory.quintic import boundaries
 from uuv_smc.core.trajectory.quintic import free_end

@@ -41,8 +41,8 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_from_euler, quat_rotate_many, quat_yaw
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_from_euler, quat_rotate_many, quat_yaw
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.quintic import Limits
 
 __all__ = ['ExcitationTrajectory', 'EXCITATION_DOFS', 'EXCITATION_DEFAULTS']

@@ -23,8 +23,8 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_normalize
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_normalize
+from uuv_smc.core.geometry.state import DesiredState
 
 
 def param_float(params, name, default=None, positive=False, nonneg=False):

@@ -25,7 +25,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_yaw
+from uuv_smc.core.geometry.rotations import quat_yaw
 from uuv_smc.core.trajectory.braking import brake_then
 from uuv_smc.core.trajectory.excitation import ExcitationTrajectory
 from uuv_smc.core.trajectory.params import check_start

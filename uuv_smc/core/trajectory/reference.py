@@ -24,12 +24,12 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.rotations import quat_exp_many
-from uuv_smc.core.rotations import quat_from_yaw_many
-from uuv_smc.core.rotations import quat_multiply_many
-from uuv_smc.core.rotations import quat_rotate_many
-from uuv_smc.core.rotations import rotate_z_many
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_exp_many
+from uuv_smc.core.geometry.rotations import quat_from_yaw_many
+from uuv_smc.core.geometry.rotations import quat_multiply_many
+from uuv_smc.core.geometry.rotations import quat_rotate_many
+from uuv_smc.core.geometry.rotations import rotate_z_many
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.quintic import free_end
 from uuv_smc.core.trajectory.quintic import quintic_coeffs
 

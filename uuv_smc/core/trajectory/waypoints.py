@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import wrap_angle
+from uuv_smc.core.geometry.rotations import wrap_angle
 from uuv_smc.core.trajectory.attitude import chain_tilts
 from uuv_smc.core.trajectory.attitude import split_attitude
 from uuv_smc.core.trajectory.braking import brake_then

@@ -37,8 +37,8 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.identification import DOFS, IdentificationError
-from uuv_smc.core.identification import simulate_velocity, smooth
+from uuv_smc.core.identification.fit import DOFS, IdentificationError
+from uuv_smc.core.identification.fit import simulate_velocity, smooth
 
 __all__ = ['MAX_ACCEL_NOISE', 'MAX_NRMSE', 'MIN_CURRENT_BLOCK', 'MAX_SATURATED',
            'WARN_SATURATED', 'check_window', 'check_fixed_values', 'check_current_block',
@@ -244,7 +244,7 @@ def command_saturation(cmd, thrusters, kind='wrench'):
         largest demanded thrust over its limit (1: at the limit).
 
     """
-    from uuv_smc.core.thrusters import ThrusterAllocator
+    from uuv_smc.core.model.thrusters import ThrusterAllocator
     cmd = np.asarray(cmd, dtype=float)
     if not len(cmd) or not thrusters:
         return 0.0, 0.0
@@ -287,7 +287,7 @@ def judge(sol, status, m_rb, speed_rms, tau_rms, frozen, pvals, refuse):
         ``refuse(dof, reason)``: marks a DOF not identified and freezes its values.
 
     """
-    from uuv_smc.core.identification import _damping_rel, Z95
+    from uuv_smc.core.identification.fit import _damping_rel, Z95
     for i, d in enumerate(DOFS):
         if not status[d]['identified']:
             continue

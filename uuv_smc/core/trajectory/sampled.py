@@ -44,9 +44,9 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_slerp
-from uuv_smc.core.rotations import quat_slerp_many
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry.rotations import quat_slerp
+from uuv_smc.core.geometry.rotations import quat_slerp_many
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.quintic import quintic_normalised
 
 __all__ = ['SampledTrajectory', 'from_trajectory']

@@ -41,7 +41,7 @@ rotation from the desired to the actual attitude, ``tau_k`` the commanded body w
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import attitude_angle_many
+from uuv_smc.core.geometry.rotations import attitude_angle_many
 
 __all__ = [
     'position_errors', 'attitude_errors', 'integral_errors', 'settling_time',

@@ -43,12 +43,12 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.current import OceanCurrent
+from uuv_smc.core.control.tracking import _cross
 from uuv_smc.core.errors import UuvSmcError, VehicleConfigError
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.rotations import skew
-from uuv_smc.core.thrusters import ThrusterAllocator
-from uuv_smc.core.tracking import _cross
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.rotations import skew
+from uuv_smc.core.model.current import OceanCurrent
+from uuv_smc.core.model.thrusters import ThrusterAllocator
 
 __all__ = ['VehicleModel', 'Plant', 'PlantError', 'DEFAULT_SUBSTEP', 'coriolis_matrix']
 
@@ -659,7 +659,7 @@ class Plant:
             With ideal actuators (no thrusters are simulated) or an invalid index.
 
         """
-        from uuv_smc.core.thrusters import disabled_indices
+        from uuv_smc.core.model.thrusters import disabled_indices
 
         if self.ideal_actuators:
             raise PlantError('thruster failures need ideal_actuators=False')

@@ -43,19 +43,19 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.approach import bound_reference_velocity
-from uuv_smc.core.approach import SpeedGovernor
-from uuv_smc.core.approach import unbounded_part
-from uuv_smc.core.approach import velocity_bound
-from uuv_smc.core.dynamics import VehicleModel
+from uuv_smc.core.control.approach import bound_reference_velocity
+from uuv_smc.core.control.approach import SpeedGovernor
+from uuv_smc.core.control.approach import unbounded_part
+from uuv_smc.core.control.approach import velocity_bound
+from uuv_smc.core.control.gains import CONTROLLER_TYPES
+from uuv_smc.core.control.gains import default_gains
+from uuv_smc.core.control.gains import GAIN_SCHEMAS
+from uuv_smc.core.control.gains import GainSpec
+from uuv_smc.core.control.gains import schema as _schema
+from uuv_smc.core.control.gains import validate_gains
+from uuv_smc.core.control.tracking import tracking_errors
 from uuv_smc.core.errors import ControllerConfigError
-from uuv_smc.core.gains import CONTROLLER_TYPES
-from uuv_smc.core.gains import default_gains
-from uuv_smc.core.gains import GAIN_SCHEMAS
-from uuv_smc.core.gains import GainSpec
-from uuv_smc.core.gains import schema as _schema
-from uuv_smc.core.gains import validate_gains
-from uuv_smc.core.tracking import tracking_errors
+from uuv_smc.core.model.dynamics import VehicleModel
 
 __all__ = [
     'GainSpec', 'GAIN_SCHEMAS', 'CONTROLLER_TYPES', 'ControlOutput', 'Controller',

@@ -26,7 +26,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import quat_from_axis_angle, quat_multiply
+from uuv_smc.core.geometry.rotations import quat_from_axis_angle, quat_multiply
 
 __all__ = ['OdometryNoise']
 

@@ -26,15 +26,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uuv_smc.core.control import CONTROLLER_TYPES
-from uuv_smc.core.control import GAIN_SCHEMAS
-from uuv_smc.core.control import make_controller
-from uuv_smc.core.control import validate_gains
+from uuv_smc.core.control.laws import CONTROLLER_TYPES
+from uuv_smc.core.control.laws import GAIN_SCHEMAS
+from uuv_smc.core.control.laws import make_controller
+from uuv_smc.core.control.laws import validate_gains
 from uuv_smc.core.errors import ControllerConfigError
 from uuv_smc.core.errors import ThrusterFailureError
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.vehicle import apply_vehicle_parameters
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle import apply_vehicle_parameters
+from uuv_smc.core.model.vehicle import load_vehicle
 
 __all__ = ['ControllerBuild', 'DEFAULT_VEHICLE', 'DEFAULT_CONTROLLER_TYPE',
            'build_controller', 'nominal_vehicle', 'split_parameters', 'wrench_limits',
@@ -136,7 +136,7 @@ def wrench_limits(vehicle, disabled=()):
             raise ThrusterFailureError(
                 f'thrusters.disabled: vehicle {vehicle.name!r} has no thrusters')
         return None, None
-    from uuv_smc.core.thrusters import allocator_without
+    from uuv_smc.core.model.thrusters import allocator_without
     allocator = allocator_without(vehicle.thrusters, disabled)
     return allocator, np.asarray(allocator.wrench_limits, dtype=float)
 

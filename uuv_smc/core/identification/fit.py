@@ -49,7 +49,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import quat_conjugate_many, quat_rotate_many
+from uuv_smc.core.geometry.rotations import quat_conjugate_many, quat_rotate_many
 from uuv_smc.core.smoothing import continuous_quaternions
 
 __all__ = ['IdentificationError', 'IdentificationResult', 'DOFS', 'PARAMETER_NAMES',
@@ -178,7 +178,7 @@ def applied_wrench(t, t_cmd, cmd, thrusters, kind='wrench'):
         The delivered wrench (N, N m).
 
     """
-    from uuv_smc.core.thrusters import ThrusterAllocator, ThrusterBank
+    from uuv_smc.core.model.thrusters import ThrusterAllocator, ThrusterBank
     alloc = ThrusterAllocator(thrusters)
     bank = ThrusterBank(thrusters)
     t = np.asarray(t, dtype=float)
@@ -571,7 +571,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         Too few samples, non-finite values, an unknown name, :mod:`.identification_checks`.
 
     """
-    from uuv_smc.core import identification_checks as checks
+    from uuv_smc.core.identification import checks
     fixed = _check_fixed(fixed)
     checks.check_fixed_values(fixed)
     if estimate_current:

@@ -36,7 +36,7 @@ _SLACK = 1e-9
 
 
 def _error(msg):
-    from uuv_smc.core.study import StudyError
+    from uuv_smc.core.simulation.study import StudyError
     return StudyError(msg)
 
 

@@ -38,12 +38,12 @@ import math
 
 import numpy as np
 
-from uuv_smc.core import closed_loop as cl
-from uuv_smc.core.builder import build_controller
+from uuv_smc.core.control.builder import build_controller
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.state import DesiredState
-from uuv_smc.core.study_limits import check_support
-from uuv_smc.core.study_limits import support as _support
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.simulation import closed_loop as cl
+from uuv_smc.core.simulation.study_limits import check_support
+from uuv_smc.core.simulation.study_limits import support as _support
 
 __all__ = [
     'StudyError', 'SPREAD_KEYS', 'DEFAULT_SPREAD', 'SCENARIOS', 'VARIANTS', 'METRICS',
@@ -311,7 +311,7 @@ def perturb_vehicle(base, values):
         If the perturbed vehicle is invalid (a failed case, recorded as such).
 
     """
-    from uuv_smc.core.vehicle import Thruster
+    from uuv_smc.core.model.vehicle import Thruster
     mass = base.mass * (1.0 + values['mass'])
     weight = mass * base.gravity
     net = base.buoyancy - base.weight + values['net_buoyancy'] * weight
@@ -426,7 +426,7 @@ def variant_params(flat, variant):
     for name, value in overrides.items():
         out['smc.' + name] = value
     if overrides.get('robust_term') == 'unit_vector' and not any(out.get('smc.rho') or []):
-        from uuv_smc.core.control import default_gains
+        from uuv_smc.core.control.laws import default_gains
         g = dict(default_gains('smc'))
         g.update({k[4:]: v for k, v in flat.items() if k.startswith('smc.')})
         out['smc.rho'] = [round(k1 * math.sqrt(eps), 4)
@@ -490,7 +490,7 @@ def thrust_saturation(out, plant):
     """
     sat = np.asarray(out['saturated'], dtype=bool).copy()
     if plant.thrusters:
-        from uuv_smc.core.thrusters import ThrusterAllocator
+        from uuv_smc.core.model.thrusters import ThrusterAllocator
         alloc = ThrusterAllocator(plant.thrusters)
         f = out['tau'] @ np.asarray(alloc.T_pinv).T
         sat |= np.any((f > alloc.f_max * (1.0 + 1e-9)) | (f < alloc.f_min * (1.0 + 1e-9)),
@@ -511,9 +511,9 @@ def demand_saturation(plant, reference, values, duration, settle, step=0.1):
     """
     if not plant.thrusters:
         return 0.0
-    from uuv_smc.core.dynamics import VehicleModel
-    from uuv_smc.core.rotations import quat_to_rotmat
-    from uuv_smc.core.thrusters import ThrusterAllocator
+    from uuv_smc.core.geometry.rotations import quat_to_rotmat
+    from uuv_smc.core.model.dynamics import VehicleModel
+    from uuv_smc.core.model.thrusters import ThrusterAllocator
     model = VehicleModel(plant)
     alloc = ThrusterAllocator(plant.thrusters)
     current = np.asarray(case_sea(values)[0]['mean'], dtype=float)
@@ -541,7 +541,7 @@ def uncertainty_p95(out, nominal, settle, rate=10.0):
     from the true states of the run (``nu_dot`` by differences over one control period),
     sampled at ``rate`` Hz in the steady phase (m/s^2, rad/s^2).
     """
-    from uuv_smc.core.dynamics import VehicleModel
+    from uuv_smc.core.model.dynamics import VehicleModel
     model = VehicleModel(nominal)
     t = out['t']
     dt = t[1] - t[0]
@@ -564,7 +564,7 @@ def ultimate_bound(flat, eta):
     (integral surface: the L1 norm of the impulse response of ``p / (p + lambda)^2``).
     The bound is the norm of the three translational ones; ``nan`` for super-twisting.
     """
-    from uuv_smc.core.control import validate_gains
+    from uuv_smc.core.control.laws import validate_gains
     g = validate_gains('smc', {k[4:]: v for k, v in flat.items() if k.startswith('smc.')})
     if flat.get('controller_type') != 'smc' or g['robust_term'] == 'super_twisting':
         return math.nan

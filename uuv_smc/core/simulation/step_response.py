@@ -28,16 +28,16 @@ import math
 
 import numpy as np
 
-from uuv_smc.core import builder
-from uuv_smc.core import closed_loop
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.dynamics import VehicleModel
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_to_euler
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.thrusters import ThrusterAllocator
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.control import builder
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_to_euler
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.thrusters import ThrusterAllocator
+from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.simulation import closed_loop
 
 __all__ = ['max_wrench_along', 'speed_along', 'thrust_limited_time', 'step_metrics',
            'linear_range', 'step_case', 'SUBSTEP']

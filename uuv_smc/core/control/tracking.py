@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.rotations import error_quaternion
+from uuv_smc.core.geometry.rotations import error_quaternion
 
 TrackingErrors = namedtuple('TrackingErrors', ['e', 'e_dot', 'nu_tilde', 'nu_d', 'nu_d_dot'])
 TrackingErrors.__doc__ = """\

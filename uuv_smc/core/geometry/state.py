@@ -25,7 +25,7 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.rotations import quat_angle
+from uuv_smc.core.geometry.rotations import quat_angle
 
 
 def _vec(value, n):

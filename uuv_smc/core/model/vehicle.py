@@ -40,7 +40,7 @@ import math
 
 import numpy as np
 from uuv_smc.core.errors import VehicleConfigError
-from uuv_smc.core.rotations import skew
+from uuv_smc.core.geometry.rotations import skew
 import yaml
 
 __all__ = ['Thruster', 'VehicleParams', 'vehicle_from_dict', 'load_vehicle',
@@ -360,7 +360,7 @@ class VehicleParams:
     @property
     def thrust_limits(self):
         """Return ``(min_thrust (n,), max_thrust (n,))`` arrays (N)."""
-        from uuv_smc.core.thrusters import thrust_limits
+        from uuv_smc.core.model.thrusters import thrust_limits
         return thrust_limits(self.thrusters)
 
     def replace(self, **changes):

@@ -25,13 +25,13 @@ import math
 
 import numpy as np
 
-from uuv_smc.core import builder
-from uuv_smc.core import metrics as _metrics
-from uuv_smc.core.control import make_controller
+from uuv_smc.core.control import builder
+from uuv_smc.core.control.laws import make_controller
 from uuv_smc.core.errors import ControllerConfigError
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.sensors import OdometryNoise
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.evaluation import metrics as _metrics
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.sensors import OdometryNoise
 
 __all__ = [
     'simulate', 'metrics', 'chattering_index', 'AnalyticHelix', 'StationKeeping',
@@ -95,14 +95,14 @@ class StationKeeping:
 def _build_current(current, seed):
     if current is None:
         return None
-    from uuv_smc.core.current import OceanCurrent
+    from uuv_smc.core.model.current import OceanCurrent
     return OceanCurrent(mean=current.get('mean', (0.0, 0.0, 0.0)),
                         sigma=current.get('sigma', (0.0, 0.0, 0.0)),
                         time_constant=current.get('time_constant', 10.0), seed=seed)
 
 
 def _build_plant(params, current, ideal_actuators, x0, substep=None):
-    from uuv_smc.core.dynamics import DEFAULT_SUBSTEP, Plant
+    from uuv_smc.core.model.dynamics import DEFAULT_SUBSTEP, Plant
     return Plant(params, substep=DEFAULT_SUBSTEP if substep is None else substep,
                  ideal_actuators=ideal_actuators, current=current, x0=x0)
 
