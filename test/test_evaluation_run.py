@@ -29,7 +29,7 @@ from uuv_smc.core.evaluation.answered import held_command
 from uuv_smc.core.evaluation.evaluate import evaluate_run
 from uuv_smc.core.evaluation.recorded import CommandSeries
 from uuv_smc.core.evaluation.recorded import RecordedRun
-from uuv_smc.core.sampled import SampledTrajectory
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 
 OFFSET = np.array([0.1, 0.2, -0.3])
 

@@ -23,19 +23,19 @@ configuration it would produce (a trial controller), which the node then applies
 
 import numpy as np
 
-from uuv_smc.core.builder import DEFAULT_CONTROLLER_TYPE
-from uuv_smc.core.builder import DEFAULT_VEHICLE
-from uuv_smc.core.builder import split_parameters
-from uuv_smc.core.builder import wrench_limits
-from uuv_smc.core.control import CONTROLLER_TYPES
-from uuv_smc.core.control import GAIN_SCHEMAS
-from uuv_smc.core.control import make_controller
+from uuv_smc.core.control.builder import DEFAULT_CONTROLLER_TYPE
+from uuv_smc.core.control.builder import DEFAULT_VEHICLE
+from uuv_smc.core.control.builder import split_parameters
+from uuv_smc.core.control.builder import wrench_limits
+from uuv_smc.core.control.laws import CONTROLLER_TYPES
+from uuv_smc.core.control.laws import GAIN_SCHEMAS
+from uuv_smc.core.control.laws import make_controller
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.frames import TWIST_FRAMES
-from uuv_smc.core.vehicle import apply_vehicle_parameters
-from uuv_smc.core.vehicle import load_vehicle
-from uuv_smc.core.vehicle import VEHICLE_PARAMETERS
-from uuv_smc.core.vehicle import vehicle_parameters
+from uuv_smc.core.geometry.frames import TWIST_FRAMES
+from uuv_smc.core.model.vehicle_overrides import apply_vehicle_parameters
+from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.model.vehicle_overrides import VEHICLE_PARAMETERS
+from uuv_smc.core.model.vehicle_overrides import vehicle_parameters
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 
@@ -67,7 +67,7 @@ def declare_parameters(node):
     dict
         The values by name (``frames``, ``controller_type``, ``odom_timeout`` ...),
         ``gains`` (per schema prefix) and ``flat``, the configuration
-        :func:`uuv_smc.core.builder.build_controller` takes.
+        :func:`uuv_smc.core.control.builder.build_controller` takes.
 
     Raises
     ------

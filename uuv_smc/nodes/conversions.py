@@ -21,7 +21,7 @@ without a ROS installation. Writers fill a message the caller created, except
 :func:`make_trajectory_msg`, which builds the nested point messages.
 
 Every reader converts from the message's frame convention to the core's NED/FRD through
-:mod:`uuv_smc.core.frames`, and rejects what a controller must never act on by raising
+:mod:`uuv_smc.core.geometry.frames`, and rejects what a controller must never act on by raising
 :class:`MessageRejected` with a short machine-readable ``reason`` (used for counting):
 ``'wrong_frame'``, ``'non_finite'``, ``'zero_quaternion'``, ``'empty'``, ``'bad_times'``.
 """
@@ -30,8 +30,8 @@ import math
 
 import numpy as np
 
-from uuv_smc.core import frames
 from uuv_smc.core.errors import UuvSmcError
+from uuv_smc.core.geometry import frames
 
 #: Nanoseconds per second (ROS stamps are integer nanoseconds).
 NS_PER_S = 1_000_000_000
@@ -110,7 +110,7 @@ def odometry_to_state(msg, frame_config, twist_frame='child'):
     twist_frame : str
         ``'child'`` (nav_msgs/Odometry as specified) or ``'world'``: the twist is in
         ``header.frame_id``, as uuv_simulator's and Plankton's ``pose_gt`` publish it; it
-        is rotated into the body frame (:func:`uuv_smc.core.frames.world_twist_to_body`).
+        is rotated into the body frame (:func:`uuv_smc.core.geometry.frames.world_twist_to_body`).
 
     Returns
     -------

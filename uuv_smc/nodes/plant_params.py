@@ -23,11 +23,11 @@ odometry covariance and the thruster failure to inject.
 
 import numpy as np
 
-from uuv_smc.core import frames
-from uuv_smc.core import rotations
-from uuv_smc.core.dynamics import DEFAULT_SUBSTEP
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.geometry import rotations
+from uuv_smc.core.model.plant import DEFAULT_SUBSTEP
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.thrusters import disabled_indices
+from uuv_smc.core.model.thrusters import disabled_indices
 from uuv_smc.nodes import common
 
 MODES = ('realtime', 'lockstep')

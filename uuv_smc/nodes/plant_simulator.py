@@ -15,7 +15,7 @@
 """
 The ``plant_simulator`` node: a 6-DOF underwater vehicle simulated with the core model.
 
-The node wraps :class:`uuv_smc.core.dynamics.Plant`. It subscribes to ``cmd_wrench``
+The node wraps :class:`uuv_smc.core.model.plant.Plant`. It subscribes to ``cmd_wrench``
 (``geometry_msgs/WrenchStamped``, body frame) or, with ``input:=thrusters``, to
 ``thruster_cmd`` (``std_msgs/Float64MultiArray``, one force per thruster), and publishes
 ``odom`` (``nav_msgs/Odometry``: pose of ``body_frame`` in ``world_frame``, twist in the
@@ -63,11 +63,11 @@ from rclpy.parameter import Parameter
 from rosgraph_msgs.msg import Clock as ClockMsg
 from std_msgs.msg import Float64MultiArray
 
-from uuv_smc.core import frames
-from uuv_smc.core.current import OceanCurrent
-from uuv_smc.core.dynamics import Plant
-from uuv_smc.core.sensors import OdometryNoise
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.model.current import OceanCurrent
+from uuv_smc.core.model.plant import Plant
+from uuv_smc.core.model.sensors import OdometryNoise
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes import plant_params
@@ -296,7 +296,7 @@ class PlantSimulator(Node):
 
     @property
     def plant(self):
-        """Return the simulated :class:`uuv_smc.core.dynamics.Plant`."""
+        """Return the simulated :class:`uuv_smc.core.model.plant.Plant`."""
         return self._plant
 
     # ------------------------------------------------------------------ integration

@@ -15,13 +15,13 @@
 """
 The ``smc_controller`` node: odometry + trajectory in, body wrench out.
 
-The node wraps a controller of :mod:`uuv_smc.core.control` (``controller_type``:
+The node wraps a controller of :mod:`uuv_smc.core.control.laws` (``controller_type``:
 ``smc``, ``inverse_dynamics`` or ``pid``) and implements the contract's timing and safety
 behaviour around it:
 
 * Odometry-driven: every valid ``odom`` message is answered by exactly one
   ``cmd_wrench`` carrying the same ``header.stamp``. The latest ``trajectory`` is sampled
-  at that stamp (:class:`uuv_smc.core.sampled.SampledTrajectory`); without one the node
+  at that stamp (:class:`uuv_smc.core.trajectory.sampled.SampledTrajectory`); without one the node
   holds the first pose it received (station keeping). A new trajectory that jumps away
   from the reference in force (more than 1 cm or 1 deg at the last stamp) resets the
   integral states of the controller; a rolling-horizon republication or a smooth replan
@@ -43,7 +43,7 @@ behaviour around it:
   wall time only (a lockstep simulator that stalled) keeps them.
 * ``thrusters.disabled`` (thruster indices, settable at run time): the wrench is
   allocated over the other thrusters and the wrench limits are those of the rest
-  (:func:`uuv_smc.core.thrusters.allocator_without`); refused with the reason when the
+  (:func:`uuv_smc.core.model.thrusters.allocator_without`); refused with the reason when the
   rest cannot control every DOF.
 * ``~/enable`` (``std_srvs/SetBool``) arms and disarms; disarmed answers odometry with a
   zero wrench. On SIGINT/SIGTERM :meth:`SmcController.on_shutdown` publishes a zero wrench.
@@ -77,10 +77,10 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from uuv_smc.core.builder import build_controller
-from uuv_smc.core.sampled import SampledTrajectory
-from uuv_smc.core.state import DesiredState
-from uuv_smc.core.state import reference_continues
+from uuv_smc.core.control.builder import build_controller
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.geometry.state import reference_continues
 from uuv_smc.nodes import common
 from uuv_smc.nodes import controller_params
 from uuv_smc.nodes import conversions
@@ -367,7 +367,7 @@ class SmcController(Node):
         A rolling-horizon republication or a replan that starts from the current desired
         state continues it; the integral states (the estimate of current and buoyancy
         offsets) stay valid then and are kept. A plan that jumps away from it
-        (:func:`uuv_smc.core.state.reference_continues`) resets them.
+        (:func:`uuv_smc.core.geometry.state.reference_continues`) resets them.
         """
         if self._last_stamp_ns is None:
             return False

@@ -25,7 +25,7 @@ Publishing (``trajectory``, ``trajectory_msgs/MultiDOFJointTrajectory``, transie
 latched QoS :data:`uuv_smc.nodes.common.LATCHED_QOS`):
 
 * Points on a fixed grid ``t_start + k * sample_period`` (default 0.1 s); the receiver
-  interpolates them with :class:`uuv_smc.core.sampled.SampledTrajectory` (quintic
+  interpolates them with :class:`uuv_smc.core.trajectory.sampled.SampledTrajectory` (quintic
   Hermite on position through ``p, v, a``; slerp on attitude). Measured interpolation
   error of 0.1 s sampling against the continuous plan (all patterns, limits 1 m/s,
   0.3 m/s^2, 0.5 rad/s): position <= 2e-6 m, velocity <= 6e-5 m/s, acceleration
@@ -59,7 +59,7 @@ start pose (``start_from_odom``) is counted in ``odom_rejected``.
 
 Parameters are in the ROS frame convention of ``frame_convention`` (positions in the
 world frame, yaw about the world "up" axis for ``enu_flu`` / "down" for ``ned_frd``)
-and converted to the core's NED once, through :mod:`uuv_smc.core.frames`.
+and converted to the core's NED once, through :mod:`uuv_smc.core.geometry.frames`.
 """
 
 import math
@@ -73,18 +73,18 @@ from rclpy.clock import ClockType
 from rclpy.node import Node
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from uuv_smc.core import frames
 from uuv_smc.core.errors import TrajectoryError
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_to_euler
-from uuv_smc.core.sampled import from_trajectory
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_to_euler
+from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory import Limits
 from uuv_smc.core.trajectory import PATTERNS
 from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.core.trajectory import YAW_MODES
 from uuv_smc.core.trajectory.excitation import EXCITATION_DEFAULTS
+from uuv_smc.core.trajectory.sampled import from_trajectory
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 

@@ -21,7 +21,7 @@ recording) and the frame options (``--frame-convention``, ``--twist-frame``) and
 a :class:`~uuv_smc.core.evaluation.recorded.RecordedRun`: world NED / body FRD arrays of
 the odometry, the command and the sliding variable, and the reference messages decoded
 into the trajectories the controller would have in force. Every conversion of
-:mod:`uuv_smc.core.frames` on the way from a bag to the evaluation happens here; the
+:mod:`uuv_smc.core.geometry.frames` on the way from a bag to the evaluation happens here; the
 evaluation (:mod:`uuv_smc.core.evaluation`) only computes.
 
 It lives with the tools, not in :mod:`uuv_smc.bag`, because the reference messages are
@@ -38,16 +38,16 @@ from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import PATH
 from uuv_smc.bag.topics import POSE_STAMPED
 from uuv_smc.bag.topics import TRAJECTORY
-from uuv_smc.core import frames
+from uuv_smc.core.geometry import frames
 from uuv_smc.core import smoothing
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.evaluation.answered import MIN_QUAT_NORM
 from uuv_smc.core.evaluation.recorded import CommandSeries
 from uuv_smc.core.evaluation.recorded import RecordedRun
 from uuv_smc.core.evaluation.reference import points_with_derivatives
-from uuv_smc.core.polyline import PolylineReference
-from uuv_smc.core.rotations import quat_rotate_many
-from uuv_smc.core.sampled import SampledTrajectory
+from uuv_smc.core.trajectory.polyline import PolylineReference
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 
 #: How each reference type is sampled at the odometry stamps (said in the report).
 REFERENCE_SAMPLING = {
@@ -125,7 +125,7 @@ def body_twist(odom, twist_frame='child'):
     twist_frame : str
         ``'child'`` (nav_msgs/Odometry as specified) or ``'world'`` (uuv_simulator's and
         Plankton's ``pose_gt``: the twist in ``header.frame_id`` axes), converted by
-        :func:`uuv_smc.core.frames.world_twist_to_body`.
+        :func:`uuv_smc.core.geometry.frames.world_twist_to_body`.
 
     Returns
     -------
@@ -136,7 +136,7 @@ def body_twist(odom, twist_frame='child'):
     Raises
     ------
     FrameError
-        If ``twist_frame`` is not one of :data:`uuv_smc.core.frames.TWIST_FRAMES`.
+        If ``twist_frame`` is not one of :data:`uuv_smc.core.geometry.frames.TWIST_FRAMES`.
 
     """
     if twist_frame not in frames.TWIST_FRAMES:
@@ -287,7 +287,7 @@ def sampled_trajectories(data, convention, twist_frame='child'):
     * ``nav_msgs/Path``: each message a trajectory through its poses at their
       ``header.stamp`` (velocities and accelerations from a smoothed derivative,
       :mod:`uuv_smc.core.smoothing`); a path whose pose stamps do not increase
-      (untimed waypoints) is a :class:`~uuv_smc.core.polyline.PolylineReference`:
+      (untimed waypoints) is a :class:`~uuv_smc.core.trajectory.polyline.PolylineReference`:
       the nearest point of the polyline to the measured position (cross-track error);
     * ``Odometry`` (a reference vehicle): the whole stream one trajectory through its
       poses at their stamps, with its twist (rotated to the world frame per
@@ -295,7 +295,7 @@ def sampled_trajectories(data, convention, twist_frame='child'):
       ``header.frame_id`` must be the measured state's.
 
     A message the controller would reject is skipped, so the previous one stays in force.
-    Each result is a :class:`~uuv_smc.core.sampled.SampledTrajectory` (world NED).
+    Each result is a :class:`~uuv_smc.core.trajectory.sampled.SampledTrajectory` (world NED).
 
     Parameters
     ----------

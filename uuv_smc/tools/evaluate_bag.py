@@ -31,15 +31,15 @@ Semantics (the controller's, see the contract):
   reference any type of :func:`sampled_trajectories`.
 * The reference at an odometry message is the latest reference message received
   (bag log time) up to that odometry message, sampled at the odometry ``header.stamp``
-  with :class:`uuv_smc.core.sampled.SampledTrajectory` (an untimed path at the measured
-  position, :class:`uuv_smc.core.polyline.PolylineReference`). Odometry before the first
+  with :class:`uuv_smc.core.trajectory.sampled.SampledTrajectory` (an untimed path at the measured
+  position, :class:`uuv_smc.core.trajectory.polyline.PolylineReference`). Odometry before the first
   reference (the controller is station keeping then) and odometry whose stamp does not
   increase (the controller drops it) are not evaluated; both are counted.
-* Everything is converted to world NED / body FRD (:mod:`uuv_smc.core.frames`); per-axis
+* Everything is converted to world NED / body FRD (:mod:`uuv_smc.core.geometry.frames`); per-axis
   errors are north, east, down (``x, y, z``). The convention comes from
   ``--frame-convention`` or is inferred from the odometry frame ids (``*_ned``/``*_frd``
   -> ``ned_frd``, otherwise ``enu_flu``); the report says which and why.
-* Metrics are those of :mod:`uuv_smc.core.metrics`, computed over the tracked samples
+* Metrics are those of :mod:`uuv_smc.core.evaluation.metrics`, computed over the tracked samples
   after the first ``--settle-time`` seconds.
 
 Data flow: :func:`~uuv_smc.bag.reader.read_bag` reads the streams (message convention),
@@ -56,7 +56,7 @@ from pathlib import Path
 import sys
 
 from uuv_smc.bag.reader import read_bag
-from uuv_smc.core import frames
+from uuv_smc.core.geometry import frames
 from uuv_smc.core import smoothing
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.evaluation.evaluate import evaluate_run
@@ -116,7 +116,7 @@ def evaluate(data, convention=None, settle_time=0.0, wrench_limits=None, replay=
     twist_frame : str
         Frame of the recorded odometry twist, ``'child'`` or ``'world'``
         (:func:`uuv_smc.tools.bag_input.body_twist`).
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator, optional
         The thrusters behind ``wrench_limits`` (a thrust at its limit is saturation too).
 
     Returns

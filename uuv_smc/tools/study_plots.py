@@ -23,7 +23,7 @@ import math
 
 import numpy as np
 
-from uuv_smc.core import study as st
+from uuv_smc.core.simulation import study as st
 
 
 def _pyplot():

@@ -16,7 +16,7 @@
 The report of ``uuv_smc_study``: its Markdown tables, goal table and trade-off curves.
 
 :func:`report_markdown` writes ``report.md`` from the summary of
-:func:`uuv_smc.core.study.summarise`; :func:`scenario_table`, :func:`sensitivity_text`
+:func:`uuv_smc.core.simulation.study.summarise`; :func:`scenario_table`, :func:`sensitivity_text`
 and :func:`goals_markdown` are also what ``scripts/study_tables.py`` puts in
 ``docs/benchmarks.md``.
 """
@@ -24,7 +24,7 @@ and :func:`goals_markdown` are also what ``scripts/study_tables.py`` puts in
 import math
 from pathlib import Path
 
-from uuv_smc.core import study as st
+from uuv_smc.core.simulation import study as st
 
 
 def _fmt(x, scale=1.0, digits=3):
@@ -87,7 +87,7 @@ def goals_markdown(goals):
     """
     Return the Markdown goal table and the explanation of every missed comparison.
 
-    The explanation (:func:`uuv_smc.core.study.ratio_breakdown`) gives both controllers'
+    The explanation (:func:`uuv_smc.core.simulation.study.ratio_breakdown`) gives both controllers'
     medians in groups of cases by the perturbation that decides the comparison.
     """
     lines = ['| goal | scenario | value | target | met | what decides it |',

@@ -21,7 +21,7 @@ answered and the reference in force (:mod:`~uuv_smc.core.evaluation.answered`), 
 tracking metrics over the evaluation window (:func:`tracking_evaluation`), the recorded
 command (:func:`add_wrench`), the sliding variable (:func:`add_sliding`) and, with a
 :class:`~uuv_smc.core.evaluation.replay.Replay`, the shadow replay (:func:`add_replay`).
-Metrics are those of :mod:`uuv_smc.core.metrics`.
+Metrics are those of :mod:`uuv_smc.core.evaluation.metrics`.
 """
 
 import numpy as np
@@ -34,9 +34,9 @@ from uuv_smc.core.evaluation.recorded import BagEvaluation
 from uuv_smc.core.evaluation.replay import replay_inputs
 from uuv_smc.core.evaluation.replay import replay_metrics
 from uuv_smc.core.evaluation.replay_checks import replay_saturation_warnings
-from uuv_smc.core.metrics import attitude_errors
-from uuv_smc.core.metrics import tracking_metrics
-from uuv_smc.core.metrics import wrench_metrics
+from uuv_smc.core.evaluation.metrics import attitude_errors
+from uuv_smc.core.evaluation.metrics import tracking_metrics
+from uuv_smc.core.evaluation.metrics import wrench_metrics
 
 
 def evaluate_run(run, settle_time=0.0, wrench_limits=None, replay=None, label='',
@@ -57,7 +57,7 @@ def evaluate_run(run, settle_time=0.0, wrench_limits=None, replay=None, label=''
         over the odometry the controller answered (``index``: trajectory message in
         force, -1 while station keeping); see
         :class:`uuv_smc.core.evaluation.replay.Replay`.
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator, optional
         The thrusters behind ``wrench_limits``: a command with a thrust at its limit
         also counts as saturated (the controller's roll/pitch-first cut).
     label : str
@@ -149,8 +149,8 @@ def add_wrench(ev, wrench, t_window, wrench_limits=None, allocator=None):
         Stamps of the evaluated odometry (s); commands stamped inside count.
     wrench_limits : array_like, shape (6,), optional
         Per-axis limits for the time at saturation (detected when omitted).
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
-        The thrusters behind ``wrench_limits`` (:func:`uuv_smc.core.metrics.saturation`).
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator, optional
+        The thrusters behind ``wrench_limits`` (:func:`uuv_smc.core.evaluation.metrics.saturation`).
 
     """
     if wrench is None:

@@ -59,8 +59,8 @@ class RecordedRun:
     nu: np.ndarray           #: (N, 6) FRD body twist ``[v; omega]``
     q_norm: np.ndarray       #: (N,) norm of each recorded quaternion
     #: ``(log_t, trajectory)`` of each reference in force, log-time order: a
-    #: :class:`~uuv_smc.core.sampled.SampledTrajectory` (world NED) or an untimed
-    #: :class:`~uuv_smc.core.polyline.PolylineReference`
+    #: :class:`~uuv_smc.core.trajectory.sampled.SampledTrajectory` (world NED) or an untimed
+    #: :class:`~uuv_smc.core.trajectory.polyline.PolylineReference`
     trajectories: list
     rejected: list = field(default_factory=list)  #: reference messages refused, reasons
     trajectory_messages: int = 0                   #: reference messages recorded

@@ -25,7 +25,7 @@ import numpy as np
 
 from uuv_smc.core import smoothing
 
-#: Keys of the desired-state arrays (:class:`uuv_smc.core.state.DesiredState` order).
+#: Keys of the desired-state arrays (:class:`uuv_smc.core.geometry.state.DesiredState` order).
 DESIRED_KEYS = ('p', 'q', 'v', 'w', 'a', 'alpha')
 
 
@@ -45,7 +45,7 @@ def points_with_derivatives(t, p, q, v=None, w=None):
     Returns
     -------
     dict
-        Keyword arguments of :class:`uuv_smc.core.sampled.SampledTrajectory`: ``t``,
+        Keyword arguments of :class:`uuv_smc.core.trajectory.sampled.SampledTrajectory`: ``t``,
         ``p``, ``q`` and, from two samples on, ``v``, ``w``, ``a``, ``alpha``.
 
     """
@@ -67,7 +67,7 @@ def reference_at(trajectories, t, log_t, p=None):
     ----------
     trajectories : list
         ``(log_t, SampledTrajectory)`` in log-time order; an untimed path
-        (:class:`uuv_smc.core.polyline.PolylineReference`) is sampled at the measured
+        (:class:`uuv_smc.core.trajectory.polyline.PolylineReference`) is sampled at the measured
         positions ``p`` instead of the stamps.
     t, log_t : ndarray, shape (N,)
         Odometry stamps and log times (s).

@@ -26,7 +26,7 @@ import numpy as np
 
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.evaluation.reference import DESIRED_KEYS
-from uuv_smc.core.metrics import chattering_index
+from uuv_smc.core.evaluation.metrics import chattering_index
 
 
 class Replay:
@@ -34,12 +34,12 @@ class Replay:
     The controller core run offline over recorded odometry (shadow mode).
 
     Built from a ``smc_controller`` parameters file by the node's builder
-    (:func:`uuv_smc.core.builder.build_controller`: ``controller_type``, the gains
+    (:func:`uuv_smc.core.control.builder.build_controller`: ``controller_type``, the gains
     ``smc.*`` or ``pid.*``, the nominal model of ``vehicle_config`` with the
     ``vehicle.*`` overrides, and the wrench limits of that vehicle's thrusters). Call it
     with NED/FRD arrays; the integral states are reset when a new trajectory message
     jumps away from the reference in force, by the node's rule
-    (:func:`uuv_smc.core.state.reference_continues`).
+    (:func:`uuv_smc.core.geometry.state.reference_continues`).
 
     Parameters
     ----------
@@ -51,7 +51,7 @@ class Replay:
     """
 
     def __init__(self, params_path, controller_type=None):
-        from uuv_smc.core.builder import build_controller
+        from uuv_smc.core.control.builder import build_controller
         built = build_controller(read_ros_params(params_path), controller_type)
         self.controller_type = built.controller_type
         self.vehicle = built.vehicle
@@ -80,8 +80,8 @@ class Replay:
             resets the integral states).
 
         """
-        from uuv_smc.core.state import DesiredState
-        from uuv_smc.core.state import reference_continues
+        from uuv_smc.core.geometry.state import DesiredState
+        from uuv_smc.core.geometry.state import reference_continues
         ctrl = self.controller
         ctrl.reset()
         n = t.size

@@ -25,12 +25,12 @@ at them where the recorded one did not. :func:`replay_saturation_warnings` says 
 import numpy as np
 
 from uuv_smc.core.evaluation.replay import matched_commands
-from uuv_smc.core.metrics import saturation
-from uuv_smc.core.metrics import thrusters_at_limit
+from uuv_smc.core.evaluation.metrics import saturation
+from uuv_smc.core.evaluation.metrics import thrusters_at_limit
 
 AXES = ('X', 'Y', 'Z', 'K', 'M', 'N')
 #: A component is at its limit from ``(1 - REL_TOL) * limit`` (as
-#: :func:`uuv_smc.core.metrics.saturation`).
+#: :func:`uuv_smc.core.evaluation.metrics.saturation`).
 REL_TOL = 1e-3
 #: Replay-only saturation below this fraction of the matched samples (or 3) is not warned
 #: about: a replay of the recorded controller may cross a limit a sample earlier or later.
@@ -69,7 +69,7 @@ def replay_saturation_warnings(ev, replay):
     (so they are not the recorded vehicle's, and the time at saturation counted against
     them is meaningless), and the replayed controller saturates at them where the recorded
     command did not (its own saturation detected from its plateaus,
-    :func:`uuv_smc.core.metrics.saturation` without limits). Adds
+    :func:`uuv_smc.core.evaluation.metrics.saturation` without limits). Adds
     ``replay_saturation_time_s`` to ``ev.metrics``.
 
     Parameters

@@ -49,7 +49,8 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import quat_conjugate_many, quat_rotate_many
+from uuv_smc.core.geometry.rotations_batch import quat_conjugate_many
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
 from uuv_smc.core.smoothing import continuous_quaternions
 
 __all__ = ['IdentificationError', 'IdentificationResult', 'DOFS', 'PARAMETER_NAMES',
@@ -157,7 +158,7 @@ def applied_wrench(t, t_cmd, cmd, thrusters, kind='wrench'):
     Each command is held until the next one (zero-order hold, as the vehicle applies it);
     a wrench command goes through the pseudo-inverse allocation with direction-preserving
     scaling, each thrust through its saturation and first-order lag
-    (:class:`uuv_smc.core.thrusters.ThrusterBank`, exact discretisation).
+    (:class:`uuv_smc.core.model.thrusters.ThrusterBank`, exact discretisation).
 
     Parameters
     ----------
@@ -178,7 +179,7 @@ def applied_wrench(t, t_cmd, cmd, thrusters, kind='wrench'):
         The delivered wrench (N, N m).
 
     """
-    from uuv_smc.core.thrusters import ThrusterAllocator, ThrusterBank
+    from uuv_smc.core.model.thrusters import ThrusterAllocator, ThrusterBank
     alloc = ThrusterAllocator(thrusters)
     bank = ThrusterBank(thrusters)
     t = np.asarray(t, dtype=float)
@@ -239,7 +240,7 @@ def prior_values(prior):
 
     Parameters
     ----------
-    prior : uuv_smc.core.vehicle.VehicleParams
+    prior : uuv_smc.core.model.vehicle.VehicleParams
         The prior vehicle.
 
     """
@@ -529,7 +530,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         Body velocity (FRD).
     tau : array_like, shape (N, 6)
         Wrench applied at those times (FRD; see :func:`applied_wrench`).
-    prior : uuv_smc.core.vehicle.VehicleParams
+    prior : uuv_smc.core.model.vehicle.VehicleParams
         Prior vehicle: rigid-body data, off-diagonal terms, thrusters, and the values of
         whatever the data cannot identify.
     fixed : dict, optional
@@ -571,7 +572,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         Too few samples, non-finite values, an unknown name, :mod:`.identification_checks`.
 
     """
-    from uuv_smc.core import identification_checks as checks
+    from uuv_smc.core.identification import checks
     fixed = _check_fixed(fixed)
     checks.check_fixed_values(fixed)
     if estimate_current:

@@ -25,13 +25,13 @@ import math
 
 import numpy as np
 
-from uuv_smc.core import builder
-from uuv_smc.core import metrics as _metrics
-from uuv_smc.core.control import make_controller
+from uuv_smc.core.control import builder
+from uuv_smc.core.control.laws import make_controller
 from uuv_smc.core.errors import ControllerConfigError
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.sensors import OdometryNoise
-from uuv_smc.core.state import DesiredState
+from uuv_smc.core.evaluation import metrics as _metrics
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.sensors import OdometryNoise
 
 __all__ = [
     'simulate', 'metrics', 'chattering_index', 'AnalyticHelix', 'StationKeeping',
@@ -95,14 +95,15 @@ class StationKeeping:
 def _build_current(current, seed):
     if current is None:
         return None
-    from uuv_smc.core.current import OceanCurrent
+    from uuv_smc.core.model.current import OceanCurrent
     return OceanCurrent(mean=current.get('mean', (0.0, 0.0, 0.0)),
                         sigma=current.get('sigma', (0.0, 0.0, 0.0)),
                         time_constant=current.get('time_constant', 10.0), seed=seed)
 
 
 def _build_plant(params, current, ideal_actuators, x0, substep=None):
-    from uuv_smc.core.dynamics import DEFAULT_SUBSTEP, Plant
+    from uuv_smc.core.model.plant import DEFAULT_SUBSTEP
+    from uuv_smc.core.model.plant import Plant
     return Plant(params, substep=DEFAULT_SUBSTEP if substep is None else substep,
                  ideal_actuators=ideal_actuators, current=current, x0=x0)
 
@@ -143,14 +144,14 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
         Apply the wrench directly (no thruster allocation or lag).
     wrench_limits : 'auto', None or array_like
         Controller wrench bound; ``'auto'``: the nominal thrusters' limits, as the node
-        has them (:func:`uuv_smc.core.builder.wrench_limits`), and with thrusters
+        has them (:func:`uuv_smc.core.control.builder.wrench_limits`), and with thrusters
         simulated (not ``ideal_actuators``) the roll/pitch-first cut to what they deliver
         together.
     controller : Controller, optional
         Use this controller instead of building one (its gains are kept).
     substep : float, optional
         The plant's RK4 substep (s); default
-        :data:`~uuv_smc.core.dynamics.DEFAULT_SUBSTEP`, the plant node's.
+        :data:`~uuv_smc.core.model.plant.DEFAULT_SUBSTEP`, the plant node's.
 
     Returns
     -------
@@ -210,7 +211,7 @@ def chattering_index(tau):
     Return the chattering index used for the tuning budget: mean ``||tau[k+1] - tau[k]||``.
 
     The 2-norm is over the six components (N and N m mixed) per control step
-    (:func:`uuv_smc.core.metrics.chattering_index`, ``chattering_mean``); it depends on
+    (:func:`uuv_smc.core.evaluation.metrics.chattering_index`, ``chattering_mean``); it depends on
     the control rate, so compare runs at the same rate only.
     """
     return _metrics.chattering_index(np.asarray(tau, dtype=float))['chattering_mean']

@@ -20,7 +20,7 @@ there upright, and about as fast as its thrusters allow (issue 16, docs/theory.m
 sec. 7). :func:`thrust_limited_time` is that time for the *plant* (the true vehicle):
 the distance over the largest ground speed the plant's thrusters can hold along the
 step, in a given current, or the yaw change over the largest yaw rate, whichever is
-longer. :func:`step_metrics` measures a :func:`uuv_smc.core.closed_loop.simulate`
+longer. :func:`step_metrics` measures a :func:`uuv_smc.core.simulation.closed_loop.simulate`
 result against it.
 """
 
@@ -28,16 +28,16 @@ import math
 
 import numpy as np
 
-from uuv_smc.core import builder
-from uuv_smc.core import closed_loop
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.dynamics import VehicleModel
-from uuv_smc.core.rotations import quat_from_euler
-from uuv_smc.core.rotations import quat_to_euler
-from uuv_smc.core.rotations import quat_to_rotmat
-from uuv_smc.core.thrusters import ThrusterAllocator
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.control import builder
+from uuv_smc.core.geometry.rotations import quat_from_euler
+from uuv_smc.core.geometry.rotations import quat_to_euler
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.thrusters import ThrusterAllocator
+from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.simulation import closed_loop
 
 __all__ = ['max_wrench_along', 'speed_along', 'thrust_limited_time', 'step_metrics',
            'linear_range', 'step_case', 'SUBSTEP']
@@ -176,7 +176,7 @@ def step_metrics(result, target, tolerance=0.1):
     Parameters
     ----------
     result : dict
-        :func:`uuv_smc.core.closed_loop.simulate` output.
+        :func:`uuv_smc.core.simulation.closed_loop.simulate` output.
     target : array_like, shape (3,)
         Target position, world NED (m).
     tolerance : float

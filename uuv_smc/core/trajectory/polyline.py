@@ -26,7 +26,7 @@ construction.
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.rotations import quat_slerp_many
+from uuv_smc.core.geometry.rotations_batch import quat_slerp_many
 
 __all__ = ['PolylineReference']
 
@@ -121,7 +121,7 @@ class PolylineReference:
         dict
             ``t``, ``p`` (nearest points), ``q`` (slerp on the segment), and zero
             ``v``, ``w``, ``a``, ``alpha``, like
-            :meth:`uuv_smc.core.sampled.SampledTrajectory.sample_many`.
+            :meth:`uuv_smc.core.trajectory.sampled.SampledTrajectory.sample_many`.
 
         Raises
         ------

@@ -26,15 +26,15 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from uuv_smc.core.control import CONTROLLER_TYPES
-from uuv_smc.core.control import GAIN_SCHEMAS
-from uuv_smc.core.control import make_controller
-from uuv_smc.core.control import validate_gains
+from uuv_smc.core.control.laws import CONTROLLER_TYPES
+from uuv_smc.core.control.laws import GAIN_SCHEMAS
+from uuv_smc.core.control.laws import make_controller
+from uuv_smc.core.control.laws import validate_gains
 from uuv_smc.core.errors import ControllerConfigError
 from uuv_smc.core.errors import ThrusterFailureError
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.vehicle import apply_vehicle_parameters
-from uuv_smc.core.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_overrides import apply_vehicle_parameters
+from uuv_smc.core.model.vehicle_file import load_vehicle
 
 __all__ = ['ControllerBuild', 'DEFAULT_VEHICLE', 'DEFAULT_CONTROLLER_TYPE',
            'build_controller', 'nominal_vehicle', 'split_parameters', 'wrench_limits',
@@ -56,11 +56,11 @@ class ControllerBuild:
         The controller, freshly reset.
     controller_type : str
         ``'smc'``, ``'inverse_dynamics'`` or ``'pid'``.
-    vehicle : uuv_smc.core.vehicle.VehicleParams
+    vehicle : uuv_smc.core.model.vehicle.VehicleParams
         Its nominal vehicle (``vehicle_config`` with the ``vehicle.*`` overrides).
     wrench_limits : ndarray, shape (6,), or None
         The wrench limits of the vehicle's thrusters (None: a vehicle without thrusters).
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator or None
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator or None
         The allocator of the vehicle's thrusters (None without thrusters).
 
     """
@@ -110,16 +110,16 @@ def wrench_limits(vehicle, disabled=()):
 
     Parameters
     ----------
-    vehicle : uuv_smc.core.vehicle.VehicleParams
+    vehicle : uuv_smc.core.model.vehicle.VehicleParams
         The vehicle.
     disabled : sequence of int
         Failed thrusters (``thrusters.disabled``): the allocator leaves them out and the
-        limits are those of the rest (:func:`uuv_smc.core.thrusters.allocator_without`).
+        limits are those of the rest (:func:`uuv_smc.core.model.thrusters.allocator_without`).
 
     Returns
     -------
     tuple
-        ``(allocator, limits)``: a :class:`~uuv_smc.core.thrusters.ThrusterAllocator`
+        ``(allocator, limits)``: a :class:`~uuv_smc.core.model.thrusters.ThrusterAllocator`
         and its ``wrench_limits`` (6,) as floats, or ``(None, None)`` for a vehicle
         without thrusters.
 
@@ -136,7 +136,7 @@ def wrench_limits(vehicle, disabled=()):
             raise ThrusterFailureError(
                 f'thrusters.disabled: vehicle {vehicle.name!r} has no thrusters')
         return None, None
-    from uuv_smc.core.thrusters import allocator_without
+    from uuv_smc.core.model.thrusters import allocator_without
     allocator = allocator_without(vehicle.thrusters, disabled)
     return allocator, np.asarray(allocator.wrench_limits, dtype=float)
 
@@ -153,7 +153,7 @@ def nominal_vehicle(params):
 
     Returns
     -------
-    uuv_smc.core.vehicle.VehicleParams
+    uuv_smc.core.model.vehicle.VehicleParams
 
     Raises
     ------

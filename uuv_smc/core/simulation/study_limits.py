@@ -13,11 +13,11 @@
 # limitations under the License.
 
 """
-Limits of a study's inputs that :func:`uuv_smc.core.study.parse_spread` alone cannot see.
+Limits of a study's inputs that :func:`uuv_smc.core.simulation.study.parse_spread` alone cannot see.
 
 The control rate a spread may draw, the RK4 substep of the plants against the shortest
 thruster lag the spread draws, and the control periods a run needs after the start-up
-transient. Every check raises :class:`~uuv_smc.core.study.StudyError` naming the field
+transient. Every check raises :class:`~uuv_smc.core.simulation.study.StudyError` naming the field
 and the allowed range.
 """
 
@@ -36,7 +36,7 @@ _SLACK = 1e-9
 
 
 def _error(msg):
-    from uuv_smc.core.study import StudyError
+    from uuv_smc.core.simulation.study import StudyError
     return StudyError(msg)
 
 

@@ -41,7 +41,7 @@ rotation from the desired to the actual attitude, ``tau_k`` the commanded body w
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.rotations import attitude_angle_many
+from uuv_smc.core.geometry.rotations_batch import attitude_angle_many
 
 __all__ = [
     'position_errors', 'attitude_errors', 'integral_errors', 'settling_time',
@@ -98,7 +98,7 @@ def attitude_errors(q, q_d):
 
     ``theta = 2 atan2(||eps_e||, |w_e|)`` of the error quaternion ``conj(q) * q_d``
     (Fossen 2021, eq. 2.69 with the sign ambiguity of quaternions removed), the formula of
-    the controller (:func:`uuv_smc.core.rotations.attitude_angle_many`).
+    the controller (:func:`uuv_smc.core.geometry.rotations_batch.attitude_angle_many`).
 
     Parameters
     ----------
@@ -278,7 +278,7 @@ def thrusters_at_limit(tau, allocator, rel_tol=1e-3):
     ----------
     tau : ndarray, shape (N, 6)
         Wrenches (N, N m).
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator
         The thrusters.
     rel_tol : float
         At the limit from ``(1 - rel_tol)`` of it.
@@ -309,7 +309,7 @@ def saturation(t, tau, limits=None, rel_tol=1e-3, allocator=None):
         below :data:`SATURATION_BELOW_LEVEL` times it (a constant is not a clip).
     rel_tol : float
         A component is saturated when ``|tau_i| >= (1 - rel_tol) * limit_i``.
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator, optional
         The thrusters behind the limits: a wrench is also saturated when one of its
         thrusts (``T_pinv tau``) is within ``rel_tol`` of its limit, as the controller's
         roll/pitch-first cut leaves it (docs/theory.md sec. 7.2).
@@ -427,7 +427,7 @@ def wrench_metrics(t, tau, limits=None, allocator=None):
         Commanded body wrenches ``[X, Y, Z, K, M, N]`` (N, N m).
     limits : array_like, shape (6,), optional
         Per-axis limits for :func:`saturation` (detected when omitted).
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator, optional
         The thrusters behind ``limits`` (:func:`saturation`).
 
     Returns
