@@ -67,7 +67,7 @@ def replay_saturation_warnings(ev, replay):
     (so they are not the recorded vehicle's, and the time at saturation counted against
     them is meaningless), and the replayed controller saturates at them where the recorded
     command did not (its own saturation detected from its plateaus,
-    :func:`uuv_smc.core.metrics.saturation` without limits). Adds
+    :func:`uuv_smc.core.evaluation.metrics.saturation` without limits). Adds
     ``replay_saturation_time_s`` to ``ev.metrics``.
 
     Parameters

@@ -50,7 +50,7 @@ def thrust_limited_speeds(model, wrench_limits):
 
     Parameters
     ----------
-    model : uuv_smc.core.dynamics.VehicleModel
+    model : uuv_smc.core.model.dynamics.VehicleModel
         The nominal model.
     wrench_limits : array_like, shape (6,)
         Per-axis wrench bound (N, N m); ``inf`` gives an infinite speed.
@@ -92,7 +92,7 @@ def velocity_bound(model, wrench_limits, fraction, velocity_limit):
 
     Parameters
     ----------
-    model : uuv_smc.core.dynamics.VehicleModel
+    model : uuv_smc.core.model.dynamics.VehicleModel
         The nominal model.
     wrench_limits : array_like, shape (6,)
         Per-axis wrench bound (N, N m).

@@ -56,11 +56,11 @@ class ControllerBuild:
         The controller, freshly reset.
     controller_type : str
         ``'smc'``, ``'inverse_dynamics'`` or ``'pid'``.
-    vehicle : uuv_smc.core.vehicle.VehicleParams
+    vehicle : uuv_smc.core.model.vehicle.VehicleParams
         Its nominal vehicle (``vehicle_config`` with the ``vehicle.*`` overrides).
     wrench_limits : ndarray, shape (6,), or None
         The wrench limits of the vehicle's thrusters (None: a vehicle without thrusters).
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator or None
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator or None
         The allocator of the vehicle's thrusters (None without thrusters).
 
     """
@@ -110,16 +110,16 @@ def wrench_limits(vehicle, disabled=()):
 
     Parameters
     ----------
-    vehicle : uuv_smc.core.vehicle.VehicleParams
+    vehicle : uuv_smc.core.model.vehicle.VehicleParams
         The vehicle.
     disabled : sequence of int
         Failed thrusters (``thrusters.disabled``): the allocator leaves them out and the
-        limits are those of the rest (:func:`uuv_smc.core.thrusters.allocator_without`).
+        limits are those of the rest (:func:`uuv_smc.core.model.thrusters.allocator_without`).
 
     Returns
     -------
     tuple
-        ``(allocator, limits)``: a :class:`~uuv_smc.core.thrusters.ThrusterAllocator`
+        ``(allocator, limits)``: a :class:`~uuv_smc.core.model.thrusters.ThrusterAllocator`
         and its ``wrench_limits`` (6,) as floats, or ``(None, None)`` for a vehicle
         without thrusters.
 
@@ -153,7 +153,7 @@ def nominal_vehicle(params):
 
     Returns
     -------
-    uuv_smc.core.vehicle.VehicleParams
+    uuv_smc.core.model.vehicle.VehicleParams
 
     Raises
     ------

@@ -17,7 +17,7 @@ Gain schemas of the controllers and their validation (one :class:`GainSpec` per 
 
 The ROS node declares one parameter ``<type>.<name>`` per spec, the params files list
 them, and :func:`validate_gains` checks a (partial) gain dict against them before a
-controller applies any (:mod:`uuv_smc.core.control`). ``'inverse_dynamics'`` uses the
+controller applies any (:mod:`uuv_smc.core.control.laws`). ``'inverse_dynamics'`` uses the
 ``'smc'`` schema. The defaults are the gains tuned for the BlueROV2 Heavy
 (docs/theory.md, sec. 8); the SMC gains are per unit acceleration, the PID gains are SI
 and vehicle-sized.

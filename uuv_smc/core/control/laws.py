@@ -16,10 +16,10 @@
 Trajectory-tracking controllers: sliding mode (default) and two baselines.
 
 All controllers compute a body-frame wrench ``tau = [X, Y, Z, K, M, N]`` from the
-measured state ``(p, q, nu)`` and a :class:`~uuv_smc.core.state.DesiredState`
+measured state ``(p, q, nu)`` and a :class:`~uuv_smc.core.geometry.state.DesiredState`
 (docs/theory.md). The model-based ones use the nominal model
-``M_hat, C_hat, D_hat, g_hat`` of a :class:`~uuv_smc.core.vehicle.VehicleParams`,
-evaluated by :class:`~uuv_smc.core.dynamics.VehicleModel` (the plant's model):
+``M_hat, C_hat, D_hat, g_hat`` of a :class:`~uuv_smc.core.model.vehicle.VehicleParams`,
+evaluated by :class:`~uuv_smc.core.model.dynamics.VehicleModel` (the plant's model):
 
 - ``'smc'``: inverse dynamics ``tau = M_hat a + C_hat(nu) nu + D_hat(nu) nu +
   g_hat(q)`` (theory eq. 3.4) with the sliding-mode outer loop
@@ -32,7 +32,7 @@ evaluated by :class:`~uuv_smc.core.dynamics.VehicleModel` (the plant's model):
   optional restoring-force feed-forward ``g_hat(q)``.
 
 Gains are described by :data:`GAIN_SCHEMAS` (one :class:`GainSpec` per gain, in
-:mod:`uuv_smc.core.gains`); the ROS node declares one parameter per spec. The defaults
+:mod:`uuv_smc.core.control.gains`); the ROS node declares one parameter per spec. The defaults
 are the gains tuned for the BlueROV2 Heavy (docs/theory.md, sec. 8); the SMC gains are
 per unit acceleration, the PID gains are SI and vehicle-sized.
 :meth:`Controller.set_gains` validates every value before applying any.
@@ -163,7 +163,7 @@ class Controller:
         """
         Set the per-axis wrench bound (``None`` for none) and the thrusters behind it.
 
-        With an ``allocator`` (:class:`~uuv_smc.core.thrusters.ThrusterAllocator` of the
+        With an ``allocator`` (:class:`~uuv_smc.core.model.thrusters.ThrusterAllocator` of the
         nominal thrusters) the output is also cut to what the thrusters deliver together,
         roll and pitch first (:meth:`ThrusterAllocator.feasible_wrench`).
         """
@@ -526,14 +526,14 @@ def make_controller(controller_type, nominal, gains=None, wrench_limits=None, al
     controller_type : str
         ``'smc'`` (default law), ``'inverse_dynamics'`` (same gains, no robust
         term) or ``'pid'``.
-    nominal : uuv_smc.core.vehicle.VehicleParams
+    nominal : uuv_smc.core.model.vehicle.VehicleParams
         Nominal model (``pid`` uses only its restoring forces).
     gains : dict, optional
         Gains of :data:`GAIN_SCHEMAS` (``'smc'`` schema for ``inverse_dynamics``);
         missing names take the defaults.
     wrench_limits : array_like, shape (6,), optional
         Per-axis bound of ``|tau|`` (N, N m), e.g. ``ThrusterAllocator.wrench_limits``.
-    allocator : uuv_smc.core.thrusters.ThrusterAllocator, optional
+    allocator : uuv_smc.core.model.thrusters.ThrusterAllocator, optional
         The nominal thrusters: the output is cut to what they deliver together, roll and
         pitch first (:meth:`Controller.set_wrench_limits`).
 

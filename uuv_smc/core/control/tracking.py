@@ -22,8 +22,8 @@ Definitions (desired minus actual, expressed in the *current* body frame FRD,
 - attitude error quaternion ``q_e = conj(q) * q_d = [w_e, eps_e]`` and the
   attitude error vector ``e_theta = 2 sgn(w_e) eps_e`` (eq. 2.2); ``q`` and ``-q``
   give the same ``e_theta`` (double cover); the formula is
-  :func:`uuv_smc.core.rotations.error_quaternion` (single-sample form
-  :func:`uuv_smc.core.rotations.attitude_error`);
+  :func:`uuv_smc.core.geometry.rotations.error_quaternion` (single-sample form
+  :func:`uuv_smc.core.geometry.rotations.attitude_error`);
 - desired body velocity ``nu_d = [R^T v_d; R^T w_d]`` and ``nu_tilde = nu_d - nu``
   (eq. 2.3);
 - exact error kinematics (eq. 2.4)
@@ -80,7 +80,7 @@ def tracking_errors(p, q, nu, desired):
         Measured attitude ``[w, x, y, z]`` body to world.
     nu : array_like, shape (6,)
         Measured body velocity ``[u, v, w, p, q, r]``.
-    desired : uuv_smc.core.state.DesiredState
+    desired : uuv_smc.core.geometry.state.DesiredState
         Desired pose, velocities and accelerations in the world frame.
 
     Returns

@@ -98,7 +98,7 @@ def attitude_errors(q, q_d):
 
     ``theta = 2 atan2(||eps_e||, |w_e|)`` of the error quaternion ``conj(q) * q_d``
     (Fossen 2021, eq. 2.69 with the sign ambiguity of quaternions removed), the formula of
-    the controller (:func:`uuv_smc.core.rotations.attitude_angle_many`).
+    the controller (:func:`uuv_smc.core.geometry.rotations.attitude_angle_many`).
 
     Parameters
     ----------

@@ -412,7 +412,7 @@ def quat_slerp(q0, q1, s, theta=None, sin_theta=None):
     theta, sin_theta : float, optional
         The angle ``acos(q0 . q1)`` between the two (half the rotation angle) and its
         sine, when the caller has them (then ``q0 . q1 >= 0`` is the caller's promise:
-        :class:`uuv_smc.core.sampled.SampledTrajectory` precomputes both per interval).
+        :class:`uuv_smc.core.trajectory.sampled.SampledTrajectory` precomputes both per interval).
 
     Returns
     -------

@@ -157,7 +157,7 @@ def applied_wrench(t, t_cmd, cmd, thrusters, kind='wrench'):
     Each command is held until the next one (zero-order hold, as the vehicle applies it);
     a wrench command goes through the pseudo-inverse allocation with direction-preserving
     scaling, each thrust through its saturation and first-order lag
-    (:class:`uuv_smc.core.thrusters.ThrusterBank`, exact discretisation).
+    (:class:`uuv_smc.core.model.thrusters.ThrusterBank`, exact discretisation).
 
     Parameters
     ----------
@@ -239,7 +239,7 @@ def prior_values(prior):
 
     Parameters
     ----------
-    prior : uuv_smc.core.vehicle.VehicleParams
+    prior : uuv_smc.core.model.vehicle.VehicleParams
         The prior vehicle.
 
     """
@@ -529,7 +529,7 @@ def identify(t, q, nu, tau, prior, fixed=None, estimate_current=True, window=1.0
         Body velocity (FRD).
     tau : array_like, shape (N, 6)
         Wrench applied at those times (FRD; see :func:`applied_wrench`).
-    prior : uuv_smc.core.vehicle.VehicleParams
+    prior : uuv_smc.core.model.vehicle.VehicleParams
         Prior vehicle: rigid-body data, off-diagonal terms, thrusters, and the values of
         whatever the data cannot identify.
     fixed : dict, optional

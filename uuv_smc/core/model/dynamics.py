@@ -102,7 +102,7 @@ class VehicleModel:
 
     Parameters
     ----------
-    params : uuv_smc.core.vehicle.VehicleParams
+    params : uuv_smc.core.model.vehicle.VehicleParams
         Validated vehicle parameters.
 
     """
@@ -441,7 +441,7 @@ class Plant:
 
     Parameters
     ----------
-    params : uuv_smc.core.vehicle.VehicleParams
+    params : uuv_smc.core.model.vehicle.VehicleParams
         The vehicle.
     substep : float
         Maximum RK4 substep (s); each :meth:`step` of ``dt`` uses

@@ -76,7 +76,7 @@ def allocation_matrix(thrusters):
 
     Parameters
     ----------
-    thrusters : sequence of uuv_smc.core.vehicle.Thruster or VehicleParams
+    thrusters : sequence of uuv_smc.core.model.vehicle.Thruster or VehicleParams
         Thruster layout in body FRD.
 
     Returns

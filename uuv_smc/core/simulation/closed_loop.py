@@ -143,14 +143,14 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
         Apply the wrench directly (no thruster allocation or lag).
     wrench_limits : 'auto', None or array_like
         Controller wrench bound; ``'auto'``: the nominal thrusters' limits, as the node
-        has them (:func:`uuv_smc.core.builder.wrench_limits`), and with thrusters
+        has them (:func:`uuv_smc.core.control.builder.wrench_limits`), and with thrusters
         simulated (not ``ideal_actuators``) the roll/pitch-first cut to what they deliver
         together.
     controller : Controller, optional
         Use this controller instead of building one (its gains are kept).
     substep : float, optional
         The plant's RK4 substep (s); default
-        :data:`~uuv_smc.core.dynamics.DEFAULT_SUBSTEP`, the plant node's.
+        :data:`~uuv_smc.core.model.dynamics.DEFAULT_SUBSTEP`, the plant node's.
 
     Returns
     -------
@@ -210,7 +210,7 @@ def chattering_index(tau):
     Return the chattering index used for the tuning budget: mean ``||tau[k+1] - tau[k]||``.
 
     The 2-norm is over the six components (N and N m mixed) per control step
-    (:func:`uuv_smc.core.metrics.chattering_index`, ``chattering_mean``); it depends on
+    (:func:`uuv_smc.core.evaluation.metrics.chattering_index`, ``chattering_mean``); it depends on
     the control rate, so compare runs at the same rate only.
     """
     return _metrics.chattering_index(np.asarray(tau, dtype=float))['chattering_mean']

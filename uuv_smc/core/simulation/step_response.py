@@ -20,7 +20,7 @@ there upright, and about as fast as its thrusters allow (issue 16, docs/theory.m
 sec. 7). :func:`thrust_limited_time` is that time for the *plant* (the true vehicle):
 the distance over the largest ground speed the plant's thrusters can hold along the
 step, in a given current, or the yaw change over the largest yaw rate, whichever is
-longer. :func:`step_metrics` measures a :func:`uuv_smc.core.closed_loop.simulate`
+longer. :func:`step_metrics` measures a :func:`uuv_smc.core.simulation.closed_loop.simulate`
 result against it.
 """
 
@@ -176,7 +176,7 @@ def step_metrics(result, target, tolerance=0.1):
     Parameters
     ----------
     result : dict
-        :func:`uuv_smc.core.closed_loop.simulate` output.
+        :func:`uuv_smc.core.simulation.closed_loop.simulate` output.
     target : array_like, shape (3,)
         Target position, world NED (m).
     tolerance : float

@@ -20,9 +20,9 @@ mass, added mass, linear and quadratic damping and inertia each scaled by ``1 + 
 the net buoyancy ``B - W`` moved by ``x W`` (the displaced volume follows), the centre
 of buoyancy moved by ``x`` metres in a random direction, the thruster lag, a current
 of random speed and horizontal direction plus a Gauss-Markov part, the odometry noise
-(a factor on :data:`~uuv_smc.core.closed_loop.ROBUSTNESS_NOISE`) and the control rate.
+(a factor on :data:`~uuv_smc.core.simulation.closed_loop.ROBUSTNESS_NOISE`) and the control rate.
 A *run* is one case flown by one controller on one scenario
-(:func:`~uuv_smc.core.closed_loop.simulate`). Every controller and scenario flies the
+(:func:`~uuv_smc.core.simulation.closed_loop.simulate`). Every controller and scenario flies the
 same cases (common random numbers): each spread key draws from its own generator seeded
 by ``(seed, case, key)``, and the noise and current of the run are seeded by
 ``(seed, case)``; so a case gives the same result on any worker, in any order, and
@@ -138,7 +138,7 @@ METRICS = ('position_rmse_m', 'position_max_m', 'attitude_rmse_deg', 'attitude_m
            'transient_chattering_mean')
 
 #: Default RK4 substep of the study's plants (s): four times the plant node's
-#: :data:`~uuv_smc.core.dynamics.DEFAULT_SUBSTEP` (chosen there for 1e-6 m of position
+#: :data:`~uuv_smc.core.model.dynamics.DEFAULT_SUBSTEP` (chosen there for 1e-6 m of position
 #: accuracy), which makes the study 1.6-1.9x faster. Against 2.5 ms, on the BlueROV2 Heavy
 #: helix (20 s, smc and pid), the position RMSE and max error move by at most 4e-5
 #: relative and the chattering and attitude error by at most 4.3e-4 relative in the

@@ -13,12 +13,13 @@
 # limitations under the License.
 
 """
-Limits of a study's inputs that :func:`uuv_smc.core.study.parse_spread` alone cannot see.
+Limits of a study's inputs that the spread parser alone cannot see.
 
-The control rate a spread may draw, the RK4 substep of the plants against the shortest
+These are what :func:`~uuv_smc.core.simulation.spread.parse_spread` cannot check: the
+control rate a spread may draw, the RK4 substep of the plants against the shortest
 thruster lag the spread draws, and the control periods a run needs after the start-up
-transient. Every check raises :class:`~uuv_smc.core.study.StudyError` naming the field
-and the allowed range.
+transient. Every check raises :class:`~uuv_smc.core.simulation.study.StudyError` naming
+the field and the allowed range.
 """
 
 import math

@@ -16,7 +16,7 @@
 Reference trajectories: patterns and waypoint plans, smooth and within limits.
 
 Every trajectory is a deterministic function of absolute time ``t`` (s) that returns a
-:class:`~uuv_smc.core.state.DesiredState` in the world NED frame.
+:class:`~uuv_smc.core.geometry.state.DesiredState` in the world NED frame.
 
 Method
 ------

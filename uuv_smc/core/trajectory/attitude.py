@@ -15,7 +15,7 @@
 """
 The planner's attitude decomposition ``q = Qz(psi) * A`` (yaw times tilt).
 
-Built on the quaternion algebra of :mod:`uuv_smc.core.rotations`.
+Built on the quaternion algebra of :mod:`uuv_smc.core.geometry.rotations`.
 """
 
 import math

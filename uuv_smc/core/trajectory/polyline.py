@@ -121,7 +121,7 @@ class PolylineReference:
         dict
             ``t``, ``p`` (nearest points), ``q`` (slerp on the segment), and zero
             ``v``, ``w``, ``a``, ``alpha``, like
-            :meth:`uuv_smc.core.sampled.SampledTrajectory.sample_many`.
+            :meth:`uuv_smc.core.trajectory.sampled.SampledTrajectory.sample_many`.
 
         Raises
         ------
