@@ -40,7 +40,7 @@ from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import BagError
 from uuv_smc.core.geometry import frames
 from uuv_smc.core.geometry.rotations import quat_from_axis_angle
-from uuv_smc.core.geometry.rotations import quat_rotate_many
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
 from uuv_smc.tools import evaluate_bag
 import yaml
 

@@ -21,6 +21,7 @@ from numpy.testing import assert_allclose
 import pytest
 
 from uuv_smc.core.errors import FrameError
+from uuv_smc.core.geometry.rotations import cross3
 from uuv_smc.core.geometry.rotations import (
     quat_angle, quat_conjugate, quat_from_axis_angle, quat_from_euler, quat_multiply,
     quat_normalize, quat_rate_matrix, quat_rotate, quat_slerp, quat_to_euler,
@@ -50,6 +51,15 @@ def test_skew_is_cross_product():
         a, b = RNG.normal(size=3), RNG.normal(size=3)
         assert_allclose(skew(a) @ b, np.cross(a, b), atol=1e-12)
         assert_allclose(skew(a), -skew(a).T, atol=0)
+
+
+@pytest.mark.parametrize('seed', range(5))
+def test_cross3_is_the_cross_product(seed):
+    rng = np.random.default_rng(seed)
+    a, b = rng.normal(size=3), rng.normal(size=3)
+    out = cross3(a.tolist(), b)
+    assert isinstance(out, tuple)
+    assert_allclose(out, np.cross(a, b), rtol=0, atol=1e-12)
 
 
 @pytest.mark.parametrize('q', QUATS)

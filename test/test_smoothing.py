@@ -18,8 +18,8 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.geometry.rotations import quat_exp_many
-from uuv_smc.core.geometry.rotations import quat_rotate_many
+from uuv_smc.core.geometry.rotations_batch import quat_exp_many
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
 from uuv_smc.core.smoothing import continuous_quaternions
 from uuv_smc.core.smoothing import pose_velocities
 from uuv_smc.core.smoothing import smoothed_derivative

@@ -26,9 +26,9 @@ from the kinematics of Fossen (2021), eq. 2.40 (``p_dot = R(q) v``) and eq. 2.86
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.geometry.rotations import quat_conjugate_many
-from uuv_smc.core.geometry.rotations import quat_multiply_many
-from uuv_smc.core.geometry.rotations import quat_rotate_many
+from uuv_smc.core.geometry.rotations_batch import quat_conjugate_many
+from uuv_smc.core.geometry.rotations_batch import quat_multiply_many
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
 
 __all__ = ['DEFAULT_WINDOW', 'smoothed_derivative', 'continuous_quaternions',
            'pose_velocities']

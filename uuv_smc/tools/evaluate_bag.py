@@ -65,7 +65,7 @@ from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.evaluation import metrics
 from uuv_smc.core.geometry import frames
-from uuv_smc.core.geometry.rotations import quat_rotate_many
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
 from uuv_smc.core.trajectory.polyline import PolylineReference
 from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.progress import ProgressBar

@@ -42,6 +42,7 @@ import math
 
 import numpy as np
 
+from uuv_smc.core.geometry.rotations import cross3
 from uuv_smc.core.geometry.rotations import error_quaternion
 
 TrackingErrors = namedtuple('TrackingErrors', ['e', 'e_dot', 'nu_tilde', 'nu_d', 'nu_d_dot'])
@@ -61,11 +62,6 @@ nu_d : ndarray
 nu_d_dot : ndarray
     Time derivative of ``nu_d`` along the motion (m/s^2, rad/s^2).
 """
-
-
-def _cross(a, b):
-    """Return ``a x b`` of two 3-sequences as a tuple (faster than np.cross on 3-vectors)."""
-    return (a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0])
 
 
 def tracking_errors(p, q, nu, desired):
@@ -121,10 +117,10 @@ def tracking_errors(p, q, nu, desired):
     nu_d = vd + wd
     nt = [a - b for a, b in zip(nu_d, nu_l)]
     nta = nt[3:]
-    oxe = _cross(om, e_p)
-    exn = _cross(eps, nta)
-    oxv = _cross(om, vd)
-    oxw = _cross(om, wd)
+    oxe = cross3(om, e_p)
+    exn = cross3(eps, nta)
+    oxv = cross3(om, vd)
+    oxw = cross3(om, wd)
     ad = rt(np.asarray(desired.a, dtype=float).tolist())
     al = rt(np.asarray(desired.alpha, dtype=float).tolist())
     e = np.array(e_p + (2.0 * sgn * eps[0], 2.0 * sgn * eps[1], 2.0 * sgn * eps[2]))

@@ -41,7 +41,7 @@ rotation from the desired to the actual attitude, ``tau_k`` the commanded body w
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.geometry.rotations import attitude_angle_many
+from uuv_smc.core.geometry.rotations_batch import attitude_angle_many
 
 __all__ = [
     'position_errors', 'attitude_errors', 'integral_errors', 'settling_time',
@@ -98,7 +98,7 @@ def attitude_errors(q, q_d):
 
     ``theta = 2 atan2(||eps_e||, |w_e|)`` of the error quaternion ``conj(q) * q_d``
     (Fossen 2021, eq. 2.69 with the sign ambiguity of quaternions removed), the formula of
-    the controller (:func:`uuv_smc.core.geometry.rotations.attitude_angle_many`).
+    the controller (:func:`uuv_smc.core.geometry.rotations_batch.attitude_angle_many`).
 
     Parameters
     ----------

@@ -36,8 +36,8 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import FrameError
-from uuv_smc.core.geometry.rotations import quat_conjugate_many
-from uuv_smc.core.geometry.rotations import quat_rotate_many
+from uuv_smc.core.geometry.rotations_batch import quat_conjugate_many
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
 
 __all__ = [
     'CONVENTIONS', 'DEFAULT_CONVENTION', 'check_convention',

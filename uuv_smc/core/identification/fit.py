@@ -49,7 +49,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.geometry.rotations import quat_conjugate_many, quat_rotate_many
+from uuv_smc.core.geometry.rotations_batch import quat_conjugate_many, quat_rotate_many
 from uuv_smc.core.smoothing import continuous_quaternions
 
 __all__ = ['IdentificationError', 'IdentificationResult', 'DOFS', 'PARAMETER_NAMES',

@@ -43,8 +43,8 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.control.tracking import _cross
 from uuv_smc.core.errors import UuvSmcError, VehicleConfigError
+from uuv_smc.core.geometry.rotations import cross3
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.core.geometry.rotations import skew
 from uuv_smc.core.model.current import OceanCurrent
@@ -160,7 +160,7 @@ class VehicleModel:
         k = (2.0 * (x * z - w * y) / n2, 2.0 * (y * z + w * x) / n2,
              (w * w - x * x - y * y + z * z) / n2)
         f = -self._W_minus_B
-        m = _cross(self._arm, k)
+        m = cross3(self._arm, k)
         return np.array((f * k[0], f * k[1], f * k[2], -m[0], -m[1], -m[2]))
 
     def coriolis_forces(self, nu):
@@ -175,9 +175,9 @@ class VehicleModel:
         v = n[:3]
         w = n[3:]
         p1 = pm[:3]
-        a = _cross(w, p1)
-        b = _cross(v, p1)
-        c = _cross(w, pm[3:])
+        a = cross3(w, p1)
+        b = cross3(v, p1)
+        c = cross3(w, pm[3:])
         return np.array((a[0], a[1], a[2], b[0] + c[0], b[1] + c[1], b[2] + c[2]))
 
     def damping_forces(self, nu):

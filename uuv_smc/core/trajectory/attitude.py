@@ -22,13 +22,13 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.geometry.rotations import quat_conjugate_many
-from uuv_smc.core.geometry.rotations import quat_exp_many
-from uuv_smc.core.geometry.rotations import quat_from_yaw_many
-from uuv_smc.core.geometry.rotations import quat_log_many
-from uuv_smc.core.geometry.rotations import quat_multiply_many
 from uuv_smc.core.geometry.rotations import quat_yaw
 from uuv_smc.core.geometry.rotations import wrap_angle
+from uuv_smc.core.geometry.rotations_batch import quat_conjugate_many
+from uuv_smc.core.geometry.rotations_batch import quat_exp_many
+from uuv_smc.core.geometry.rotations_batch import quat_from_yaw_many
+from uuv_smc.core.geometry.rotations_batch import quat_log_many
+from uuv_smc.core.geometry.rotations_batch import quat_multiply_many
 
 
 def split_attitude(q, psi_hint=None):

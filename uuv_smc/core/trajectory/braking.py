@@ -21,8 +21,8 @@ Used when a new plan cannot start from the current state within the limits
 
 import numpy as np
 
-from uuv_smc.core.geometry.rotations import quat_from_yaw_many
-from uuv_smc.core.geometry.rotations import quat_multiply_many
+from uuv_smc.core.geometry.rotations_batch import quat_from_yaw_many
+from uuv_smc.core.geometry.rotations_batch import quat_multiply_many
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.attitude import split_attitude
 from uuv_smc.core.trajectory.quintic import boundaries

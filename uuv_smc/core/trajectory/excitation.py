@@ -41,7 +41,8 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.geometry.rotations import quat_from_euler, quat_rotate_many, quat_yaw
+from uuv_smc.core.geometry.rotations import quat_from_euler, quat_yaw
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.quintic import Limits
 

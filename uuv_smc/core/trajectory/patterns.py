@@ -25,8 +25,8 @@ import math
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.geometry.rotations import quat_from_yaw_many
-from uuv_smc.core.geometry.rotations import rotate_z_many
+from uuv_smc.core.geometry.rotations_batch import quat_from_yaw_many
+from uuv_smc.core.geometry.rotations_batch import rotate_z_many
 from uuv_smc.core.trajectory.params import param_array
 from uuv_smc.core.trajectory.params import param_float
 from uuv_smc.core.trajectory.quintic import PLANNING_MARGIN

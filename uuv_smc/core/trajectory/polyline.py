@@ -26,7 +26,7 @@ construction.
 import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
-from uuv_smc.core.geometry.rotations import quat_slerp_many
+from uuv_smc.core.geometry.rotations_batch import quat_slerp_many
 
 __all__ = ['PolylineReference']
 

@@ -24,11 +24,11 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.geometry.rotations import quat_exp_many
-from uuv_smc.core.geometry.rotations import quat_from_yaw_many
-from uuv_smc.core.geometry.rotations import quat_multiply_many
-from uuv_smc.core.geometry.rotations import quat_rotate_many
-from uuv_smc.core.geometry.rotations import rotate_z_many
+from uuv_smc.core.geometry.rotations_batch import quat_exp_many
+from uuv_smc.core.geometry.rotations_batch import quat_from_yaw_many
+from uuv_smc.core.geometry.rotations_batch import quat_multiply_many
+from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
+from uuv_smc.core.geometry.rotations_batch import rotate_z_many
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.quintic import free_end
 from uuv_smc.core.trajectory.quintic import quintic_coeffs

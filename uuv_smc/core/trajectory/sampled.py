@@ -45,7 +45,7 @@ import numpy as np
 
 from uuv_smc.core.errors import TrajectoryError
 from uuv_smc.core.geometry.rotations import quat_slerp
-from uuv_smc.core.geometry.rotations import quat_slerp_many
+from uuv_smc.core.geometry.rotations_batch import quat_slerp_many
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.trajectory.quintic import quintic_normalised
 
