@@ -13,7 +13,7 @@
 # limitations under the License.
 
 """
-Benchmark and accuracy study of the core plant (uuv_smc.core.model.dynamics.Plant).
+Benchmark and accuracy study of the core plant (uuv_smc.core.model.plant.Plant).
 
 Prints
   1. microseconds per RK4 substep and per plant step (one 20 ms control period) at the
@@ -35,7 +35,8 @@ import time
 
 import numpy as np
 from uuv_smc.core.geometry.rotations import quat_from_euler
-from uuv_smc.core.model.dynamics import DEFAULT_SUBSTEP, Plant, VehicleModel
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.plant import DEFAULT_SUBSTEP, Plant
 from uuv_smc.core.model.thrusters import ThrusterAllocator
 from uuv_smc.core.model.vehicle import load_vehicle
 

@@ -23,8 +23,9 @@ from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.geometry.rotations import (
     quat_angle, quat_from_euler, quat_normalize, quat_to_euler, quat_to_rotmat)
 from uuv_smc.core.model.current import OceanCurrent
-from uuv_smc.core.model.dynamics import coriolis_matrix, DEFAULT_SUBSTEP, Plant, PlantError
+from uuv_smc.core.model.dynamics import coriolis_matrix
 from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.plant import DEFAULT_SUBSTEP, Plant, PlantError
 from uuv_smc.core.model.sensors import OdometryNoise
 from uuv_smc.core.model.vehicle import load_vehicle
 

@@ -23,7 +23,7 @@ from uuv_smc.core.identification.files import BOUND_FLOOR, bounds_yaml, uncertai
 from uuv_smc.core.identification.files import vehicle_yaml
 from uuv_smc.core.identification.fit import applied_wrench, DOFS, identify
 from uuv_smc.core.identification.fit import IdentificationError, prior_values
-from uuv_smc.core.model.dynamics import Plant
+from uuv_smc.core.model.plant import Plant
 from uuv_smc.core.model.vehicle import load_vehicle, vehicle_from_dict
 import yaml
 

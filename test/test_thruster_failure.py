@@ -22,8 +22,8 @@ from uuv_smc.core.control.builder import wrench_limits
 from uuv_smc.core.control.laws import make_controller
 from uuv_smc.core.errors import ThrusterFailureError
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
-from uuv_smc.core.model.dynamics import Plant
-from uuv_smc.core.model.dynamics import PlantError
+from uuv_smc.core.model.plant import Plant
+from uuv_smc.core.model.plant import PlantError
 from uuv_smc.core.model.thrusters import allocator_without
 from uuv_smc.core.model.thrusters import check_controllable
 from uuv_smc.core.model.thrusters import ThrusterAllocator

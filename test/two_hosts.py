@@ -230,7 +230,7 @@ def plant(out_path, ros_args):
     Run the plant_simulator node, recording the input of every plant step; write JSON.
 
     The node is the console script's (:func:`uuv_smc.nodes.common.run_node`), with its
-    :class:`~uuv_smc.core.model.dynamics.Plant`'s ``step`` wrapped: each step appends its
+    :class:`~uuv_smc.core.model.plant.Plant`'s ``step`` wrapped: each step appends its
     monotonic time and the largest |component| of the input it integrates (0 for the
     zero input of a timed-out command) to ``steps``, written to ``out_path`` on exit.
     """

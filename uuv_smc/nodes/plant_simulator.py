@@ -67,8 +67,8 @@ from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.geometry import frames
 from uuv_smc.core.geometry import rotations
 from uuv_smc.core.model.current import OceanCurrent
-from uuv_smc.core.model.dynamics import DEFAULT_SUBSTEP
-from uuv_smc.core.model.dynamics import Plant
+from uuv_smc.core.model.plant import DEFAULT_SUBSTEP
+from uuv_smc.core.model.plant import Plant
 from uuv_smc.core.model.sensors import OdometryNoise
 from uuv_smc.core.model.thrusters import disabled_indices
 from uuv_smc.core.model.vehicle import load_vehicle

@@ -102,7 +102,7 @@ def _build_current(current, seed):
 
 
 def _build_plant(params, current, ideal_actuators, x0, substep=None):
-    from uuv_smc.core.model.dynamics import DEFAULT_SUBSTEP, Plant
+    from uuv_smc.core.model.plant import DEFAULT_SUBSTEP, Plant
     return Plant(params, substep=DEFAULT_SUBSTEP if substep is None else substep,
                  ideal_actuators=ideal_actuators, current=current, x0=x0)
 
@@ -150,7 +150,7 @@ def simulate(plant_params, nominal_params, controller_type, gains, reference, du
         Use this controller instead of building one (its gains are kept).
     substep : float, optional
         The plant's RK4 substep (s); default
-        :data:`~uuv_smc.core.model.dynamics.DEFAULT_SUBSTEP`, the plant node's.
+        :data:`~uuv_smc.core.model.plant.DEFAULT_SUBSTEP`, the plant node's.
 
     Returns
     -------
