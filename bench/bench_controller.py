@@ -35,7 +35,7 @@ from uuv_smc.core.geometry.rotations import quat_multiply
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.core.geometry.rotations import skew
 from uuv_smc.core.geometry.state import DesiredState
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 
 
 class NaiveSmc:

@@ -38,7 +38,7 @@ from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.model.dynamics import VehicleModel
 from uuv_smc.core.model.plant import DEFAULT_SUBSTEP, Plant
 from uuv_smc.core.model.thrusters import ThrusterAllocator
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 
 VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov')
 CONTROL_DT = 0.02

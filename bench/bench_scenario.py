@@ -36,7 +36,7 @@ os.environ.setdefault('ROS_LOG_DIR', tempfile.mkdtemp(prefix='uuv_smc_bench_log_
 from benchlib import reserve_domain_id  # noqa: E402
 
 from uuv_smc.core.control.builder import load_controller_config  # noqa: E402
-from uuv_smc.core.model.vehicle import load_vehicle  # noqa: E402
+from uuv_smc.core.model.vehicle_file import load_vehicle  # noqa: E402
 from uuv_smc.core.simulation import closed_loop  # noqa: E402
 from uuv_smc.tools.scenario import EXECUTORS  # noqa: E402
 from uuv_smc.tools.scenario import run_scenario  # noqa: E402

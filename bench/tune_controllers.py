@@ -91,7 +91,7 @@ def load_scenario(vehicle='bluerov2_heavy'):
     from uuv_smc.core.config import read_ros_params
     from uuv_smc.core.config import resolve_config
     from uuv_smc.core.control.builder import nominal_vehicle
-    from uuv_smc.core.model.vehicle import load_vehicle
+    from uuv_smc.core.model.vehicle_file import load_vehicle
     plant, params_file = VEHICLES[vehicle][:2]
     nominal = nominal_vehicle(read_ros_params(resolve_config(params_file)))
     return load_vehicle(plant), nominal

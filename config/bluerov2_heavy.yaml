@@ -1,6 +1,6 @@
 # BlueROV2 Heavy (8 x T200, vectored), the default vehicle of uuv_smc.
 #
-# Plain vehicle description file read by uuv_smc.core.model.vehicle.load_vehicle (not a
+# Plain vehicle description file read by uuv_smc.core.model.vehicle_file.load_vehicle (not a
 # ros__parameters file). SI units, body frame FRD, origin at the CG, magnitudes positive
 # (Fossen: X_udot = -added_mass[0], X_u = -linear_damping[0], ...).
 #

@@ -45,7 +45,7 @@ from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.model.dynamics import VehicleModel
 from uuv_smc.core.model.thrusters import ThrusterAllocator
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.core.simulation import closed_loop as cl
 from uuv_smc.core.simulation.step_response import step_metrics
 from uuv_smc.core.simulation.step_response import SUBSTEP

@@ -38,9 +38,9 @@ from uuv_smc.core.control.builder import build_controller
 from uuv_smc.core.control.builder import nominal_vehicle
 from uuv_smc.core.errors import ControllerConfigError
 from uuv_smc.core.errors import VehicleConfigError
-from uuv_smc.core.model.vehicle import load_vehicle
-from uuv_smc.core.model.vehicle import VEHICLE_PARAMETERS
-from uuv_smc.core.model.vehicle import vehicle_parameters
+from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.model.vehicle_overrides import VEHICLE_PARAMETERS
+from uuv_smc.core.model.vehicle_overrides import vehicle_parameters
 from uuv_smc.core.simulation.closed_loop import AnalyticHelix
 from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.nodes import conversions

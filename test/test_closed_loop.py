@@ -26,7 +26,7 @@ from uuv_smc.core.geometry.rotations import quat_from_axis_angle
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.model.dynamics import VehicleModel
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.core.simulation import closed_loop as cl
 
 CONFIG = load_controller_config('smc_bluerov2_heavy')

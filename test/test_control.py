@@ -27,7 +27,7 @@ from uuv_smc.core.control.laws import make_controller
 from uuv_smc.core.control.laws import validate_gains
 from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.geometry.state import DesiredState
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 
 TYPES = ('smc', 'inverse_dynamics', 'pid')
 RHO = [0.3, 0.3, 0.3, 1.0, 1.0, 1.0]

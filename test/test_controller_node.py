@@ -41,7 +41,7 @@ from std_msgs.msg import Float64MultiArray
 from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.nodes.common import FrameConfig
 from uuv_smc.nodes.common import LATCHED_QOS
 from uuv_smc.nodes.conversions import make_trajectory_msg

@@ -27,7 +27,7 @@ from uuv_smc.core.model.dynamics import coriolis_matrix
 from uuv_smc.core.model.dynamics import VehicleModel
 from uuv_smc.core.model.plant import DEFAULT_SUBSTEP, Plant, PlantError
 from uuv_smc.core.model.sensors import OdometryNoise
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 
 VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov')
 

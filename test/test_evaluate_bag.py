@@ -446,7 +446,7 @@ def _write_controlled_run(path, duration=6.0, rate=50.0):
     from uuv_smc.core.geometry import frames
     from uuv_smc.core.geometry.state import DesiredState
     from uuv_smc.core.model.thrusters import ThrusterAllocator
-    from uuv_smc.core.model.vehicle import load_vehicle
+    from uuv_smc.core.model.vehicle_file import load_vehicle
     vehicle = load_vehicle('bluerov2_heavy_wu')
     limits = ThrusterAllocator(vehicle.thrusters).wrench_limits
     ctrl = make_controller('smc', vehicle, {'lambda': [1.0, 1.0, 1.0, 2.0, 2.0, 1.5]},

@@ -33,7 +33,7 @@ from std_msgs.msg import Float64MultiArray
 
 from uuv_smc.core.errors import ThrusterFailureError
 from uuv_smc.core.model.thrusters import allocator_without
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.nodes.plant_simulator import PlantSimulator
 from uuv_smc.nodes.plant_simulator import PlantSimulatorError
 from uuv_smc.nodes.smc_controller import SmcController

@@ -159,7 +159,7 @@ def test_bad_shapes(func, bad):
 def test_plant_driven_forward_in_enu_moves_along_flu_x():
     # Through the whole chain: ENU/FLU pose and wrench -> NED/FRD plant -> back to ENU.
     from uuv_smc.core.model.plant import Plant
-    from uuv_smc.core.model.vehicle import load_vehicle
+    from uuv_smc.core.model.vehicle_file import load_vehicle
     v = load_vehicle('bluerov2_heavy')
     v = v.replace(volume=v.mass / v.rho)  # neutrally buoyant: no sinking
     q_enu = quat_from_euler(0.0, 0.0, np.deg2rad(-120.0))

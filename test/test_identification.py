@@ -24,7 +24,7 @@ from uuv_smc.core.identification.files import vehicle_yaml
 from uuv_smc.core.identification.fit import applied_wrench, DOFS, identify
 from uuv_smc.core.identification.fit import IdentificationError, prior_values
 from uuv_smc.core.model.plant import Plant
-from uuv_smc.core.model.vehicle import load_vehicle, vehicle_from_dict
+from uuv_smc.core.model.vehicle_file import load_vehicle, vehicle_from_dict
 import yaml
 
 RATE = 50.0

@@ -32,7 +32,7 @@ from uuv_smc.bag.writer import BagWriter
 from uuv_smc.core.geometry import frames
 from uuv_smc.core.identification.fit import DOFS
 from uuv_smc.core.model.plant import Plant
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.tools import identify_vehicle
 from uuv_smc.tools.identify_demo import CALM
 from uuv_smc.tools.scenario import run_scenario

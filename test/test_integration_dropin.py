@@ -45,7 +45,7 @@ from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.model.plant import Plant
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.core.trajectory import plan_trajectory
 from uuv_smc.nodes.smc_controller import SmcController
 

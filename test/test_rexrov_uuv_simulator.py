@@ -40,8 +40,8 @@ from uuv_smc.core.errors import VehicleConfigError
 from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.core.model.dynamics import VehicleModel
-from uuv_smc.core.model.vehicle import load_vehicle
-from uuv_smc.core.model.vehicle import vehicle_from_dict
+from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.model.vehicle_file import vehicle_from_dict
 
 # rexrov_base.xacro / rexrov.gazebo.xacro, as published (FLU base_link, CG at the origin)
 MASS = 1862.87

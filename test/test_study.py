@@ -26,7 +26,7 @@ import pytest
 import uuv_smc
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.core.simulation import study as st
 from uuv_smc.tools import study as cli
 import yaml

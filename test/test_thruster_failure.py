@@ -27,8 +27,8 @@ from uuv_smc.core.model.plant import PlantError
 from uuv_smc.core.model.thrusters import allocator_without
 from uuv_smc.core.model.thrusters import check_controllable
 from uuv_smc.core.model.thrusters import ThrusterAllocator
-from uuv_smc.core.model.vehicle import load_vehicle
 from uuv_smc.core.model.vehicle import Thruster
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.core.simulation import closed_loop as cl
 
 HEAVY_VERTICAL = (4, 5, 6, 7)   # t5 .. t8 of config/bluerov2_heavy.yaml

@@ -21,7 +21,8 @@ from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.errors import VehicleConfigError
 from uuv_smc.core.model.thrusters import allocation_matrix, ThrusterAllocator, ThrusterBank
-from uuv_smc.core.model.vehicle import load_vehicle, Thruster
+from uuv_smc.core.model.vehicle import Thruster
+from uuv_smc.core.model.vehicle_file import load_vehicle
 
 VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov')
 

@@ -21,7 +21,8 @@ from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.config import config_dir
 from uuv_smc.core.errors import VehicleConfigError
-from uuv_smc.core.model.vehicle import load_vehicle, Thruster, vehicle_from_dict
+from uuv_smc.core.model.vehicle import Thruster
+from uuv_smc.core.model.vehicle_file import load_vehicle, vehicle_from_dict
 import yaml
 
 VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov', 'rexrov_gazebo')
@@ -229,7 +230,7 @@ def test_load_vehicle_bad_yaml(tmp_path):
 
 
 def test_vehicle_changes_from_flat_parameters():
-    from uuv_smc.core.model.vehicle import vehicle_changes
+    from uuv_smc.core.model.vehicle_overrides import vehicle_changes
     base = load_vehicle('bluerov2_heavy')
     changes = vehicle_changes({'mass': 12, 'inertia': [0.3, 0.3, 0.4],
                                'added_mass': list(range(1, 37)), 'quadratic_damping': [1] * 6,

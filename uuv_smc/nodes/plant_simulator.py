@@ -71,7 +71,7 @@ from uuv_smc.core.model.plant import DEFAULT_SUBSTEP
 from uuv_smc.core.model.plant import Plant
 from uuv_smc.core.model.sensors import OdometryNoise
 from uuv_smc.core.model.thrusters import disabled_indices
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 

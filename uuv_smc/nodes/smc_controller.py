@@ -89,10 +89,10 @@ from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.geometry.frames import TWIST_FRAMES
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.geometry.state import reference_continues
-from uuv_smc.core.model.vehicle import apply_vehicle_parameters
-from uuv_smc.core.model.vehicle import load_vehicle
-from uuv_smc.core.model.vehicle import VEHICLE_PARAMETERS
-from uuv_smc.core.model.vehicle import vehicle_parameters
+from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.model.vehicle_overrides import apply_vehicle_parameters
+from uuv_smc.core.model.vehicle_overrides import VEHICLE_PARAMETERS
+from uuv_smc.core.model.vehicle_overrides import vehicle_parameters
 from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions

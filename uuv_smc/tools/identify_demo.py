@@ -73,7 +73,7 @@ def _fly(scenario, bag, args, label):
 def run(args, out):
     """Run the identification demo into the folder ``out``; return the exit code."""
     from uuv_smc.bag.topics import DEFAULT_TOPICS
-    from uuv_smc.core.model.vehicle import load_vehicle
+    from uuv_smc.core.model.vehicle_file import load_vehicle
     from uuv_smc.tools import evaluate_bag
     from uuv_smc.tools import identify_vehicle
     from uuv_smc.tools.demo import VEHICLES

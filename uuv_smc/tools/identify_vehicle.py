@@ -381,7 +381,7 @@ def _outputs(args, prior):
 def run(args, bars=None):
     """Identify and write the files; return the result and the report dict."""
     from uuv_smc.core.identification.files import bounds_yaml, uncertainty_bounds, vehicle_yaml
-    from uuv_smc.core.model.vehicle import load_vehicle
+    from uuv_smc.core.model.vehicle_file import load_vehicle
     bars = [] if bars is None else bars
     fixed = _fixed(args.fix)
     prior = load_vehicle(args.prior)

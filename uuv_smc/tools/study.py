@@ -197,7 +197,7 @@ def build_spec(args):
     """
     from uuv_smc.core.config import read_ros_params
     from uuv_smc.core.config import resolve_config
-    from uuv_smc.core.model.vehicle import load_vehicle
+    from uuv_smc.core.model.vehicle_file import load_vehicle
     if args.cases < 1:
         raise st.StudyError(f'--cases: must be a positive integer, got {args.cases}')
     if args.first_case < 0:

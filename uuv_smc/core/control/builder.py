@@ -33,8 +33,8 @@ from uuv_smc.core.control.laws import validate_gains
 from uuv_smc.core.errors import ControllerConfigError
 from uuv_smc.core.errors import ThrusterFailureError
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.model.vehicle import apply_vehicle_parameters
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.model.vehicle_overrides import apply_vehicle_parameters
 
 __all__ = ['ControllerBuild', 'DEFAULT_VEHICLE', 'DEFAULT_CONTROLLER_TYPE',
            'build_controller', 'nominal_vehicle', 'split_parameters', 'wrench_limits',

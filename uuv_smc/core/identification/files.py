@@ -16,7 +16,7 @@
 Files written from an identification: the vehicle file and the controller's bounds.
 
 :func:`vehicle_yaml` writes a vehicle file in the schema of ``config/*.yaml`` (body FRD)
-that :func:`uuv_smc.core.model.vehicle.load_vehicle` reads unchanged; every value carries a
+that :func:`uuv_smc.core.model.vehicle_file.load_vehicle` reads unchanged; every value carries a
 source tag in its comment: ``[ID]`` identified (with its 95 % interval), ``[FIX]`` given
 by the user, ``[PRIOR]`` taken from the prior (with the reason it was not identified).
 :func:`uncertainty_bounds` derives the relative bounds of ``smc.rho_mode: bounds``

@@ -36,7 +36,7 @@ from uuv_smc.core.geometry.rotations import quat_to_euler
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.core.model.dynamics import VehicleModel
 from uuv_smc.core.model.thrusters import ThrusterAllocator
-from uuv_smc.core.model.vehicle import load_vehicle
+from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.core.simulation import closed_loop
 
 __all__ = ['max_wrench_along', 'speed_along', 'thrust_limited_time', 'step_metrics',
