@@ -21,8 +21,10 @@ from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.identification.files import BOUND_FLOOR, bounds_yaml, uncertainty_bounds
 from uuv_smc.core.identification.files import vehicle_yaml
-from uuv_smc.core.identification.fit import applied_wrench, DOFS, identify
-from uuv_smc.core.identification.fit import IdentificationError, prior_values
+from uuv_smc.core.identification.fit import identify
+from uuv_smc.core.identification.model import prior_values
+from uuv_smc.core.identification.result import DOFS, IdentificationError
+from uuv_smc.core.identification.signals import applied_wrench
 from uuv_smc.core.model.plant import Plant
 from uuv_smc.core.model.vehicle_file import load_vehicle, vehicle_from_dict
 import yaml

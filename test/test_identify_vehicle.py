@@ -30,7 +30,7 @@ from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import WRENCH
 from uuv_smc.bag.writer import BagWriter
 from uuv_smc.core.geometry import frames
-from uuv_smc.core.identification.fit import DOFS
+from uuv_smc.core.identification.result import DOFS
 from uuv_smc.core.model.plant import Plant
 from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.tools import identify_vehicle

@@ -36,7 +36,7 @@ import sys
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.identification.fit import DOFS
+from uuv_smc.core.identification.result import DOFS
 
 #: vehicle -> the identification prior (a realistic wrong model of it)
 PRIORS = {'bluerov2_heavy': 'bluerov2_heavy_wu', 'rexrov': 'rexrov_rough'}

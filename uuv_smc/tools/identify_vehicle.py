@@ -51,8 +51,9 @@ from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.geometry import frames
 from uuv_smc.core.identification.checks import MAX_SATURATED, MIN_CURRENT_BLOCK
 from uuv_smc.core.identification.checks import WARN_SATURATED
-from uuv_smc.core.identification.fit import DOFS, FIXABLE_NAMES, identify, PARAMETER_NAMES
-from uuv_smc.core.identification.fit import IdentificationError, Z95
+from uuv_smc.core.identification.fit import identify
+from uuv_smc.core.identification.result import DOFS, FIXABLE_NAMES, IdentificationError
+from uuv_smc.core.identification.result import PARAMETER_NAMES, Z95
 
 PROG = 'identify_vehicle'
 EPILOG = """\
@@ -153,7 +154,7 @@ def load_run(data, prior, convention=None, actuator_model=True):
         applied wrench (FRD) at the odometry stamps, and a dict describing the input.
 
     """
-    from uuv_smc.core.identification.fit import applied_wrench
+    from uuv_smc.core.identification.signals import applied_wrench
     from uuv_smc.tools.evaluate_bag import infer_convention
     odom = data.odom
     if convention is None:

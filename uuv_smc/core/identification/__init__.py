@@ -15,5 +15,22 @@
 """
 Identification of a vehicle model from a recorded run, its honesty checks and its files.
 
+Modules: ``fit`` (:func:`identify`, the entry point), ``signals`` (resampling, smoothing,
+the applied wrench), ``model`` (the batched model terms and their simulation), ``lsq``
+(the weighted least squares and its standard errors), ``checks`` (the honesty rules),
+``result`` (the parameter names, :class:`IdentificationResult`) and ``files`` (the
+identified vehicle file and its bounds).
+
 May import every room below it (``errors`` ... ``evaluation``); never ``simulation``.
 """
+
+from uuv_smc.core.identification.fit import identify
+from uuv_smc.core.identification.result import DOFS
+from uuv_smc.core.identification.result import FIXABLE_NAMES
+from uuv_smc.core.identification.result import IdentificationError
+from uuv_smc.core.identification.result import IdentificationResult
+from uuv_smc.core.identification.result import PARAMETER_NAMES
+from uuv_smc.core.identification.signals import applied_wrench
+
+__all__ = ['identify', 'IdentificationResult', 'IdentificationError', 'DOFS',
+           'PARAMETER_NAMES', 'FIXABLE_NAMES', 'applied_wrench']

@@ -37,8 +37,10 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.identification.fit import DOFS, IdentificationError
-from uuv_smc.core.identification.fit import simulate_velocity, smooth
+from uuv_smc.core.identification.lsq import _damping_rel
+from uuv_smc.core.identification.model import simulate_velocity
+from uuv_smc.core.identification.result import DOFS, IdentificationError, Z95
+from uuv_smc.core.identification.signals import smooth
 
 __all__ = ['MAX_ACCEL_NOISE', 'MAX_NRMSE', 'MIN_CURRENT_BLOCK', 'MAX_SATURATED',
            'WARN_SATURATED', 'check_window', 'check_fixed_values', 'check_current_block',
@@ -287,7 +289,6 @@ def judge(sol, status, m_rb, speed_rms, tau_rms, frozen, pvals, refuse):
         ``refuse(dof, reason)``: marks a DOF not identified and freezes its values.
 
     """
-    from uuv_smc.core.identification.fit import _damping_rel, Z95
     for i, d in enumerate(DOFS):
         if not status[d]['identified']:
             continue

@@ -28,7 +28,7 @@ import math
 
 import numpy as np
 
-from uuv_smc.core.identification.fit import DOFS
+from uuv_smc.core.identification.result import DOFS
 
 __all__ = ['vehicle_yaml', 'bounds_yaml', 'uncertainty_bounds', 'BOUND_FLOOR',
            'DEFAULT_BOUNDS']
