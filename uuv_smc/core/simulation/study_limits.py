@@ -24,8 +24,10 @@ the field and the allowed range.
 
 import math
 
-__all__ = ['RATE_RANGE', 'MIN_STEADY_PERIODS', 'support', 'check_support', 'study_substep',
-           'check_timing']
+from uuv_smc.core.errors import UuvSmcError
+
+__all__ = ['StudyError', 'RATE_RANGE', 'MIN_STEADY_PERIODS', 'support', 'check_support',
+           'study_substep', 'check_timing']
 
 #: Control rates (Hz) a spread may draw: below 1 Hz a run holds a handful of control
 #: periods, above 1 kHz one 60 s run takes minutes.
@@ -36,8 +38,11 @@ MIN_STEADY_PERIODS = 10
 _SLACK = 1e-9
 
 
+class StudyError(UuvSmcError):
+    """Invalid study input (spread, scenario, controller, case count)."""
+
+
 def _error(msg):
-    from uuv_smc.core.simulation.study import StudyError
     return StudyError(msg)
 
 
