@@ -15,6 +15,13 @@
 """
 Evaluation: pure tracking metrics of a recorded or simulated run.
 
+Modules: ``metrics`` (errors, settling, chattering, saturation; :func:`tracking_metrics`).
+
 May import ``errors``, ``config``, ``geometry``, ``smoothing``, ``model``, ``trajectory`` and
 ``control``; never ``identification`` or ``simulation``.
 """
+
+from uuv_smc.core.evaluation.metrics import tracking_metrics
+from uuv_smc.core.evaluation.metrics import wrench_metrics
+
+__all__ = ['tracking_metrics', 'wrench_metrics']

@@ -15,5 +15,13 @@
 """
 Geometry: quaternions and rotations, the ROS ENU/FLU <-> NED/FRD frame changes, states.
 
-May import only ``uuv_smc.core.errors`` (the lowest room above errors and config).
+Modules: ``rotations`` (quaternion algebra on single vectors), ``rotations_batch`` (its
+batched ``*_many`` forms), ``frames`` (the frame conventions at the ROS boundary),
+``state`` (:class:`DesiredState`, the reference the controllers track).
+
+May import only ``errors`` and ``config`` (the base of the core).
 """
+
+from uuv_smc.core.geometry.state import DesiredState
+
+__all__ = ['DesiredState']

@@ -15,6 +15,29 @@
 """
 The vehicle model: parameters and files, rigid-body dynamics, the plant, thrusters, current.
 
+Modules: ``vehicle`` (validated :class:`VehicleParams`, :class:`Thruster`),
+``vehicle_file`` (the vehicle file loader, :func:`load_vehicle`), ``vehicle_overrides``
+(the flat ``vehicle.*`` parameters), ``dynamics`` (:class:`VehicleModel`, the model's
+terms), ``derivative`` (the generated state derivative), ``plant`` (the RK4
+:class:`Plant`), ``thrusters`` (allocation and the thruster lag), ``current`` (the ocean
+current), ``sensors`` (odometry noise).
+
 May import ``errors``, ``config``, ``geometry`` and ``smoothing``; never a room above it
 (``trajectory``, ``control``, ``evaluation``, ``identification``, ``simulation``).
 """
+
+from uuv_smc.core.model.current import OceanCurrent
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.plant import DEFAULT_SUBSTEP
+from uuv_smc.core.model.plant import Plant
+from uuv_smc.core.model.plant import PlantError
+from uuv_smc.core.model.sensors import OdometryNoise
+from uuv_smc.core.model.thrusters import ThrusterAllocator
+from uuv_smc.core.model.vehicle import Thruster
+from uuv_smc.core.model.vehicle import VehicleParams
+from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.model.vehicle_file import vehicle_from_dict
+
+__all__ = ['VehicleParams', 'Thruster', 'load_vehicle', 'vehicle_from_dict', 'VehicleModel',
+           'Plant', 'PlantError', 'DEFAULT_SUBSTEP', 'ThrusterAllocator', 'OceanCurrent',
+           'OdometryNoise']

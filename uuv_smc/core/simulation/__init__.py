@@ -15,5 +15,13 @@
 """
 Simulation: the closed loop without ROS, the robustness study and the step response.
 
+Modules: ``closed_loop`` (:func:`simulate`, plant and controller in lockstep), ``study``
+(the Monte Carlo robustness study; ``spread``, ``study_stats`` and ``study_limits`` are
+its parts), ``step_response`` (the large-step response against the thrust limit).
+
 The top room: may import every other room of the core.
 """
+
+from uuv_smc.core.simulation.closed_loop import simulate
+
+__all__ = ['simulate']

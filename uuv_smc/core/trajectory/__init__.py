@@ -87,6 +87,15 @@ Modules
 ``excitation``
     The identification run (``pattern: excitation``): windowed multi-sines per DOF,
     :class:`~uuv_smc.core.trajectory.excitation.ExcitationTrajectory`.
+``sampled``
+    Time-stamped trajectory points and their interpolation,
+    :class:`~uuv_smc.core.trajectory.sampled.SampledTrajectory`.
+``polyline``
+    An untimed path as a reference (the nearest point of the polyline),
+    :class:`~uuv_smc.core.trajectory.polyline.PolylineReference`.
+
+The room may import ``errors``, ``config``, ``geometry``, ``smoothing`` and ``model``;
+never ``control``, ``evaluation``, ``identification`` or ``simulation``.
 """
 
 from uuv_smc.core.trajectory.excitation import ExcitationTrajectory
