@@ -28,8 +28,8 @@ May import ``errors``, ``config``, ``geometry``, ``smoothing``, ``model`` and
 
 from uuv_smc.core.control.builder import build_controller
 from uuv_smc.core.control.builder import load_controller_config
-from uuv_smc.core.control.laws import CONTROLLER_TYPES
 from uuv_smc.core.control.laws import Controller
+from uuv_smc.core.control.laws import CONTROLLER_TYPES
 from uuv_smc.core.control.laws import ControlOutput
 from uuv_smc.core.control.laws import default_gains
 from uuv_smc.core.control.laws import GAIN_SCHEMAS
