@@ -5,7 +5,7 @@
 # gains below were tuned on that mismatch (docs/theory.md, section 8), so they
 # are what a user with an imperfect model should start from.
 # Switch controllers with -p controller_type:=pid (or inverse_dynamics); every
-# type's gains are here. Units: SI (see uuv_smc/core/control/laws.py GAIN_SCHEMAS);
+# type's gains are here. Units: SI (see uuv_smc/core/control/gains.py GAIN_SCHEMAS);
 # six-element lists are per DOF [X, Y, Z, K, M, N] (surge .. yaw).
 /**:
   ros__parameters:

@@ -3,7 +3,7 @@
 # Distributions: {uniform: [low, high]}, {normal: [mean, sigma], clip: [low, high]},
 # {choice: [v1, v2, ...]}, {fixed: v} (or a bare number). Relative keys scale a field by
 # 1 + x (so x = 0.3 is +30 %); a key left out takes the built-in default, which is this
-# file (uuv_smc/core/simulation/study.py DEFAULT_SPREAD). An unknown key is refused.
+# file (uuv_smc/core/simulation/spread.py DEFAULT_SPREAD). An unknown key is refused.
 spread:
   mass: {uniform: [-0.3, 0.3]}               # m x (1 + x)
   added_mass: {uniform: [-0.3, 0.3]}         # M_A x (1 + x)

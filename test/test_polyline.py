@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Nearest-point reference on an untimed path (core.polyline)."""
+"""Nearest-point reference on an untimed path (core.trajectory.polyline)."""
 
 import numpy as np
 from numpy.testing import assert_allclose

@@ -19,8 +19,8 @@ Modules: ``laws`` (the controllers, :func:`make_controller`), ``gains`` (the gai
 schemas and their validation), ``tracking`` (the body-frame tracking errors),
 ``approach`` (the bounded reference velocity), ``builder`` (a controller from its
 parameter file and vehicle, :func:`build_controller`). The package re-exports the names
-of the former module ``uuv_smc.core.control`` (``uuv_smc.core.control.make_controller``
-and the others keep working) and the builder's entry points.
+the control module had before the rooms (so ``uuv_smc.core.control.make_controller`` and
+the others keep working) and the builder's entry points.
 
 May import ``errors``, ``config``, ``geometry``, ``smoothing``, ``model`` and
 ``trajectory``; never ``evaluation``, ``identification`` or ``simulation``.
