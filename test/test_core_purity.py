@@ -24,9 +24,10 @@ ROS_PREFIXES = ('rclpy', 'rcl_interfaces', 'nav_msgs', 'geometry_msgs', 'std_msg
 
 
 def test_core_imports_no_ros():
-    modules = sorted('uuv_smc.core.' + p.stem for p in CORE.glob('*.py')
-                     if p.stem != '__init__')
-    assert len(modules) >= 2, 'no core modules found: the check would pass vacuously'
+    # every module of every room (uuv_smc.core.model.plant, ...), and the rooms themselves
+    modules = sorted('.'.join(('uuv_smc', 'core') + p.relative_to(CORE).with_suffix('').parts)
+                     .removesuffix('.__init__') for p in CORE.rglob('*.py'))
+    assert len(modules) >= 40, 'core modules not found: the check would pass vacuously'
     code = (
         'import importlib, sys\n'
         f'for name in {modules!r}:\n'
