@@ -123,7 +123,7 @@ def _imported_names(path, root=PACKAGE.parent):
             base = [node.module] if node.module else []
             if node.level:
                 base = list(package[:len(package) - node.level + 1]) + base
-            # ``from uuv_smc.core import control`` imports the room uuv_smc.core.control
+            # ``from uuv_smc.core import model`` imports the room uuv_smc.core.model
             found += [(node.lineno, '.'.join(base + [alias.name])) for alias in node.names]
     return found
 
@@ -194,10 +194,11 @@ def test_nodes_never_import_tools():
 @pytest.mark.parametrize('own, source, up, ros', [
     ('model', 'def f():\n    from uuv_smc.core.simulation import closed_loop\n',
      ['uuv_smc.core.simulation.closed_loop'], []),
-    ('geometry', 'from uuv_smc.core import control\n', ['uuv_smc.core.control'], []),
+    ('geometry', 'from uuv_smc.core import simulation\n', ['uuv_smc.core.simulation'], []),
     ('evaluation', 'import uuv_smc.core.identification.fit as f\n',
      ['uuv_smc.core.identification.fit'], []),
-    ('model', 'from .. import control\nfrom . import plant\n', ['uuv_smc.core.control'], []),
+    ('model', 'from .. import trajectory\nfrom . import plant\n', ['uuv_smc.core.trajectory'],
+     []),
     ('control', 'from uuv_smc.core.model.plant import Plant\nfrom uuv_smc.core import errors\n',
      [], []),
     ('geometry', 'import rclpy\nfrom std_msgs.msg import Header\n'
