@@ -18,6 +18,11 @@ Pure-numpy core of uuv_smc: models, frames, control laws, trajectories, metrics.
 Nothing in this sub-package imports rclpy or any ROS message package; the nodes in
 :mod:`uuv_smc.nodes` translate messages to the arrays these modules take.
 
+The core is split into rooms, one idea each, that import only down this order
+(``test/test_layering.py`` checks it; ``docs/architecture.md`` draws it): ``errors`` <
+``config`` < ``geometry`` < ``smoothing`` < ``model`` < ``trajectory`` < ``control`` <
+``evaluation`` < ``identification`` < ``simulation``. This ``__init__`` imports nothing.
+
 Conventions used throughout the core (Fossen 2021, *Handbook of Marine Craft
 Hydrodynamics and Motion Control*, 2nd ed.):
 
