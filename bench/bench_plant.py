@@ -35,9 +35,8 @@ import time
 
 import numpy as np
 from uuv_smc.core.geometry.rotations import quat_from_euler
-from uuv_smc.core.model.plant import DEFAULT_SUBSTEP
-from uuv_smc.core.model.plant import Plant
 from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.plant import DEFAULT_SUBSTEP, Plant
 from uuv_smc.core.model.thrusters import ThrusterAllocator
 from uuv_smc.core.model.vehicle_file import load_vehicle
 

@@ -37,21 +37,21 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
-from uuv_smc.core.control import builder
-from uuv_smc.core.simulation import closed_loop as cl
-from uuv_smc.core.control.approach import bound_reference_velocity
-from uuv_smc.core.control.approach import thrust_limited_speeds
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
-from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.control import builder
+from uuv_smc.core.control.approach import bound_reference_velocity
+from uuv_smc.core.control.approach import thrust_limited_speeds
 from uuv_smc.core.evaluation.metrics import thrusters_at_limit
 from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.geometry.state import DesiredState
+from uuv_smc.core.model.dynamics import VehicleModel
+from uuv_smc.core.model.thrusters import ThrusterAllocator
+from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.simulation import closed_loop as cl
 from uuv_smc.core.simulation.step_response import step_metrics
 from uuv_smc.core.simulation.step_response import SUBSTEP
 from uuv_smc.core.simulation.step_response import thrust_limited_time
-from uuv_smc.core.model.thrusters import ThrusterAllocator
-from uuv_smc.core.model.vehicle_file import load_vehicle
 
 VEHICLES = ('bluerov2_heavy', 'rexrov')
 TYPES = ('smc', 'inverse_dynamics', 'pid')

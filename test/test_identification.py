@@ -21,14 +21,12 @@ from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.identification.files import BOUND_FLOOR, bounds_yaml, uncertainty_bounds
 from uuv_smc.core.identification.files import vehicle_yaml
-from uuv_smc.core.identification.signals import applied_wrench
-from uuv_smc.core.identification.result import DOFS
 from uuv_smc.core.identification.fit import identify
-from uuv_smc.core.identification.result import IdentificationError
 from uuv_smc.core.identification.model import prior_values
+from uuv_smc.core.identification.result import DOFS, IdentificationError
+from uuv_smc.core.identification.signals import applied_wrench
 from uuv_smc.core.model.plant import Plant
-from uuv_smc.core.model.vehicle_file import load_vehicle
-from uuv_smc.core.model.vehicle_file import vehicle_from_dict
+from uuv_smc.core.model.vehicle_file import load_vehicle, vehicle_from_dict
 import yaml
 
 RATE = 50.0

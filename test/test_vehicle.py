@@ -21,9 +21,8 @@ from numpy.testing import assert_allclose
 import pytest
 from uuv_smc.core.config import config_dir
 from uuv_smc.core.errors import VehicleConfigError
-from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.core.model.vehicle import Thruster
-from uuv_smc.core.model.vehicle_file import vehicle_from_dict
+from uuv_smc.core.model.vehicle_file import load_vehicle, vehicle_from_dict
 import yaml
 
 VEHICLES = ('bluerov2_heavy', 'bluerov2_heavy_wu', 'rexrov', 'rexrov_gazebo')

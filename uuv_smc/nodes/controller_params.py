@@ -32,8 +32,8 @@ from uuv_smc.core.control.laws import GAIN_SCHEMAS
 from uuv_smc.core.control.laws import make_controller
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.geometry.frames import TWIST_FRAMES
-from uuv_smc.core.model.vehicle_overrides import apply_vehicle_parameters
 from uuv_smc.core.model.vehicle_file import load_vehicle
+from uuv_smc.core.model.vehicle_overrides import apply_vehicle_parameters
 from uuv_smc.core.model.vehicle_overrides import VEHICLE_PARAMETERS
 from uuv_smc.core.model.vehicle_overrides import vehicle_parameters
 from uuv_smc.nodes import common

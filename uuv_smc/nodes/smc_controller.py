@@ -78,9 +78,9 @@ from std_srvs.srv import SetBool
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from uuv_smc.core.control.builder import build_controller
-from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.geometry.state import reference_continues
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.nodes import common
 from uuv_smc.nodes import controller_params
 from uuv_smc.nodes import conversions

@@ -38,15 +38,15 @@ from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import PATH
 from uuv_smc.bag.topics import POSE_STAMPED
 from uuv_smc.bag.topics import TRAJECTORY
-from uuv_smc.core.geometry import frames
 from uuv_smc.core import smoothing
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.evaluation.answered import MIN_QUAT_NORM
 from uuv_smc.core.evaluation.recorded import CommandSeries
 from uuv_smc.core.evaluation.recorded import RecordedRun
 from uuv_smc.core.evaluation.reference import points_with_derivatives
-from uuv_smc.core.trajectory.polyline import PolylineReference
+from uuv_smc.core.geometry import frames
 from uuv_smc.core.geometry.rotations_batch import quat_rotate_many
+from uuv_smc.core.trajectory.polyline import PolylineReference
 from uuv_smc.core.trajectory.sampled import SampledTrajectory
 
 #: How each reference type is sampled at the odometry stamps (said in the report).

@@ -56,13 +56,13 @@ from pathlib import Path
 import sys
 
 from uuv_smc.bag.reader import read_bag
-from uuv_smc.core.geometry import frames
 from uuv_smc.core import smoothing
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.evaluation.evaluate import evaluate_run
 from uuv_smc.core.evaluation.recorded import BagEvaluation  # noqa: F401 - re-exported
 from uuv_smc.core.evaluation.replay import load_replay
 from uuv_smc.core.evaluation.replay import Replay  # noqa: F401 - re-exported
+from uuv_smc.core.geometry import frames
 from uuv_smc.progress import ProgressBar
 from uuv_smc.tools.bag_input import infer_convention  # noqa: F401 - re-exported
 from uuv_smc.tools.bag_input import recorded_run
@@ -353,7 +353,8 @@ def _evaluate_bags(args, replay, limits, allocator=None):
                             wrench_topic=args.wrench_topic, velocity_window=args.velocity_window)
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
-                wrench_limits=limits, allocator=allocator, replay=replay, label=label, twist_frame=args.twist_frame))
+                wrench_limits=limits, allocator=allocator, replay=replay, label=label,
+                twist_frame=args.twist_frame))
             for note in evaluations[-1].notes:
                 if note.startswith('warning: '):
                     print(f'evaluate_bag: {bag}: {note}', file=sys.stderr)

@@ -47,16 +47,16 @@ import sys
 
 import numpy as np
 
-from uuv_smc.core.geometry import frames
 from uuv_smc.core.errors import UuvSmcError
-from uuv_smc.core.identification.result import DOFS
-from uuv_smc.core.identification.result import FIXABLE_NAMES
-from uuv_smc.core.identification.fit import identify
-from uuv_smc.core.identification.result import PARAMETER_NAMES
-from uuv_smc.core.identification.result import IdentificationError
-from uuv_smc.core.identification.result import Z95
+from uuv_smc.core.geometry import frames
 from uuv_smc.core.identification.checks import MAX_SATURATED, MIN_CURRENT_BLOCK
 from uuv_smc.core.identification.checks import WARN_SATURATED
+from uuv_smc.core.identification.fit import identify
+from uuv_smc.core.identification.result import DOFS
+from uuv_smc.core.identification.result import FIXABLE_NAMES
+from uuv_smc.core.identification.result import IdentificationError
+from uuv_smc.core.identification.result import PARAMETER_NAMES
+from uuv_smc.core.identification.result import Z95
 
 PROG = 'identify_vehicle'
 EPILOG = """\

@@ -12,4 +12,21 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""Evaluation of recorded runs: pure functions of NED/FRD arrays (metrics, replay)."""
+"""
+Evaluation: everything ``evaluate_bag`` computes, as pure functions of NED/FRD arrays.
+
+A bag is converted once (``tools/bag_input.py``); then, in order: ``recorded``
+(:class:`RecordedRun` in, :class:`BagEvaluation` out), ``answered`` (the odometry the
+controller answered, the commands that answered it), ``reference`` (the reference sampled at
+the odometry stamps), ``metrics`` (errors, settling, chattering, saturation), ``replay``
+(the shadow replay of a params file's controller), ``replay_checks`` (its warnings) and
+``evaluate`` (:func:`evaluate_run`, the whole evaluation).
+
+May import ``errors``, ``config``, ``geometry``, ``smoothing``, ``model``, ``trajectory`` and
+``control``; never ``identification`` or ``simulation``.
+"""
+
+from uuv_smc.core.evaluation.metrics import tracking_metrics
+from uuv_smc.core.evaluation.metrics import wrench_metrics
+
+__all__ = ['tracking_metrics', 'wrench_metrics']

@@ -30,13 +30,13 @@ from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.evaluation.answered import answered_commands
 from uuv_smc.core.evaluation.answered import answered_odometry
 from uuv_smc.core.evaluation.answered import check_dropped
+from uuv_smc.core.evaluation.metrics import attitude_errors
+from uuv_smc.core.evaluation.metrics import tracking_metrics
+from uuv_smc.core.evaluation.metrics import wrench_metrics
 from uuv_smc.core.evaluation.recorded import BagEvaluation
 from uuv_smc.core.evaluation.replay import replay_inputs
 from uuv_smc.core.evaluation.replay import replay_metrics
 from uuv_smc.core.evaluation.replay_checks import replay_saturation_warnings
-from uuv_smc.core.evaluation.metrics import attitude_errors
-from uuv_smc.core.evaluation.metrics import tracking_metrics
-from uuv_smc.core.evaluation.metrics import wrench_metrics
 
 
 def evaluate_run(run, settle_time=0.0, wrench_limits=None, replay=None, label='',
@@ -150,7 +150,8 @@ def add_wrench(ev, wrench, t_window, wrench_limits=None, allocator=None):
     wrench_limits : array_like, shape (6,), optional
         Per-axis limits for the time at saturation (detected when omitted).
     allocator : uuv_smc.core.model.thrusters.ThrusterAllocator, optional
-        The thrusters behind ``wrench_limits`` (:func:`uuv_smc.core.evaluation.metrics.saturation`).
+        The thrusters behind ``wrench_limits``
+        (:func:`uuv_smc.core.evaluation.metrics.saturation`).
 
     """
     if wrench is None:

@@ -25,8 +25,8 @@ replayed wrench with the recorded one.
 import numpy as np
 
 from uuv_smc.core.config import read_ros_params
-from uuv_smc.core.evaluation.reference import DESIRED_KEYS
 from uuv_smc.core.evaluation.metrics import chattering_index
+from uuv_smc.core.evaluation.reference import DESIRED_KEYS
 
 
 class Replay:

@@ -24,9 +24,9 @@ at them where the recorded one did not. :func:`replay_saturation_warnings` says 
 
 import numpy as np
 
-from uuv_smc.core.evaluation.replay import matched_commands
 from uuv_smc.core.evaluation.metrics import saturation
 from uuv_smc.core.evaluation.metrics import thrusters_at_limit
+from uuv_smc.core.evaluation.replay import matched_commands
 
 AXES = ('X', 'Y', 'Z', 'K', 'M', 'N')
 #: A component is at its limit from ``(1 - REL_TOL) * limit`` (as

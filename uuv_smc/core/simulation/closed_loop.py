@@ -102,8 +102,7 @@ def _build_current(current, seed):
 
 
 def _build_plant(params, current, ideal_actuators, x0, substep=None):
-    from uuv_smc.core.model.plant import DEFAULT_SUBSTEP
-    from uuv_smc.core.model.plant import Plant
+    from uuv_smc.core.model.plant import DEFAULT_SUBSTEP, Plant
     return Plant(params, substep=DEFAULT_SUBSTEP if substep is None else substep,
                  ideal_actuators=ideal_actuators, current=current, x0=x0)
 

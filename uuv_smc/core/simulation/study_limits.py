@@ -13,18 +13,21 @@
 # limitations under the License.
 
 """
-Limits of a study's inputs that :func:`uuv_smc.core.simulation.study.parse_spread` alone cannot see.
+Limits of a study's inputs that the spread parser alone cannot see.
 
-The control rate a spread may draw, the RK4 substep of the plants against the shortest
+These are what :func:`~uuv_smc.core.simulation.spread.parse_spread` cannot check: the
+control rate a spread may draw, the RK4 substep of the plants against the shortest
 thruster lag the spread draws, and the control periods a run needs after the start-up
-transient. Every check raises :class:`~uuv_smc.core.simulation.study.StudyError` naming the field
-and the allowed range.
+transient. Every check raises :class:`~uuv_smc.core.simulation.study.StudyError` naming
+the field and the allowed range.
 """
 
 import math
 
-__all__ = ['RATE_RANGE', 'MIN_STEADY_PERIODS', 'support', 'check_support', 'study_substep',
-           'check_timing']
+from uuv_smc.core.errors import UuvSmcError
+
+__all__ = ['StudyError', 'RATE_RANGE', 'MIN_STEADY_PERIODS', 'support', 'check_support',
+           'study_substep', 'check_timing']
 
 #: Control rates (Hz) a spread may draw: below 1 Hz a run holds a handful of control
 #: periods, above 1 kHz one 60 s run takes minutes.
@@ -35,8 +38,11 @@ MIN_STEADY_PERIODS = 10
 _SLACK = 1e-9
 
 
+class StudyError(UuvSmcError):
+    """Invalid study input (spread, scenario, controller, case count)."""
+
+
 def _error(msg):
-    from uuv_smc.core.simulation.study import StudyError
     return StudyError(msg)
 
 
