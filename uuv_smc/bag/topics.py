@@ -28,6 +28,7 @@ PATH = 'nav_msgs/msg/Path'
 POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
 POSE_COVARIANCE = 'geometry_msgs/msg/PoseWithCovarianceStamped'
 CLOCK = 'rosgraph_msgs/msg/Clock'
+DIAGNOSTICS = 'diagnostic_msgs/msg/DiagnosticArray'
 
 #: Message type of each contract topic, by basename.
 TOPIC_TYPES = {
@@ -41,6 +42,9 @@ TOPIC_TYPES = {
     'sliding_surface': FLOAT_ARRAY,
     'tracking_error': FLOAT_ARRAY,
     'control_terms': FLOAT_ARRAY,
+    'path': PATH,
+    'desired_pose': POSE_STAMPED,
+    'diagnostics': DIAGNOSTICS,
 }
 
 #: Message types :func:`uuv_smc.bag.reader.read_bag` accepts for each stream it reads
@@ -103,7 +107,7 @@ DEFAULT_TOPICS = (
 )
 
 #: Topics the recorder subscribes to as transient local (latched) so a late start works.
-LATCHED_TOPICS = frozenset({'trajectory', 'waypoints'})
+LATCHED_TOPICS = frozenset({'trajectory', 'waypoints', 'path'})
 
 _TYPESTORE = None
 

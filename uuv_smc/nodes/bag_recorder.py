@@ -36,9 +36,12 @@ seconds (wall clock) the recorder checkpoints the bag
 sqlite3 committed). After a SIGKILL or a power loss, ``bag_recorder --reindex DIR``
 (:func:`uuv_smc.bag.recover.reindex`) rewrites the bag from its storage file: at most the
 last ``flush_period`` of messages is lost.
+
+Health: ``/diagnostics`` at 1 Hz (:func:`uuv_smc.nodes.health.recorder_status`).
 """
 
 import datetime
+import functools
 import importlib
 import sys
 
@@ -59,10 +62,12 @@ from uuv_smc.bag.topics import typestore
 from uuv_smc.bag.writer import BagWriter
 from uuv_smc.bag.writer import STORAGES
 from uuv_smc.core.errors import BagError
+from uuv_smc.nodes import health
 from uuv_smc.nodes.common import add_parameter_callbacks
 from uuv_smc.nodes.common import declare_numeric
 from uuv_smc.nodes.common import descriptor
 from uuv_smc.nodes.common import run_node
+from uuv_smc.nodes.diagnostics import DiagnosticsPublisher
 
 #: Queue depth of a best-effort subscription: room for bursts at 100 Hz while the bag is
 #: written. Reliable topics are subscribed with KEEP_ALL: a sample is acknowledged only once
@@ -178,8 +183,12 @@ class BagRecorder(Node):
         self._timer = self.create_timer(0.2, self._poll_graph)
         self._poll_graph()
         self._writer.write_metadata()   # a directory a reader recognises from the start
-        self._flush_timer = self.create_timer(
-            flush_period, self._checkpoint, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        self._steady = Clock(clock_type=ClockType.STEADY_TIME)
+        self._checkpoint_ns = self._steady.now().nanoseconds  # metadata written just now
+        self._flush_timer = self.create_timer(flush_period, self._checkpoint,
+                                              clock=self._steady)
+        self._diagnostics = DiagnosticsPublisher(
+            self, functools.partial(health.recorder_status, self), hardware_id=self.output)
         self.get_logger().info(
             f'recording {len(self._topics)} topics to {str(self.output)!r} ({storage})')
 
@@ -263,6 +272,12 @@ class BagRecorder(Node):
     def _checkpoint(self):
         if self._writer is not None and not self._writer.closed:
             self._writer.checkpoint()
+            self._checkpoint_ns = self._steady.now().nanoseconds
+
+    @property
+    def checkpoint_age(self):
+        """Return the wall seconds since the last checkpoint (or the start)."""
+        return (self._steady.now().nanoseconds - self._checkpoint_ns) * 1e-9
 
     def close(self):
         """Close the bag (metadata written); later messages are ignored. Idempotent."""

@@ -107,6 +107,11 @@ def declare_parameters(node):
         node, 'max_trajectory_points', 20000, common.descriptor(
             'a trajectory with more points is refused before it is deserialized',
             int_range=(2, 10_000_000), read_only=True))
+    cfg['desired_pose_decimation'] = common.declare_numeric(
+        node, 'desired_pose_decimation', 1, common.descriptor(
+            'publish ~/desired_pose (the pose tracked, stamped like the odometry it '
+            'answers) for every n-th answer; 1 = every answer',
+            int_range=(1, 1_000_000), read_only=True))
     cfg['start_enabled'] = node.declare_parameter(
         'start_enabled', True, common.descriptor(
             'start armed (true) or disarmed (false, zero wrench until ~/enable)',

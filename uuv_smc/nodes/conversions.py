@@ -185,6 +185,42 @@ def fill_odometry(msg, t_ns, p, q, nu, frame_config):
     return msg
 
 
+def fill_pose(pose, p, q):
+    """Write ``p`` (3,) and ``q`` ``[w, x, y, z]`` (4,) into a ``geometry_msgs/Pose``."""
+    pose.position.x, pose.position.y, pose.position.z = (float(v) for v in p)
+    ori = pose.orientation
+    ori.w, ori.x, ori.y, ori.z = (float(v) for v in q)
+    return pose
+
+
+def fill_pose_stamped(msg, t_ns, p, q, frame_config):
+    """
+    Fill a ``geometry_msgs/PoseStamped`` (in place) from a world-NED pose.
+
+    Parameters
+    ----------
+    msg : geometry_msgs.msg.PoseStamped
+        The message to fill.
+    t_ns : int
+        Stamp in nanoseconds.
+    p, q : ndarray
+        Position (NED, m) and quaternion ``[w, x, y, z]`` (FRD to NED).
+    frame_config : uuv_smc.nodes.common.FrameConfig
+        Convention of the message; ``header.frame_id`` is its world frame.
+
+    Returns
+    -------
+    geometry_msgs.msg.PoseStamped
+        ``msg``.
+
+    """
+    p_out, q_out = frames.pose_from_ned_frd(p, q, frame_config.convention)
+    fill_stamp(msg.header.stamp, t_ns)
+    msg.header.frame_id = frame_config.world_frame
+    fill_pose(msg.pose, p_out, q_out)
+    return msg
+
+
 def wrench_to_array(msg, frame_config):
     """
     Read a ``geometry_msgs/WrenchStamped`` into a body wrench in FRD.

@@ -49,7 +49,11 @@ the vehicle unpowered instead of holding its last wrench; in realtime a ``cmd_wr
 already older on arrival (the backlog a reliable link delivers after an outage) is
 ignored. ``thruster_failure.indices`` fail (zero thrust) at ``thruster_failure.time``
 of plant time, without telling anybody: the way to test a controller's reaction.
+
+Health: ``/diagnostics`` at 1 Hz (:func:`uuv_smc.nodes.health.plant_status`).
 """
+
+import functools
 
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -70,7 +74,9 @@ from uuv_smc.core.sensors import OdometryNoise
 from uuv_smc.core.vehicle import load_vehicle
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
+from uuv_smc.nodes import health
 from uuv_smc.nodes import plant_params
+from uuv_smc.nodes.diagnostics import DiagnosticsPublisher
 from uuv_smc.nodes.plant_params import PlantSimulatorError  # noqa: F401 - re-exported
 
 
@@ -151,6 +157,7 @@ class PlantSimulator(Node):
         self._max_input = cfg['max_input']
         self._saturated_inputs = 0
         self._diverged = False
+        self.steps = 0
 
         self._odom_msg = Odometry()
         self._odom_pub = self.create_publisher(Odometry, 'odom', common.state_qos())
@@ -182,6 +189,9 @@ class PlantSimulator(Node):
             timer_period = min(0.05, max(0.001, self._lockstep_timeout / 4.0))
             self._timer = self.create_timer(timer_period, self._on_lockstep_timer,
                                             clock=self._wall)
+        self._diagnostics = DiagnosticsPublisher(
+            self, functools.partial(health.plant_status, self),
+            hardware_id=self._vehicle.name)
         self.get_logger().info(
             f'simulating {self._vehicle.name!r} ({self._n_thrusters} thrusters, '
             f'{"ideal" if cfg["ideal_actuators"] else "thruster-limited"} actuators), '
@@ -330,6 +340,7 @@ class PlantSimulator(Node):
             self._plant.step(dt, tau=self._tau if fresh else None)
         else:
             self._plant.step(dt, thrust=self._thrust if fresh else None)
+        self.steps += 1
         if not np.all(np.isfinite(self._plant.x)):
             # Never publish it: stop simulating, say why once (the node stays up).
             self._diverged = True

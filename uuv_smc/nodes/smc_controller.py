@@ -59,12 +59,17 @@ one. Frame ids may carry a namespace (``rexrov/base_link``).
 
 Debug topics: ``~/sliding_surface`` (s, 6 values), ``~/tracking_error`` (e, 6 values,
 body frame, core FRD convention) and ``~/control_terms`` (tau_eq then tau_robust,
-12 values, N and N m, FRD), all ``std_msgs/Float64MultiArray``.
+12 values, N and N m, FRD), all ``std_msgs/Float64MultiArray``; ``~/desired_pose``
+(``geometry_msgs/PoseStamped``, world frame and convention): the desired pose of each
+answer (every ``desired_pose_decimation``-th), stamped like the odometry it answers.
+Health: ``/diagnostics`` at 1 Hz (:func:`uuv_smc.nodes.health.controller_status`).
 """
 
+import functools
 import threading
 
 from builtin_interfaces.msg import Time
+from geometry_msgs.msg import PoseStamped
 from geometry_msgs.msg import Wrench
 from geometry_msgs.msg import WrenchStamped
 from nav_msgs.msg import Odometry
@@ -84,7 +89,9 @@ from uuv_smc.core.state import reference_continues
 from uuv_smc.nodes import common
 from uuv_smc.nodes import controller_params
 from uuv_smc.nodes import conversions
+from uuv_smc.nodes import health
 from uuv_smc.nodes.controller_params import SmcControllerError
+from uuv_smc.nodes.diagnostics import DiagnosticsPublisher
 
 ODOM_QUEUE_DEPTH = 10
 DROP_REASONS = ('non_finite', 'zero_quaternion', 'wrong_frame', 'out_of_range', 'stale',
@@ -130,6 +137,7 @@ class SmcController(Node):
         self._allocate = cfg['thruster_allocation']
         odom_reliability = cfg['odom_reliability']
         self._twist_frame = cfg['odom_twist_frame']
+        self._pose_decimation = cfg['desired_pose_decimation']
         wrench_output = cfg['wrench_output']
         self._gains = cfg['gains']
         common.add_parameter_callbacks(self, self._validate_parameters, self._apply_parameters)
@@ -158,6 +166,7 @@ class SmcController(Node):
         self.trajectories_rejected = 0
         self.trajectories_accepted = 0
         self.answered = 0
+        self.controlled = 0           # answers with a finite controller output
         self.saturated = 0
 
         wrench_type = WrenchStamped if wrench_output == 'stamped' else Wrench
@@ -174,6 +183,9 @@ class SmcController(Node):
                                             common.DEBUG_QOS)
         self._terms_pub = self.create_publisher(Float64MultiArray, '~/control_terms',
                                                 common.DEBUG_QOS)
+        self._pose_msg = PoseStamped()
+        self._pose_pub = self.create_publisher(PoseStamped, '~/desired_pose',
+                                               common.DEBUG_QOS)
         # Depth ODOM_QUEUE_DEPTH, not 1: a scheduling hiccup of a few ms at 500 Hz must not
         # drop odometry that the contract says is answered (each answer keeps its stamp).
         odom_qos = common.state_qos(odom_reliability)
@@ -192,6 +204,9 @@ class SmcController(Node):
         self._watchdog = None
         self._steady_watchdog = None
         self._start_watchdog()
+        self._diagnostics = DiagnosticsPublisher(
+            self, functools.partial(health.controller_status, self),
+            hardware_id=self._vehicle.name)
 
         self.get_logger().info(
             f'{self._controller_type} controller for {self._vehicle.name!r}, wrench limits '
@@ -303,6 +318,11 @@ class SmcController(Node):
         self.saturated += bool(out.saturated)
         self._publish_wrench(msg.header.stamp, out.tau)
         self._publish_debug(out)
+        if self.controlled % self._pose_decimation == 0:
+            conversions.fill_pose_stamped(self._pose_msg, t_ns, desired.p, desired.q,
+                                          self._frames)
+            self._pose_pub.publish(self._pose_msg)
+        self.controlled += 1
 
     def _observe_period(self, now_ns):
         """Track the odometry period (node clock) that bounds the effective timeout."""

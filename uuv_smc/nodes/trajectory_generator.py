@@ -57,11 +57,17 @@ request the planner refuses (:class:`~uuv_smc.core.errors.TrajectoryError`). Sta
 paths and goals are not read (the plan starts at the arrival). Odometry refused as the
 start pose (``start_from_odom``) is counted in ``odom_rejected``.
 
+Visualisation and health: ``~/path`` (``nav_msgs/Path``, latched) is the plan in force,
+at most 1000 poses (:mod:`uuv_smc.nodes.plan_path`), republished with every trajectory
+message (every replan, every rolling-horizon republication); ``/diagnostics`` at 1 Hz
+(:func:`uuv_smc.nodes.health.generator_status`).
+
 Parameters are in the ROS frame convention of ``frame_convention`` (positions in the
 world frame, yaw about the world "up" axis for ``enu_flu`` / "down" for ``ned_frd``)
 and converted to the core's NED once, through :mod:`uuv_smc.core.frames`.
 """
 
+import functools
 import math
 
 from geometry_msgs.msg import PoseStamped
@@ -87,6 +93,9 @@ from uuv_smc.core.trajectory import YAW_MODES
 from uuv_smc.core.trajectory.excitation import EXCITATION_DEFAULTS
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
+from uuv_smc.nodes import health
+from uuv_smc.nodes import plan_path
+from uuv_smc.nodes.diagnostics import DiagnosticsPublisher
 
 _POLL_S = 0.05
 REJECT_REASONS = ('empty', 'wrong_frame', 'non_finite', 'zero_quaternion', 'out_of_range',
@@ -288,11 +297,14 @@ class TrajectoryGenerator(Node):
         self.rejected = dict.fromkeys(REJECT_REASONS, 0)
         self.odom_rejected = 0           # odometry refused as the start pose
         self.published = 0
+        self.replans = 0
+        self.plan_source = self._pattern  # the pattern, then the input of the last replan
         self._traj = None
         self._pending = None
         self._last_pub_ns = None
         self._pub = self.create_publisher(MultiDOFJointTrajectory, 'trajectory',
                                           common.LATCHED_QOS)
+        self._path_pub = self.create_publisher(Path, '~/path', common.LATCHED_QOS)
         self.create_subscription(Path, 'waypoints', self._on_path, common.COMMAND_QOS)
         self.create_subscription(PoseStamped, 'goal_pose', self._on_goal, common.COMMAND_QOS)
         self._odom_start = None
@@ -302,6 +314,9 @@ class TrajectoryGenerator(Node):
         self._wall = Clock(clock_type=ClockType.STEADY_TIME)
         self._timer = self.create_timer(min(_POLL_S, self._period), self._on_timer,
                                         clock=self._wall)
+        self._diagnostics = DiagnosticsPublisher(
+            self, functools.partial(health.generator_status, self),
+            hardware_id=self._frames.world_frame)
 
     # ------------------------------------------------------------------ parameters
     def _pattern_params(self, pattern, conv):
@@ -462,6 +477,8 @@ class TrajectoryGenerator(Node):
             traj = self._traj.replan('waypoints', params, now * 1e-9)
             self._traj = traj
             self._publish(now, force=True)
+            self.replans += 1
+            self.plan_source = what
         except (TrajectoryError, UuvSmcError, ValueError, ArithmeticError,
                 RecursionError) as exc:
             # Numerical failures of the planner (overflow, recursion) are refusals too:
@@ -508,6 +525,8 @@ class TrajectoryGenerator(Node):
             t0_ns, sampled.t - t0_ns * 1e-9, sampled.p, sampled.q, sampled.v, sampled.w,
             sampled.a, sampled.alpha, self._frames)
         self._pub.publish(data)
+        self._path_pub.publish(plan_path.make_path(t0_ns, sampled.t, sampled.p, sampled.q,
+                                                   self._frames))
         self._last_pub_ns = now
         self.published += 1
 
