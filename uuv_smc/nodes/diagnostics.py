@@ -94,12 +94,14 @@ class Window:
 
     :meth:`delta` returns how much a counter grew since the previous call with the same
     key (a counter seen for the first time counts from 0: counters start at 0 with the
-    node, less than a period before its first report), and :meth:`rate` that increase per second of steady time. Nothing runs on the
+    node, less than a period before its first report; a rate, from the window's creation),
+    and :meth:`rate` that increase per second of steady time. Nothing runs on the
     node's data path: the counters the node keeps anyway are read once per period.
     """
 
     def __init__(self):
         self._clock = Clock(clock_type=ClockType.STEADY_TIME)
+        self._created_ns = self._clock.now().nanoseconds
         self._last = {}
 
     def delta(self, key, value):
@@ -109,11 +111,11 @@ class Window:
         return value if previous is None else value - previous[0]
 
     def rate(self, key, value):
-        """Return the increase of ``value`` per second since the previous call (0 first)."""
+        """Return the increase of ``value`` per second since the previous call."""
         now = self._clock.now().nanoseconds
-        previous = self._last.get(key)
+        previous = self._last.get(key, (0, self._created_ns))
         self._last[key] = (value, now)
-        if previous is None or now <= previous[1]:
+        if now <= previous[1]:
             return 0.0
         return (value - previous[0]) / ((now - previous[1]) * 1e-9)
 
