@@ -30,12 +30,15 @@ from rclpy.node import Node
 from rclpy.parameter import Parameter
 from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
+from rosbags.rosbag2 import Reader
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
+from uuv_smc.bag.topics import typestore
 from uuv_smc.core import frames
 from uuv_smc.core.sampled import SampledTrajectory
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
+from uuv_smc.nodes.bag_recorder import BagRecorder
 from uuv_smc.nodes.plan_path import decimate
 from uuv_smc.nodes.plan_path import MAX_POSES
 from uuv_smc.nodes.smc_controller import SmcController
@@ -222,3 +225,46 @@ def test_desired_pose_per_answer_is_the_reference_at_the_odometry_stamp(
         assert msg.header.frame_id == cfg.world_frame
         ref = reference.sample(_ns(msg.header.stamp) * 1e-9)
         _check_pose(msg.pose, ref.p, ref.q, convention)
+
+
+def test_the_recorder_records_path_desired_pose_and_diagnostics(ros_context, executor,
+                                                                 tmp_path):
+    # The path is latched before the recorder starts; the controller answers odometry.
+    gen = _generator(ros_context, executor, pattern='hold')
+    assert spin_until(executor, lambda: gen.published >= 1, TIMEOUT)
+    node = SmcController(context=ros_context,
+                         parameter_overrides=[Parameter('odom_timeout', value=30.0)])
+    executor.add_node(node)
+    topics = ['trajectory_generator/path', 'smc_controller/desired_pose', '/diagnostics']
+    recorder = BagRecorder(context=ros_context, parameter_overrides=[
+        Parameter('output', value=str(tmp_path / 'bag')), Parameter('topics', value=topics)])
+    executor.add_node(recorder)
+    probe = ControllerProbe(ros_context, executor, CONVENTIONS['enu_flu'])
+    assert spin_until(executor, lambda: matched(probe, 'odom') and all(
+        matched(recorder, t) for t in topics[:2]), TIMEOUT)
+    t_ns = 1_000_000_000
+
+    def more():
+        nonlocal t_ns
+        t_ns += 50_000_000
+        probe.odom(t_ns)
+        counts = recorder.counts
+        return min(counts.values()) > 0 and counts['/diagnostics'] >= 3
+
+    assert spin_until(executor, more, TIMEOUT), recorder.counts
+    recorder.close()
+    ts = typestore()
+    got = {}
+    with Reader(tmp_path / 'bag') as reader:
+        for conn, _, raw in reader.messages():
+            got.setdefault(conn.topic, []).append(ts.deserialize_cdr(raw, conn.msgtype))
+            assert conn.msgtype == {'/trajectory_generator/path': 'nav_msgs/msg/Path',
+                                    '/smc_controller/desired_pose':
+                                        'geometry_msgs/msg/PoseStamped',
+                                    '/diagnostics': 'diagnostic_msgs/msg/DiagnosticArray',
+                                    }[conn.topic]
+    assert sorted(got) == sorted('/' + t.lstrip('/') for t in topics)
+    assert got['/trajectory_generator/path'][0].header.frame_id == 'odom'
+    names = [s.name for m in got['/diagnostics'] for s in m.status]
+    assert len(names) >= 3
+    assert set(names) <= {'/smc_controller', '/trajectory_generator', '/bag_recorder'}
