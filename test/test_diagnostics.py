@@ -34,8 +34,8 @@ from rclpy.qos import QoSProfile
 from rclpy.qos import ReliabilityPolicy
 
 from uuv_smc.nodes.bag_recorder import BagRecorder
-from uuv_smc.nodes.diagnostics import DiagnosticsPublisher
 from uuv_smc.nodes.diagnostics import DIAGNOSTICS_QOS
+from uuv_smc.nodes.diagnostics import DiagnosticsPublisher
 from uuv_smc.nodes.diagnostics import ERROR
 from uuv_smc.nodes.diagnostics import OK
 from uuv_smc.nodes.diagnostics import STALE
@@ -144,8 +144,8 @@ def _values(status):
     return {kv.key: kv.value for kv in status.values}
 
 
-def test_controller_stale_then_ok_then_error_after_odom_timeout(ros_context, executor,
-                                                                 tmp_path):
+def test_controller_stale_then_ok_then_error_after_odom_timeout(
+        ros_context, executor, tmp_path):
     node = _node(SmcController, ros_context, tmp_path, odom_timeout=0.3)
     listener = _start(ros_context, executor, node)
     status = _level_soon(executor, listener, node, STALE)

@@ -13,8 +13,10 @@
 # limitations under the License.
 
 """
-Issue 18 item 7: the plan in force (``trajectory_generator/path``) and the pose tracked
-(``smc_controller/desired_pose``), in-process nodes in the test's own Context.
+Issue 18 item 7: the plan in force and the pose tracked, published for visualisation.
+
+``trajectory_generator/path`` and ``smc_controller/desired_pose``, in-process nodes in the
+test's own Context.
 """
 
 from conftest import matched
@@ -178,7 +180,7 @@ class ControllerProbe(Node):
 
 
 def _plan(t0_ns):
-    """A 10 s plan in world NED: a line north-east-down with a yaw turn, 11 points."""
+    """Return a 10 s plan in world NED: a line north-east-down with a yaw turn, 11 points."""
     t = np.linspace(0.0, 10.0, 11)
     p = np.outer(t, [0.5, 0.2, 0.1])
     yaw = 0.1 * t
@@ -227,8 +229,8 @@ def test_desired_pose_per_answer_is_the_reference_at_the_odometry_stamp(
         _check_pose(msg.pose, ref.p, ref.q, convention)
 
 
-def test_the_recorder_records_path_desired_pose_and_diagnostics(ros_context, executor,
-                                                                 tmp_path):
+def test_the_recorder_records_path_desired_pose_and_diagnostics(
+        ros_context, executor, tmp_path):
     # The path is latched before the recorder starts; the controller answers odometry.
     gen = _generator(ros_context, executor, pattern='hold')
     assert spin_until(executor, lambda: gen.published >= 1, TIMEOUT)

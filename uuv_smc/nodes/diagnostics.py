@@ -130,10 +130,11 @@ class DiagnosticsPublisher:
         The node; its fully qualified name names the status.
     callback : callable
         ``callback(window) -> (level, message, values)``, ``window`` being the
-        publisher's :class:`Window` (counter increases since the last report): a level of :data:`LEVEL_NAMES`, a
-        one-line summary and a dict (or list of pairs) of key/values (any type,
-        formatted by :func:`value_text`). An exception in it publishes ERROR with its
-        text: the node's health report never takes the node down.
+        publisher's :class:`Window` (counter increases since the last report): a level
+        of :data:`LEVEL_NAMES`, a one-line summary and a dict (or list of pairs) of
+        key/values (any type, formatted by :func:`value_text`). An exception in it
+        publishes ERROR with its text: the node's health report never takes the node
+        down.
     hardware_id : str
         ``hardware_id`` of the status (the vehicle, or the bag for the recorder).
     period : float
@@ -155,7 +156,7 @@ class DiagnosticsPublisher:
 
     @property
     def name(self):
-        """Return the status name (the node's fully qualified name)."""
+        """Return the node's fully qualified name, which names its status."""
         return self._status.name
 
     def status(self):
