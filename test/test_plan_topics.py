@@ -36,8 +36,8 @@ from rosbags.rosbag2 import Reader
 from trajectory_msgs.msg import MultiDOFJointTrajectory
 
 from uuv_smc.bag.topics import typestore
-from uuv_smc.core import frames
-from uuv_smc.core.sampled import SampledTrajectory
+from uuv_smc.core.geometry import frames
+from uuv_smc.core.trajectory.sampled import SampledTrajectory
 from uuv_smc.nodes import common
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes.bag_recorder import BagRecorder

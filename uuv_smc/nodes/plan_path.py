@@ -25,7 +25,7 @@ from geometry_msgs.msg import PoseStamped
 from nav_msgs.msg import Path
 import numpy as np
 
-from uuv_smc.core import frames
+from uuv_smc.core.geometry import frames
 from uuv_smc.nodes import conversions
 
 #: Most poses in one ``~/path`` message.
