@@ -295,7 +295,7 @@ def _pose_decoder(msgtype):
 
 
 def read_trajectory(raw, log_t, msgtype=TRAJECTORY):
-    """Deserialize one reference message (MultiDOFJointTrajectory, Path or PoseStamped)."""
+    """Deserialize one reference message (trajectory, Path, PoseStamped or with covariance)."""
     m = typestore().deserialize_cdr(raw, msgtype)
     points = {TRAJECTORY: 'points', PATH: 'poses'}.get(msgtype)
     return TrajectoryMessage(log_t=log_t, t0=_stamp(m.header.stamp),

@@ -225,12 +225,12 @@ def check_sqlite(path):
 
 def check_storage(path):
     """
-    Verify every storage file of a bag directory; return the warnings.
+    Verify every storage file of a bag directory (or a lone storage file).
 
     Parameters
     ----------
     path : str or os.PathLike
-        The bag directory.
+        The bag directory, or a lone ``.mcap`` / ``.db3`` file.
 
     Returns
     -------
@@ -239,7 +239,8 @@ def check_storage(path):
 
     """
     warnings = []
-    for item in sorted(Path(path).iterdir()):
+    path = Path(path)
+    for item in [path] if path.is_file() else sorted(path.iterdir()):
         if item.suffix == '.mcap':
             warnings += check_mcap(item)
         elif item.suffix == '.db3':

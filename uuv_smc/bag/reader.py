@@ -36,10 +36,13 @@ import numpy as np
 
 from uuv_smc.bag import cdr
 from uuv_smc.bag import integrity
+from uuv_smc.bag import storage
+from uuv_smc.bag import velocity
 from uuv_smc.bag.cdr import TrajectoryMessage  # noqa: F401 - a type of BagData
 from uuv_smc.bag.selection import FLAGS
 from uuv_smc.bag.selection import pick_topic
 from uuv_smc.bag.topics import check_not_taken
+from uuv_smc.bag.topics import NO_REFERENCE
 from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import TRAJECTORY
 from uuv_smc.bag.topics import WRENCH
@@ -101,9 +104,10 @@ class BagData:
     sliding_surface: ArraySeries = None
     tracking_error: ArraySeries = None
     thruster_cmd: ArraySeries = None              #: ``thrust_topic`` (when asked for)
-    #: message type of the reference topic; :data:`TRAJECTORY`, ``Path`` and
-    #: ``PoseStamped`` messages are in ``trajectories``, an ``Odometry`` reference (a
-    #: reference vehicle) in ``reference_odom``
+    #: message type of the reference topic; :data:`TRAJECTORY`, ``Path``,
+    #: ``PoseStamped`` and ``PoseWithCovarianceStamped`` messages are in ``trajectories``,
+    #: an ``Odometry`` reference (a reference vehicle) in ``reference_odom``;
+    #: :data:`~uuv_smc.bag.topics.NO_REFERENCE` for ``trajectory_topic='none'``
     reference_type: str = TRAJECTORY
     reference_odom: OdometrySeries = None
     #: what could not be read (damaged storage: fewer messages than the bag's index says)
@@ -131,17 +135,27 @@ def _twist_from_poses(odom, window, path):
                          f'poses (local quadratic fit over {window:g} s)')
 
 
+def _measured_twist(odom, chunk, topic, msgtype, path):
+    """Fill ``odom.nu`` from the velocity topic (a pose-only state only)."""
+    if odom.msgtype == ODOMETRY:
+        raise BagError(f'{path}: --velocity-topic {topic} gives the velocity of a pose-only '
+                       f'state; the state is {ODOMETRY}, which has its own twist')
+    velocity.twist_at_poses(odom, np.concatenate([x[0] for x in chunk.parts]),
+                            np.vstack([x[1] for x in chunk.parts]), topic, msgtype, path)
+
+
 def read_bag(path, namespace='', progress=None, odom_topic=None, trajectory_topic=None,
              wrench_topic=None, thrust_topic=None, require=('odom', 'trajectory'),
-             velocity_window=DEFAULT_WINDOW):
+             velocity_window=DEFAULT_WINDOW, velocity_topic=None):
     """
     Read the topics needed for an evaluation from a rosbag2 directory.
 
     Parameters
     ----------
     path : str or os.PathLike
-        Bag directory (holding ``metadata.yaml``, one or several storage files) or a
-        single ``.mcap``/``.db3`` file inside one.
+        Bag directory (holding ``metadata.yaml``, one or several storage files), a
+        ``.mcap``/``.db3`` file inside one (read as the directory), or a lone
+        ``.mcap``/``.db3`` file (:mod:`uuv_smc.bag.storage`).
     namespace : str
         Only consider topics whose full name starts with this prefix (``'/bluerov2'``);
         empty for any. A topic named with a leading ``/`` is absolute.
@@ -155,7 +169,9 @@ def read_bag(path, namespace='', progress=None, odom_topic=None, trajectory_topi
     trajectory_topic : str, optional
         Topic of the reference (``MultiDOFJointTrajectory``, ``nav_msgs/Path``,
         ``PoseStamped`` setpoints or another ``Odometry``), matched as ``odom_topic``.
-        Default: the basename ``trajectory``.
+        Default: the basename ``trajectory``. ``'none'``
+        (:data:`~uuv_smc.bag.topics.NO_REFERENCE`): no reference is read (nor required);
+        ``reference_type`` is then ``'none'`` and the evaluator holds the first pose.
     wrench_topic : str, optional
         Commanded ``WrenchStamped``; default the basename ``cmd_wrench`` (optional).
     thrust_topic : str, optional
@@ -165,6 +181,10 @@ def read_bag(path, namespace='', progress=None, odom_topic=None, trajectory_topi
         Streams that must be present and hold messages (``'odom'``, ``'trajectory'``).
     velocity_window : float
         Fit window (s) of the velocity derived from pose messages.
+    velocity_topic : str, optional
+        ``TwistStamped`` / ``TwistWithCovarianceStamped`` topic giving the velocity of a
+        pose-only state, interpolated at the pose stamps (:mod:`uuv_smc.bag.velocity`)
+        instead of the pose derivative; required when named. Not read when None.
 
     Returns
     -------
@@ -183,30 +203,25 @@ def read_bag(path, namespace='', progress=None, odom_topic=None, trajectory_topi
                'cmd_wrench': wrench_topic, 'sliding_surface': None, 'tracking_error': None}
     if thrust_topic is not None:
         streams['thruster_cmd'] = thrust_topic
-    options = {'streams': streams, 'require': tuple(require), 'window': velocity_window}
-    from rosbags.rosbag2 import Reader
-    path = Path(path)
-    if path.is_file() and path.suffix in ('.mcap', '.db3'):
-        path = path.parent
-    if not path.exists():
-        raise BagError(f'{path}: no such bag directory')
-    if not (path / 'metadata.yaml').is_file():
-        raise BagError(f'{path}: not a rosbag2 directory (no metadata.yaml)')
-    try:
-        reader = Reader(path)
-        reader.open()
-    except Exception as exc:  # rosbags raises several types for damaged bags
-        hint = ''
-        if any(path.glob('*.mcap')):
-            hint = (f' (a recorder killed before closing the bag? recover it with '
-                    f'`bag_recorder --reindex {path}`)')
-        raise BagError(f'{path}: cannot open bag: {_reason(exc)}{hint}') from None
+    require = tuple(require)
+    if velocity_topic is not None:
+        streams['velocity'] = velocity_topic
+        require += ('velocity',)
+    no_reference = (trajectory_topic is not None
+                    and str(trajectory_topic).strip().lower() == NO_REFERENCE)
+    if no_reference:
+        del streams['trajectory']
+        require = tuple(r for r in require if r != 'trajectory')
+    options = {'streams': streams, 'require': require, 'window': velocity_window,
+               'no_reference': no_reference}
+    reader, path, options['lone'] = storage.open_reader(path, _reason)
     try:
         return _read_open(reader, path, namespace, progress, options)
     except BagError:
         raise
     except Exception as exc:
-        raise BagError(f'{path}: cannot read bag (corrupted?): {_reason(exc)}') from None
+        raise BagError(f'{path}: cannot read bag (corrupted?): {_reason(exc)}'
+                       f'{storage.reindex_hint(path, options["lone"])}') from None
     finally:
         try:
             reader.close()
@@ -293,6 +308,8 @@ def _read_open(reader, path, namespace, progress, options):
     conns = [c for c in connections if c.id in selected]
     total = max(int(sum(c.msgcount for c in conns)), 1)
     decoders = cdr.decoders(types)
+    if 'velocity' in types:
+        decoders['velocity'] = velocity.twist_decoder(types['velocity'])
     chunks = {role: _Chunks(role, decoders[role], path) for role in topics
               if role in decoders}
     trajectories = []
@@ -338,7 +355,9 @@ def _read_open(reader, path, namespace, progress, options):
     for role in options['require']:
         if role in topics and not logs[role]:
             raise BagError(f'{path}: topic {topics[role]!r} holds no messages'
-                           + ''.join(f' ({w})' for w in warnings[:1]))
+                           + ''.join(f' ({w})' for w in warnings[:1])
+                           + (storage.reindex_hint(path, options['lone']) if warnings
+                              else ''))
     for chunk in chunks.values():
         chunk.flush()
 
@@ -346,11 +365,15 @@ def _read_open(reader, path, namespace, progress, options):
     odom = None
     if 'odom' in chunks and chunks['odom'].parts:
         odom = _odometry_series(chunks['odom'], log['odom'], types['odom'])
-        if types['odom'] != ODOMETRY:
+        if 'velocity' in chunks:
+            _measured_twist(odom, chunks['velocity'], topics['velocity'],
+                            types['velocity'], path)
+        elif types['odom'] != ODOMETRY:
             _twist_from_poses(odom, options['window'], path)
+    reference = NO_REFERENCE if options['no_reference'] else types.get('trajectory',
+                                                                       TRAJECTORY)
     data = BagData(path=path, topics=topics, message_count=reader.message_count, odom=odom,
-                   trajectories=trajectories,
-                   reference_type=types.get('trajectory', TRAJECTORY), warnings=warnings)
+                   trajectories=trajectories, reference_type=reference, warnings=warnings)
     if 'trajectory' in chunks and chunks['trajectory'].parts:
         data.reference_odom = _odometry_series(chunks['trajectory'], log['trajectory'],
                                                ODOMETRY)

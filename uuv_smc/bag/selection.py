@@ -28,7 +28,8 @@ from uuv_smc.core.errors import BagError
 
 #: Command-line flag naming each stream (for the messages of :func:`pick_topic`).
 FLAGS = {'odom': '--odom-topic', 'trajectory': '--trajectory-topic',
-         'cmd_wrench': '--wrench-topic', 'thruster_cmd': '--thrust-topic'}
+         'cmd_wrench': '--wrench-topic', 'thruster_cmd': '--thrust-topic',
+         'velocity': '--velocity-topic'}
 
 
 def _absolute(name):
@@ -73,8 +74,12 @@ def pick_topic(connections, role, namespace, required, path, spec=None):
     if not names:
         if required:
             have = ', '.join(sorted({c.topic for c in connections})) or 'none'
+            hint = ''
+            if role == 'trajectory' and not named:
+                hint = (f', or evaluate the state against its first pose held with {flag} '
+                        'none')
             raise BagError(f'{path}: no {key!r} topic ({what}) in the bag (topics: {have}); '
-                           f'name one with {flag}')
+                           f'name one with {flag}{hint}')
         return None, []
     if len(names) > 1:
         typed = [n for n in names

@@ -27,7 +27,12 @@ FLOAT_ARRAY = 'std_msgs/msg/Float64MultiArray'
 PATH = 'nav_msgs/msg/Path'
 POSE_STAMPED = 'geometry_msgs/msg/PoseStamped'
 POSE_COVARIANCE = 'geometry_msgs/msg/PoseWithCovarianceStamped'
+TWIST_STAMPED = 'geometry_msgs/msg/TwistStamped'
+TWIST_COVARIANCE = 'geometry_msgs/msg/TwistWithCovarianceStamped'
 CLOCK = 'rosgraph_msgs/msg/Clock'
+#: ``--trajectory-topic none`` / ``read_bag(trajectory_topic='none')``: no reference
+#: topic; the state is evaluated against its first pose held (``BagData.reference_type``)
+NO_REFERENCE = 'none'
 DIAGNOSTICS = 'diagnostic_msgs/msg/DiagnosticArray'
 
 #: Message type of each contract topic, by basename.
@@ -51,7 +56,8 @@ TOPIC_TYPES = {
 #: (first: the contract's): the measured state, the reference, the commands.
 STREAM_TYPES = {
     'odom': (ODOMETRY, POSE_STAMPED, POSE_COVARIANCE),
-    'trajectory': (TRAJECTORY, PATH, POSE_STAMPED, ODOMETRY),
+    'trajectory': (TRAJECTORY, PATH, POSE_STAMPED, POSE_COVARIANCE, ODOMETRY),
+    'velocity': (TWIST_COVARIANCE, TWIST_STAMPED),
     'cmd_wrench': (WRENCH, WRENCH_PLAIN),
     'thruster_cmd': (FLOAT_ARRAY,),
     'sliding_surface': (FLOAT_ARRAY,),
@@ -60,7 +66,7 @@ STREAM_TYPES = {
 
 #: What each stream :func:`uuv_smc.bag.reader.read_bag` reads is, in its error messages.
 STREAM_ROLES = {'odom': 'state', 'trajectory': 'reference', 'cmd_wrench': 'commands',
-                'thruster_cmd': 'thrust commands', 'sliding_surface': 'sliding surface',
+                'thruster_cmd': 'thrust commands', 'velocity': 'measured velocity', 'sliding_surface': 'sliding surface',
                 'tracking_error': 'tracking error'}
 
 

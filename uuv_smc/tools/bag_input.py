@@ -34,10 +34,13 @@ from dataclasses import replace
 
 import numpy as np
 
+from uuv_smc.bag.topics import NO_REFERENCE
 from uuv_smc.bag.topics import ODOMETRY
 from uuv_smc.bag.topics import PATH
+from uuv_smc.bag.topics import POSE_COVARIANCE
 from uuv_smc.bag.topics import POSE_STAMPED
 from uuv_smc.bag.topics import TRAJECTORY
+from uuv_smc.bag.velocity import MEASURED
 from uuv_smc.core import smoothing
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.evaluation.answered import MIN_QUAT_NORM
@@ -55,8 +58,15 @@ REFERENCE_SAMPLING = {
     PATH: 'latest path in force, interpolated between its pose stamps; untimed: the '
           'nearest point of the polyline (cross-track error)',
     POSE_STAMPED: 'latest setpoint held until the next',
+    POSE_COVARIANCE: 'latest setpoint held until the next (covariance ignored)',
     ODOMETRY: 'reference vehicle interpolated at the odometry stamp',
+    NO_REFERENCE: 'the first valid pose of the state held, zero velocity (the '
+                  "controller's no-trajectory rule)",
 }
+
+#: Offset between the header stamps and the record (log) times above which the report
+#: says it (s): a bag recorded on another clock, replayed, or with simulated time.
+TIME_OFFSET_NOTE = 1.0
 
 
 def infer_convention(frame_id, child_frame_id):
@@ -142,19 +152,21 @@ def body_twist(odom, twist_frame='child'):
     if twist_frame not in frames.TWIST_FRAMES:
         raise frames.FrameError(f'twist frame must be one of {frames.TWIST_FRAMES}, got '
                                 f'{twist_frame!r}')
-    if odom.twist_source != 'message':
+    measured = odom.twist_source.startswith(MEASURED)
+    if odom.twist_source != 'message' and not measured:
         note = f'velocity: {odom.twist_source}'
         if twist_frame == 'world':
             note += ' (--twist-frame world does not apply: no recorded twist)'
         return odom, note
+    note = f'velocity: {odom.twist_source}' if measured else None
     if twist_frame == 'child':
-        return odom, None
+        return odom, note
     qn = np.linalg.norm(odom.q, axis=1)
     usable = np.isfinite(qn) & (qn >= MIN_QUAT_NORM)
     nu = odom.nu.copy()
     nu[usable] = frames.world_twist_to_body(odom.nu[usable], odom.q[usable])
-    return (replace(odom, nu=nu),
-            'twist read in the world frame (--twist-frame world) and rotated into the body')
+    rotated = 'twist read in the world frame (--twist-frame world) and rotated into the body'
+    return replace(odom, nu=nu), f'{note}; {rotated}' if note else rotated
 
 
 def ned_odometry(odom, convention):
@@ -236,8 +248,11 @@ def recorded_run(data, convention=None, twist_frame='child'):
     odom, note = body_twist(data.odom, twist_frame)
     data = replace(data, odom=odom)
     convention, source = frame_convention(odom, convention)
+    reference = data.topics.get('trajectory', '?')
+    if data.reference_type == NO_REFERENCE:
+        reference = 'none (--trajectory-topic none)'
     notes = [f'state: {data.topics.get("odom", "?")} ({odom.msgtype}); reference: '
-             f'{data.topics.get("trajectory", "?")} ({data.reference_type}, '
+             f'{reference} ({data.reference_type}, '
              f'{REFERENCE_SAMPLING.get(data.reference_type, "?")})']
     if note:
         notes.append(note)
@@ -249,18 +264,82 @@ def recorded_run(data, convention=None, twist_frame='child'):
         notes.append(f'{len(rejected)} trajectory message(s) rejected as the controller '
                      f'would: {"; ".join(rejected[:3])}')
     p, q, nu, qn = ned_odometry(odom, convention)
+    if data.reference_type == NO_REFERENCE:
+        trajectories = held_first_pose(odom.t, odom.log_t, p, q, nu)
+    offset, time_note = time_base(odom.t, odom.log_t)
+    notes.append(time_note)
     run = RecordedRun(
         path=str(data.path), convention=convention, convention_source=source, t=odom.t,
         log_t=odom.log_t, p=p, q=q, nu=nu, q_norm=qn, trajectories=trajectories,
         rejected=rejected, trajectory_messages=len(data.trajectories), notes=notes,
         info={'state_type': odom.msgtype, 'twist_source': odom.twist_source,
-              'reference_type': data.reference_type, 'twist_frame': twist_frame})
+              'reference_type': data.reference_type, 'twist_frame': twist_frame,
+              'time_base': 'header', 'header_to_record_offset_s': offset})
     if data.wrench is not None:
         run.wrench = frd_commands(data.wrench, convention)
     if data.sliding_surface is not None:
         run.sliding_log_t = data.sliding_surface.log_t
         run.sliding = data.sliding_surface.values
     return run
+
+
+def time_base(t, log_t):
+    """
+    Return the offset of the record (log) times from the header stamps, and the note.
+
+    The metrics use the header stamps (the controller's time); the offset (median of
+    ``log_t - t``) is named in the note when it exceeds :data:`TIME_OFFSET_NOTE`.
+
+    Parameters
+    ----------
+    t, log_t : ndarray, shape (N,)
+        Header stamps and record times of the state (s).
+
+    Returns
+    -------
+    tuple
+        ``(offset_s, note)``: the median offset (NaN without a finite pair) and the note.
+
+    """
+    diff = np.asarray(log_t, float) - np.asarray(t, float)
+    diff = diff[np.isfinite(diff)]
+    offset = float(np.median(diff)) if diff.size else float('nan')
+    note = 'time base: header stamps (the record times only order the messages)'
+    if abs(offset) > TIME_OFFSET_NOTE:
+        note += (f'; the record (log) times are {offset:+.6g} s from them (median; another '
+                 'clock, a replayed or simulated-time recording)')
+    return offset, note
+
+
+def held_first_pose(t, log_t, p, q, nu):
+    """
+    Return the reference of a run without one: its first valid pose held.
+
+    The controller's no-trajectory rule: it station keeps at the first pose it receives
+    (zero velocity and acceleration). That is the first sample the evaluation accepts
+    (finite stamp, position and twist, usable attitude), in force from that sample on.
+
+    Parameters
+    ----------
+    t, log_t : ndarray, shape (N,)
+        Stamps and record times (s).
+    p, q, nu : ndarray
+        NED position (N, 3), NED/FRD attitude (N, 4; NaN where unusable), FRD twist (N, 6).
+
+    Returns
+    -------
+    list
+        ``[(log_t, SampledTrajectory)]`` of one point, or ``[]`` when no sample is valid.
+
+    """
+    ok = (np.isfinite(t) & np.all(np.isfinite(p), axis=1) & np.all(np.isfinite(q), axis=1)
+          & np.all(np.isfinite(nu), axis=1))
+    if not np.any(ok):
+        return []
+    i = int(np.flatnonzero(ok)[0])
+    # in force for that sample itself: a reference counts from strictly before a sample
+    since = float(np.nextafter(log_t[i], -np.inf))
+    return [(since, SampledTrajectory(t=t[i:i + 1], p=p[i:i + 1], q=q[i:i + 1]))]
 
 
 class _FrameIds:
@@ -282,8 +361,9 @@ def sampled_trajectories(data, convention, twist_frame='child'):
       :func:`uuv_smc.nodes.conversions.trajectory_to_arrays` (frame ids checked against
       the odometry's, as the controller checks them against its ``world_frame``/
       ``body_frame``);
-    * ``PoseStamped`` setpoints (``goal_pose``-like): each message a one-point
-      trajectory, i.e. the pose held (zero velocity) until the next message;
+    * ``PoseStamped`` setpoints (``goal_pose``-like), or ``PoseWithCovarianceStamped``
+      (an estimate as the reference; the covariance is ignored): each message a
+      one-point trajectory, i.e. the pose held (zero velocity) until the next message;
     * ``nav_msgs/Path``: each message a trajectory through its poses at their
       ``header.stamp`` (velocities and accelerations from a smoothed derivative,
       :mod:`uuv_smc.core.smoothing`); a path whose pose stamps do not increase
@@ -314,10 +394,13 @@ def sampled_trajectories(data, convention, twist_frame='child'):
 
     """
     ids = _FrameIds(convention, data.odom.frame_id, data.odom.child_frame_id)
+    if data.reference_type == NO_REFERENCE:
+        return [], []             # recorded_run holds the first pose (held_first_pose)
     if data.reference_type == ODOMETRY:
         return _odometry_reference(data.reference_odom, ids, twist_frame)
     decode = {TRAJECTORY: _trajectory_points, PATH: _path_points,
-              POSE_STAMPED: _setpoint_points}[data.reference_type]
+              POSE_STAMPED: _setpoint_points,
+              POSE_COVARIANCE: _covariance_setpoint_points}[data.reference_type]
     valid, rejected = [], []
     for i, m in enumerate(data.trajectories):
         try:
@@ -339,6 +422,11 @@ def _setpoint_points(msg, ids):
     p, q = conversions.pose_stamped_to_pose(msg, ids)
     t = [msg.header.stamp.sec + 1e-9 * msg.header.stamp.nanosec]
     return {'t': t, 'p': p, 'q': q}, None
+
+
+def _covariance_setpoint_points(msg, ids):
+    # a PoseWithCovarianceStamped is a PoseStamped whose pose sits one level deeper
+    return _setpoint_points(replace(msg, pose=msg.pose.pose), ids)
 
 
 def _path_points(msg, ids):

@@ -19,7 +19,8 @@ Needs no ROS install (``rosbags``, ``numpy``, ``matplotlib``)::
 
     evaluate_bag BAG [BAG ...] [--json PATH|-] [--plot DIR]
                  [--frame-convention enu_flu|ned_frd] [--settle-time S]
-                 [--odom-topic TOPIC] [--trajectory-topic TOPIC] [--wrench-topic TOPIC]
+                 [--odom-topic TOPIC] [--trajectory-topic TOPIC|none] [--wrench-topic TOPIC]
+                 [--velocity-topic TOPIC]
                  [--twist-frame child|world] [--replay CONTROLLER_PARAMS.yaml]
                  [--no-progress]
 
@@ -80,6 +81,9 @@ Odometry). Unnamed topics match by basename (/bluerov2/odom works); a named full
 topic wins. cmd_wrench and the controller's sliding_surface are used when present.
 The reference at each odometry message is the one received last, sampled at the
 odometry stamp as the controller does.
+A bag is a rosbag2 directory or a lone .mcap / .db3 file.
+--trajectory-topic none: no reference; the state is evaluated against its first pose
+held. Metrics use the header stamps (JSON time_base, header_to_record_offset_s).
 MCAP and sqlite3 bags of any rosbag2 version (Foxy to Jazzy metadata, split into
 several files, with or without stored message definitions) are read.
 Errors are in world NED (x north, y east, z down), attitude error = rotation angle.
@@ -236,7 +240,8 @@ def _parser():
         description='Evaluate rosbag2 recordings of uuv_smc runs: tracking metrics (table '
                     'and JSON), plots, and an offline replay of a controller.',
         epilog=EPILOG)
-    parser.add_argument('bags', nargs='+', metavar='BAG', help='rosbag2 directories')
+    parser.add_argument('bags', nargs='+', metavar='BAG',
+                        help='rosbag2 directories, or lone .mcap / .db3 files')
     parser.add_argument('--json', metavar='PATH',
                         help="write the metrics as a JSON list (one object per bag); '-' "
                              'for stdout (the table then goes to stderr)')
@@ -260,10 +265,18 @@ def _parser():
                              "or a basename ('ground_truth'); default: basename 'odom'")
     parser.add_argument('--trajectory-topic', metavar='TOPIC',
                         help='reference: MultiDOFJointTrajectory, nav_msgs/Path, PoseStamped '
-                             "setpoints or another Odometry; default: basename 'trajectory'")
+                             'or PoseWithCovarianceStamped setpoints, or another Odometry; '
+                             "'none': no reference, the state is evaluated against its first "
+                             "pose held (the controller's no-trajectory rule); default: "
+                             "basename 'trajectory'")
     parser.add_argument('--wrench-topic', metavar='TOPIC',
                         help='commanded WrenchStamped, or Wrench (stamped with the odometry '
                              "it answers); default: basename 'cmd_wrench'")
+    parser.add_argument('--velocity-topic', metavar='TOPIC',
+                        help='TwistStamped or TwistWithCovarianceStamped giving the velocity '
+                             'of a pose-only state (interpolated at the pose stamps, instead '
+                             'of the smoothed pose derivative); body frame unless '
+                             '--twist-frame world')
     parser.add_argument('--twist-frame', choices=frames.TWIST_FRAMES, default='child',
                         help='frame of the odometry twist: child (nav_msgs/Odometry as '
                              "specified, default) or world (uuv_simulator's and Plankton's "
@@ -350,7 +363,8 @@ def _evaluate_bags(args, replay, limits, allocator=None):
         try:
             data = read_bag(bag, namespace=args.namespace, progress=progress,
                             odom_topic=args.odom_topic, trajectory_topic=args.trajectory_topic,
-                            wrench_topic=args.wrench_topic, velocity_window=args.velocity_window)
+                            wrench_topic=args.wrench_topic, velocity_window=args.velocity_window,
+                            velocity_topic=args.velocity_topic)
             evaluations.append(evaluate(
                 data, convention=args.frame_convention, settle_time=args.settle_time,
                 wrench_limits=limits, allocator=allocator, replay=replay, label=label,
