@@ -78,8 +78,8 @@ def _pose_msg(msgtype, t, p, q):
 
 def _twist_msg(msgtype, t, nu):
     vec = _ty('geometry_msgs/msg/Vector3')
-    twist = _ty('geometry_msgs/msg/Twist')(linear=vec(x=nu[0], y=nu[1], z=nu[2]),
-                                          angular=vec(x=nu[3], y=nu[4], z=nu[5]))
+    twist = _ty('geometry_msgs/msg/Twist')(
+        linear=vec(x=nu[0], y=nu[1], z=nu[2]), angular=vec(x=nu[3], y=nu[4], z=nu[5]))
     if msgtype == TWIST_STAMPED:
         return _ty(TWIST_STAMPED)(header=_header(t, 'base_link'), twist=twist)
     return _ty(TWIST_COVARIANCE)(header=_header(t, 'base_link'), twist=_ty(
@@ -220,7 +220,7 @@ def test_missing_reference_suggests_trajectory_topic_none(tmp_path, capsys):
 def write_pose_run(path, state=ODOMETRY, reference=None, velocity=None, duration=3.0,
                    offset=(0.3, -0.4, 0.0)):
     """
-    A state and (optionally) setpoints held: the state sits ``offset`` from the setpoint.
+    Write a state and (optionally) a setpoint held: the state starts ``offset`` from it.
 
     The state moves at a known body twist (surge 0.2 m/s, yaw rate 0.1 rad/s from yaw 0);
     a ``velocity`` topic records that twist half a state period after each pose.

@@ -66,8 +66,8 @@ STREAM_TYPES = {
 
 #: What each stream :func:`uuv_smc.bag.reader.read_bag` reads is, in its error messages.
 STREAM_ROLES = {'odom': 'state', 'trajectory': 'reference', 'cmd_wrench': 'commands',
-                'thruster_cmd': 'thrust commands', 'velocity': 'measured velocity', 'sliding_surface': 'sliding surface',
-                'tracking_error': 'tracking error'}
+                'thruster_cmd': 'thrust commands', 'sliding_surface': 'sliding surface',
+                'tracking_error': 'tracking error', 'velocity': 'measured velocity'}
 
 
 def check_not_taken(path, role, name, taken, flags):
