@@ -22,4 +22,6 @@ bash scripts/setup_env.sh
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 export ROS_LOG_DIR="${ROS_LOG_DIR:-$(mktemp -d -t uuv_smc_roslog.XXXXXX)}"
 export ROS_DOMAIN_ID="${ROS_DOMAIN_ID:-77}"
-exec "$root/.venv/bin/python" -m pytest -p no:cacheprovider "$@"
+# Two pytest workers (pytest-xdist): every test has its own ROS domain and temp folder.
+# UUV_SMC_TEST_WORKERS=0 runs the suite in one process.
+exec "$root/.venv/bin/python" -m pytest -p no:cacheprovider -n "${UUV_SMC_TEST_WORKERS:-2}" "$@"

@@ -72,6 +72,18 @@ def _f6(*values):
     return tuple(float(v) for v in values)
 
 
+#: The bounded approach (control/approach.py), the same for every controller type.
+_APPROACH_SPECS = (
+    GainSpec('approach_fraction', 0.8, 'float', 0.0, 1.0,
+             'bounded approach (theory section 7): the reference velocity nu_r = nu + s '
+             'is bounded (translation in an ellipsoid, yaw rate alone, roll and pitch '
+             'never) to this fraction of the nominal thrust-limited speeds (velocity_limit '
+             'entries left at 0); 0 = off (-)'),
+    GainSpec('velocity_limit', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
+             'bound of the reference velocity nu_r per DOF (m/s, rad/s; entries 4-5, roll '
+             'and pitch, unused); 0 = approach_fraction x the thrust-limited speed'),
+)
+
 _SMC_SPECS = (
     GainSpec('surface', 'integral', 'str', None, None,
              "sliding surface: 'integral' s = nu_tilde + 2 Lambda e + Lambda^2 z, "
@@ -123,15 +135,7 @@ _SMC_SPECS = (
              'reset the constant unmodelled force (e.g. a weight or buoyancy error) is '
              'estimated from the momentum balance and handed to the super-twisting integral '
              '(theory eq. 6.4; not while the wrench saturates); 0 = off'),
-    GainSpec('approach_fraction', 0.8, 'float', 0.0, 1.0,
-             'bounded approach (theory section 7): the reference velocity nu_r = nu + s '
-             'is bounded (translation in an ellipsoid, yaw rate alone, roll and pitch '
-             'never) to this fraction of the nominal thrust-limited speeds (velocity_limit '
-             'entries left at 0); 0 = off (-)'),
-    GainSpec('velocity_limit', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
-             'bound of the reference velocity nu_r per DOF (m/s, rad/s; entries 4-5, roll '
-             'and pitch, unused); 0 = approach_fraction x the thrust-limited speed'),
-)
+) + _APPROACH_SPECS
 
 _PID_SPECS = (
     GainSpec('kp', _f6(168.0, 168.0, 168.0, 49.0, 49.0, 36.8), 'float6', 0.0, 1e7,
@@ -144,15 +148,7 @@ _PID_SPECS = (
              'bound on the integral wrench |ki_i z_i| (N, N m)'),
     GainSpec('restoring_feedforward', True, 'bool', None, None,
              'add the nominal restoring force g_hat(q) to the wrench'),
-    GainSpec('approach_fraction', 0.8, 'float', 0.0, 1.0,
-             'bounded approach (theory section 7): the reference velocity nu_r = nu + s '
-             'is bounded (translation in an ellipsoid, yaw rate alone, roll and pitch '
-             'never) to this fraction of the nominal thrust-limited speeds (velocity_limit '
-             'entries left at 0); 0 = off (-)'),
-    GainSpec('velocity_limit', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
-             'bound of the reference velocity nu_r per DOF (m/s, rad/s; entries 4-5, roll '
-             'and pitch, unused); 0 = approach_fraction x the thrust-limited speed'),
-)
+) + _APPROACH_SPECS
 
 #: Gain schemas by controller type (``'inverse_dynamics'`` uses ``'smc'``).
 GAIN_SCHEMAS = {
