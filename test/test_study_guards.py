@@ -56,6 +56,15 @@ def _spread(tmp_path, spread):
 
 
 # -- Ctrl-C ------------------------------------------------------------------------------
+#: ``uuv_smc_study`` as a terminal starts it. A test runner started in the background (bash
+#: ``&`` without job control, as some CI shells do) ignores SIGINT, and a child inherits
+#: that, so Python would never raise KeyboardInterrupt and the study would run to its end:
+#: restore the interactive Ctrl-C first, then run the command's ``__main__``.
+_AS_FROM_A_TERMINAL = (
+    'import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); '
+    "sys.argv = ['uuv_smc_study'] + sys.argv[1:]; "
+    "runpy.run_module('uuv_smc.tools.study', run_name='__main__', alter_sys=True)")
+
 def _alive(pgid):
     try:
         os.killpg(pgid, 0)
@@ -78,7 +87,7 @@ def test_a_second_ctrl_c_stops_the_study_at_once(tmp_path, gap_s):
     argv = _tiny(cases=200, duration=20.0, workers=2) + ['--out', str(out)]
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(ROOT)] + [p for p in os.environ.get('PYTHONPATH', '').split(os.pathsep) if p]))
-    proc = subprocess.Popen([sys.executable, '-m', 'uuv_smc.tools.study'] + argv, env=env,
+    proc = subprocess.Popen([sys.executable, '-c', _AS_FROM_A_TERMINAL] + argv, env=env,
                             stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                             start_new_session=True)
     try:
