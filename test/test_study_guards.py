@@ -65,6 +65,7 @@ _AS_FROM_A_TERMINAL = (
     "sys.argv = ['uuv_smc_study'] + sys.argv[1:]; "
     "runpy.run_module('uuv_smc.tools.study', run_name='__main__', alter_sys=True)")
 
+
 def _alive(pgid):
     try:
         os.killpg(pgid, 0)
