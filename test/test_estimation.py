@@ -221,11 +221,12 @@ def test_a_mismatched_model_does_not_make_the_gate_refuse_the_gyro():
 
 
 @functools.lru_cache(maxsize=None)
-def _mismatched(model_error):
+def _mismatched(model_error, current_vertical=False):
     """Return the [VB] run in a current and the [WU]-nominal filter's output on it."""
     run = _run(duration=30.0, current=CURRENT)
     est = ModelAidedEstimator(params('bluerov2_heavy_wu'),
-                              EstimatorConfig(model_error=model_error))
+                              EstimatorConfig(model_error=model_error,
+                                              current_vertical=current_vertical))
     return run, run_filter(est, run)
 
 
@@ -250,10 +251,52 @@ def test_the_damping_scale_rescues_a_model_whose_damping_is_several_times_off():
 
 
 def test_the_damping_scale_stays_near_1_on_the_right_model():
-    # On its own model the filter has nothing to correct: the scales stay within 25 %.
+    # On its own model the filter has nothing to correct: the scales stay within 25 %
+    # (the default estimates the damping scales, then the wrench bias).
     run, out = _filtered(True, duration=30.0, current=CURRENT)
     eta = out['nav'][-1].model_error
-    assert eta.shape == (6,) and np.all(np.abs(np.exp(eta[:3]) - 1.0) < 0.25)
+    assert eta.shape == (12,) and np.all(np.abs(np.exp(eta[:3]) - 1.0) < 0.25)
+
+
+def _weight_minus_buoyancy(vp):
+    return vp.mass * vp.gravity - vp.rho * vp.gravity * vp.volume
+
+
+def test_a_buoyancy_error_goes_to_the_heave_bias_and_the_current_comes_out():
+    # The [WU] nominal is 2 N buoyant, the simulated [VB] vehicle 1 N heavy. With the
+    # damping scale and a 3-D current (the previous default) a vertical current takes
+    # that 3 N and the current comes out some 30 % off; with the default wrench bias next
+    # to a horizontal current, the heave bias takes the buoyancy error and the current
+    # comes out within 10 %.
+    run, default = _mismatched('damping_bias')
+    _, scale_only = _mismatched('damping', current_vertical=True)
+
+    def current_error(out):
+        cur = np.array([nav.disturbance for nav in out['nav'][-500:]])
+        return np.mean(np.linalg.norm(cur - np.array(CURRENT), axis=1)) / np.linalg.norm(
+            CURRENT)
+
+    assert current_error(default) < 0.1 < current_error(scale_only)
+    assert all(nav.disturbance[2] == 0.0 for nav in default['nav'])
+    bias = default['nav'][-1].model_error[6:]
+    true_bias = _weight_minus_buoyancy(params()) - _weight_minus_buoyancy(
+        params('bluerov2_heavy_wu'))
+    # the filter's heave bias against the weight difference: within 1 N of about 3 N
+    np.testing.assert_allclose(bias[2], true_bias, atol=1.0)
+
+
+@pytest.mark.parametrize('vertical', [False, True])
+def test_the_current_is_horizontal_unless_asked(vertical):
+    config = EstimatorConfig(current_vertical=vertical)
+    assert (config.initial_sigma_disturbance[2] > 0.0) == vertical
+    assert (config.sigma_disturbance[2] > 0.0) == vertical
+    run = _run(duration=10.0, current=(0.2, -0.1, 0.05))
+    out = run_filter(ModelAidedEstimator(params(), config), run)
+    down = np.array([nav.disturbance[2] for nav in out['nav']])
+    if vertical:
+        assert np.max(np.abs(down)) > 0.0
+    else:
+        assert np.all(down == 0.0)
 
 
 def test_a_command_beyond_the_thrusters_acts_as_the_saturated_one():
@@ -512,6 +555,7 @@ def test_a_random_hostile_stream_never_makes_the_estimate_non_finite():
     ({'initial_sigma_damping_scale': 0.0}, 'initial_sigma_damping_scale'),
     ({'model_error': 'bias', 'sigma_wrench_bias': [1.0, 2.0]}, 'sigma_wrench_bias'),
     ({'model_error': 'bias', 'initial_sigma_wrench_bias': 0.0}, 'initial_sigma_wrench_bias'),
+    ({'current_vertical': 1}, 'current_vertical'),
 ])
 def test_invalid_settings_are_refused_with_the_field_named(config, match):
     with pytest.raises(EstimatorConfigError, match=match):
@@ -527,3 +571,13 @@ def test_sensor_status_says_which_sensors_are_live():
     assert not status['dvl']['live'] and status['dvl']['age'] == pytest.approx(1.2)
     assert status['depth']['live'] and status['depth']['accepted'] == 1
     assert not status['imu']['live'] and status['imu']['age'] is None
+
+
+@pytest.mark.parametrize('disturbance, resolved', [
+    ('current', 'damping_bias'), ('none', 'damping_bias'), ('force', 'damping')])
+def test_the_default_model_error_leaves_out_a_second_wrench_bias(disturbance, resolved):
+    # 'auto': the damping scale and a wrench bias, but no wrench bias next to a force
+    # disturbance (which is one already, and would be refused)
+    config = EstimatorConfig(disturbance=disturbance)
+    assert config.model_error == resolved
+    assert config.n_model_error == (12 if resolved == 'damping_bias' else 6)

@@ -252,7 +252,9 @@ def test_diagnostics_say_which_sensors_are_live(lockstep):
     ('noise.linear_acceleration', -1.0), ('gate_probability', 0.1),
     ('gate_probability', 'high'), ('timeout.dvl', 0.0), ('command_timeout', 1e9),
     ('mode', 'lockstep'), ('rate', 10.0), ('vehicle_config', 'rexrov'),
-    ('model_error', 'none'), ('noise.damping_scale', -1.0)])
+    ('model_error', 'none'), ('noise.damping_scale', -1.0), ('current_vertical', True),
+    ('noise.wrench_bias', [0.5, 0.5]), ('noise.wrench_bias', [0.5] * 5 + [-0.1]),
+    ('noise.wrench_bias', 0.5)])
 def test_invalid_or_read_only_parameter_changes_are_refused(ros_context, name, value):
     node = StateEstimator(context=ros_context)
     try:
@@ -274,8 +276,12 @@ def test_a_valid_runtime_change_reaches_the_filter(ros_context):
         assert node.estimator.config.timeouts['dvl'] == 3.0
         result = node.set_parameters([Parameter('noise.damping_scale', value=0.01)])
         assert result[0].successful, result[0].reason
-        # the predictor reads the damping scale's random walk from the new config
-        assert node.estimator.predictor.config.sigma_model_error.tolist() == [0.01] * 6
+        # the predictor reads the damping scales' and the wrench bias's random walks
+        # from the new config
+        walk = [0.1, 0.1, 1.0, 1.0, 1.0, 0.1]
+        result = node.set_parameters([Parameter('noise.wrench_bias', value=walk)])
+        assert result[0].successful, result[0].reason
+        assert node.estimator.predictor.config.sigma_model_error.tolist() == [0.01] * 6 + walk
     finally:
         node.destroy_node()
 
@@ -296,11 +302,14 @@ def test_two_wrench_biases_are_refused_at_start(ros_context):
             Parameter('disturbance', value='force'), Parameter('model_error', value='bias')])
 
 
-def test_the_damping_scale_is_estimated_by_default(ros_context):
+def test_the_damping_scale_and_a_wrench_bias_are_estimated_by_default(ros_context):
     node = StateEstimator(context=ros_context)
     try:
-        assert node.estimator.config.model_error == 'damping'
-        assert node.estimator.config.n_model_error == 6
+        config = node.estimator.config
+        assert config.model_error == 'damping_bias' and config.n_model_error == 12
+        # a horizontal current: its down component has neither prior nor walk
+        assert not config.current_vertical
+        assert config.initial_sigma_disturbance[2] == 0.0 and config.sigma_disturbance[2] == 0.0
     finally:
         node.destroy_node()
 

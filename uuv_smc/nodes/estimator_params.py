@@ -28,6 +28,7 @@ from uuv_smc.core.estimation import EstimatorConfig
 from uuv_smc.core.estimation import KINEMATIC
 from uuv_smc.core.estimation import MODEL_AIDED
 from uuv_smc.core.estimation import MODEL_ERRORS
+from uuv_smc.core.estimation import WRENCH_BIAS_WALK
 from uuv_smc.nodes import common
 
 MODES = ('realtime', 'lockstep')
@@ -39,6 +40,9 @@ RUNTIME = ('noise.linear_acceleration', 'noise.angular_acceleration',
            'noise.disturbance', 'noise.gyro_bias', 'noise.damping_scale',
            'noise.wrench_bias', 'gate_probability', 'command_timeout',
            'output_timeout', 'max_stamp_lead') + tuple(f'timeout.{s}' for s in TIMEOUT_SENSORS)
+
+#: Runtime parameters that are arrays (6 values, surge to yaw).
+ARRAYS = ('noise.wrench_bias',)
 
 
 class StateEstimatorError(UuvSmcError):
@@ -92,10 +96,14 @@ def declare_parameters(node):
     choice('disturbance', 'current', DISTURBANCES,
            'estimated disturbance: current (world current in the relative velocity), force '
            '(body wrench bias) or none')
-    choice('model_error', 'damping', MODEL_ERRORS,
+    declare('current_vertical', False, 'disturbance current: estimate its down component '
+            'too (false: a horizontal current, whose down component is held at 0; a vertical '
+            'current and a buoyancy error are then not confused)')
+    choice('model_error', 'auto', MODEL_ERRORS,
            'model error estimated with the state: damping (a per-DOF scale of the nominal '
            'damping, for a model whose damping is off), bias (a body wrench bias next to the '
-           'current), damping_bias (both) or none (trust the nominal model)')
+           'current: buoyancy, trim), damping_bias (both), none (trust the nominal model); '
+           'auto: damping_bias, or damping with disturbance force')
     declare('estimate_gyro_bias', True, 'estimate a slowly varying gyro bias')
     declare('history', 3.0, 'late measurements up to this age (s) are fused by '
             're-propagation; older ones are refused and counted', float_range=(0.1, 60.0))
@@ -123,8 +131,10 @@ def declare_parameters(node):
             float_range=(0.0, 1.0))
     declare('noise.damping_scale', 0.005, 'random walk of the log damping scales of '
             'model_error damping (1/sqrt(s))', float_range=(0.0, 10.0))
-    declare('noise.wrench_bias', 0.5, 'random walk of the wrench bias of model_error bias '
-            '(N/sqrt(s), N m/sqrt(s))', float_range=(0.0, 1000.0))
+    declare('noise.wrench_bias', [float(x) for x in WRENCH_BIAS_WALK], 'random walk of the '
+            'wrench bias of model_error bias and damping_bias, surge to yaw (N/sqrt(s), '
+            'N m/sqrt(s)); narrow in surge, sway and yaw, where holding still a bias and the '
+            'current cannot be told apart', additional_constraints='6 values >= 0')
     declare('gate_probability', 0.9999, 'chi-square gate of every update (1 = no gate)',
             float_range=(0.5, 1.0))
     for sensor, default in (('imu', 0.5), ('dvl', 1.0), ('depth', 1.0),
@@ -152,7 +162,8 @@ def declare_parameters(node):
 def estimator_config(cfg):
     """Return the core :class:`EstimatorConfig` of the parameter values ``cfg``."""
     return EstimatorConfig(
-        disturbance=cfg['disturbance'], estimate_gyro_bias=bool(cfg['estimate_gyro_bias']),
+        disturbance=cfg['disturbance'], current_vertical=bool(cfg['current_vertical']),
+        estimate_gyro_bias=bool(cfg['estimate_gyro_bias']),
         history=cfg['history'], max_gap=cfg['max_gap'],
         command_timeout=cfg['command_timeout'],
         sigma_linear_acceleration=cfg['noise.linear_acceleration'],
@@ -182,6 +193,15 @@ def candidate(values, params):
         if param.name not in RUNTIME:
             continue
         value = param.value
+        if param.name in ARRAYS:
+            if (isinstance(value, (str, bytes)) or not hasattr(value, '__len__')
+                    or len(value) != 6 or any(isinstance(v, bool)
+                                              or not isinstance(v, (int, float))
+                                              for v in value)):
+                raise StateEstimatorError(f'parameter {param.name}: expected 6 numbers, got '
+                                          f'{value!r}')
+            new[param.name] = [float(v) for v in value]
+            continue
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise StateEstimatorError(f'parameter {param.name}: expected a number, got '
                                       f'{value!r}')

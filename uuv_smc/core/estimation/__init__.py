@@ -26,6 +26,7 @@ from uuv_smc.core.estimation.config import EstimatorConfigError
 from uuv_smc.core.estimation.config import EstimatorError
 from uuv_smc.core.estimation.config import MODEL_ERRORS
 from uuv_smc.core.estimation.config import SENSORS
+from uuv_smc.core.estimation.config import WRENCH_BIAS_WALK
 from uuv_smc.core.estimation.errorstate import KINEMATIC
 from uuv_smc.core.estimation.errorstate import MODEL_AIDED
 from uuv_smc.core.estimation.estimator import ModelAidedEstimator
@@ -33,4 +34,5 @@ from uuv_smc.core.estimation.estimator import NavState
 
 __all__ = ['ModelAidedEstimator', 'NavState', 'EstimatorConfig', 'EstimatorConfigError',
            'MODEL_ERRORS',
-           'EstimatorError', 'KINEMATIC', 'MODEL_AIDED', 'DISTURBANCES', 'SENSORS']
+           'EstimatorError', 'KINEMATIC', 'MODEL_AIDED', 'DISTURBANCES', 'SENSORS',
+           'WRENCH_BIAS_WALK']

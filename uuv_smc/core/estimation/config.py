@@ -30,8 +30,8 @@ import numpy as np
 from uuv_smc.core.errors import UuvSmcError
 
 __all__ = ['EstimatorConfig', 'EstimatorConfigError', 'EstimatorError', 'DISTURBANCES',
-           'MODEL_ERRORS',
-           'SENSORS', 'DEFAULT_TIMEOUTS']
+           'MODEL_ERRORS', 'SENSORS', 'DEFAULT_TIMEOUTS', 'WRENCH_BIAS_PRIOR',
+           'WRENCH_BIAS_WALK']
 
 #: Disturbance models: the world current (3, NED, m/s) in the relative velocity
 #: ``nu_r``; a generalised body force bias (6, FRD, N and N m) added to ``tau``; none.
@@ -41,7 +41,17 @@ SENSORS = ('imu', 'dvl', 'depth', 'position_fix', 'command')
 #: Model-error parameters estimated with the state: none; ``damping``: the log of a
 #: per-DOF scale of the nominal damping ``D(nu_r) nu_r`` (6); ``bias``: a generalised body
 #: wrench bias (6, N and N m); ``damping_bias``: both (12).
-MODEL_ERRORS = ('none', 'damping', 'bias', 'damping_bias')
+#: ``auto`` (the default) is ``damping_bias``, or ``damping`` when the disturbance is a
+#: force (which is a wrench bias already).
+MODEL_ERRORS = ('auto', 'none', 'damping', 'bias', 'damping_bias')
+#: Prior (N, N m) and random walk (N/sqrt(s), N m/sqrt(s)) of the wrench bias of
+#: ``model_error`` ``bias`` and ``damping_bias``, surge to yaw. Holding still in a current,
+#: a horizontal body force is the current or a bias, and nothing the filter measures tells
+#: which; the narrow surge, sway and yaw rows read it as the current unless the motion
+#: through the water shows it body-fixed. The heave force and the roll and pitch moments
+#: (a buoyancy or trim error, which no horizontal current explains) keep wide ones.
+WRENCH_BIAS_PRIOR = (0.5, 0.5, 20.0, 5.0, 5.0, 0.2)
+WRENCH_BIAS_WALK = (0.02, 0.02, 0.5, 0.5, 0.5, 0.02)
 #: Age (s) beyond which a sensor is not live (:meth:`ModelAidedEstimator.sensor_status`).
 DEFAULT_TIMEOUTS = {'imu': 0.5, 'dvl': 1.0, 'depth': 1.0, 'position_fix': 5.0,
                     'command': 1.0}
@@ -86,6 +96,11 @@ class EstimatorConfig:
         ``'current'`` (default): the world current ``V_c`` (NED, m/s) of the relative
         velocity ``nu_r = nu - [R^T V_c; 0]`` (Fossen 2021 §10.3); ``'force'``: a body
         wrench bias ``b`` with ``M nu_dot = tau + b - C nu - D nu - g``; ``'none'``.
+    current_vertical : bool
+        Estimate the current's down component too (default False: a horizontal current,
+        its down component held at 0 with neither prior nor walk). A vertical current
+        and a buoyancy error push alike on a vehicle flying level; ocean currents are
+        mostly horizontal (Fossen 2021 §10.3 has the 2-D current as the common case).
     estimate_gyro_bias : bool
         Estimate a constant gyro bias (random walk) in the IMU rate model
         ``omega_m = omega + b_g``.
@@ -135,24 +150,28 @@ class EstimatorConfig:
         Per sensor (:data:`SENSORS`), the age (s) beyond which it is not live.
     model_error : str
         Model-error parameters estimated with the state (:data:`MODEL_ERRORS`):
-        ``'damping'`` (default): ``eta`` (6), the log of a per-DOF scale of the nominal
-        damping, ``D(nu_r) nu_r -> diag(exp(eta)) D(nu_r) nu_r``, so that a nominal whose
-        damping is several times off is corrected online instead of biasing the current
-        and the prediction; ``'bias'``: a generalised body wrench bias (6, N and N m) next
-        to the disturbance; ``'damping_bias'``: both (12); ``'none'``: the nominal model
-        is trusted. Only the model-aided prediction uses them (frozen otherwise).
+        ``'damping'``: ``eta`` (6), the log of a per-DOF scale of the nominal damping,
+        ``D(nu_r) nu_r -> diag(exp(eta)) D(nu_r) nu_r``, so that a nominal whose damping
+        is several times off is corrected online instead of biasing the current and the
+        prediction; ``'bias'``: a generalised body wrench bias (6, N and N m) next to the
+        disturbance (a buoyancy or trim error, a tether); ``'damping_bias'``: both (12);
+        ``'none'``: the nominal model is trusted; ``'auto'`` (default): ``damping_bias``,
+        or ``damping`` when the disturbance is a force. Only the model-aided prediction
+        uses them (frozen otherwise).
     sigma_damping_scale : float
         Random walk of ``eta`` (1/sqrt(s)).
     initial_sigma_damping_scale : float
         Prior standard deviation of ``eta`` (1: a factor e either way is one sigma).
     sigma_wrench_bias : float or array_like
-        Random walk of the wrench bias (N/sqrt(s), N m/sqrt(s); 6 values or one).
+        Random walk of the wrench bias (N/sqrt(s), N m/sqrt(s); 6 values or one; default
+        :data:`WRENCH_BIAS_WALK`).
     initial_sigma_wrench_bias : float or array_like or None
-        Its prior; None: 20 N / 5 N m.
+        Its prior; None: :data:`WRENCH_BIAS_PRIOR`.
 
     """
 
     disturbance: str = 'current'
+    current_vertical: bool = False
     estimate_gyro_bias: bool = True
     max_step: float = 0.02
     history: float = 3.0
@@ -178,10 +197,10 @@ class EstimatorConfig:
     min_variance: float = 1e-12
     unknown_variance: float = 1e6
     timeouts: dict = field(default_factory=lambda: dict(DEFAULT_TIMEOUTS))
-    model_error: str = 'damping'
+    model_error: str = 'auto'
     sigma_damping_scale: float = 0.005
     initial_sigma_damping_scale: float = 1.0
-    sigma_wrench_bias: object = 0.5
+    sigma_wrench_bias: object = WRENCH_BIAS_WALK
     initial_sigma_wrench_bias: object = None
 
     def __post_init__(self):
@@ -193,6 +212,10 @@ class EstimatorConfig:
             raise EstimatorConfigError(
                 f'estimate_gyro_bias: expected a bool, got {self.estimate_gyro_bias!r}')
         self.estimate_gyro_bias = bool(self.estimate_gyro_bias)
+        if not isinstance(self.current_vertical, (bool, np.bool_)):
+            raise EstimatorConfigError(
+                f'current_vertical: expected a bool, got {self.current_vertical!r}')
+        self.current_vertical = bool(self.current_vertical)
         for name in ('max_step', 'history', 'max_gap', 'command_timeout', 'max_wrench',
                      'initial_sigma_position', 'initial_sigma_attitude',
                      'initial_sigma_linear_velocity', 'initial_sigma_angular_velocity',
@@ -213,6 +236,10 @@ class EstimatorConfig:
                 prior = 0.5 if nd == 3 else [20.0, 20.0, 20.0, 5.0, 5.0, 5.0]
             self.initial_sigma_disturbance = _sigmas('initial_sigma_disturbance', prior, nd,
                                                      allow_zero=False)
+            if self.disturbance == 'current' and not self.current_vertical:
+                # a horizontal current: its down component held at 0 (no prior, no walk)
+                self.sigma_disturbance[2] = 0.0
+                self.initial_sigma_disturbance[2] = 0.0
         else:
             self.sigma_disturbance = np.zeros(0)
             self.initial_sigma_disturbance = np.zeros(0)
@@ -220,6 +247,8 @@ class EstimatorConfig:
             raise EstimatorConfigError(
                 f'model_error: must be one of {", ".join(MODEL_ERRORS)}, got '
                 f'{self.model_error!r}')
+        if self.model_error == 'auto':
+            self.model_error = 'damping' if self.disturbance == 'force' else 'damping_bias'
         if self.disturbance == 'force' and self.model_error in ('bias', 'damping_bias'):
             raise EstimatorConfigError(
                 f'model_error: {self.model_error!r} adds a wrench bias, and disturbance '
@@ -236,7 +265,7 @@ class EstimatorConfig:
             walk += list(_sigmas('sigma_wrench_bias', self.sigma_wrench_bias, 6))
             bias_prior = self.initial_sigma_wrench_bias
             if bias_prior is None:
-                bias_prior = [20.0, 20.0, 20.0, 5.0, 5.0, 5.0]
+                bias_prior = WRENCH_BIAS_PRIOR
             prior += list(_sigmas('initial_sigma_wrench_bias', bias_prior, 6,
                                   allow_zero=False))
         self.sigma_model_error = np.array(walk)
