@@ -21,7 +21,9 @@ current to the north; ``test/estimation_synth.py``): IMU at 50 Hz (0.01 rad atti
 (0.02 m), a horizontal USBL-like fix at 1 Hz, 1 s late (0.3 m), and a 5 s DVL dropout
 from 20 s. The same samples go to the filter with the true nominal model, with the
 mismatched [WU] model (as the shipped controller), each with the default model error
-(the damping scale estimated online) and without it (``model_error: none``), and in
+(the damping scale and a wrench bias estimated online, a horizontal current) and without
+it (``model_error: none``), [WU] also with the damping scale alone (``damping``, with a
+horizontal and with a 3-D current, the previous default), and in
 kinematic (constant velocity) mode (and with [WU], no model error and the model's
 process noise raised to 1 m/s^2/sqrt(Hz)). Printed
 (a Markdown table, docs/estimation.md): position and velocity RMSE from 10 s, the
@@ -50,13 +52,16 @@ def main():
     run = make_run(duration=40.0, current=CURRENT, dvl_gap=GAP)
     idx = np.round(np.arange(len(run.t))).astype(int)
     print('| filter | p RMSE (m) | v RMSE (m/s) | v RMSE, DVL on (m/s) | p error growth '
-          'over the dropout (m) | current at 40 s (m/s, N E) | CPU ms / step |')
+          'over the dropout (m) | current at 40 s (m/s, N E D) | CPU ms / step |')
     print('|---|---|---|---|---|---|---|')
     wu = params('bluerov2_heavy_wu')
     for label, vehicle, config in (
             ('model-aided (true model)', params(), None),
             ('model-aided (true model, model_error none)', params(), {'model_error': 'none'}),
             ('model-aided ([WU] model)', wu, None),
+            ('model-aided ([WU], model_error damping)', wu, {'model_error': 'damping'}),
+            ('model-aided ([WU], damping, 3-D current)', wu,
+             {'model_error': 'damping', 'current_vertical': True}),
             ('model-aided ([WU], model_error none)', wu, {'model_error': 'none'}),
             ('model-aided ([WU], none, noise 1.0)', wu,
              {'model_error': 'none', 'sigma_linear_acceleration': 1.0}),
@@ -72,7 +77,7 @@ def main():
         growth = ep[i0:i1 + 1].max() - ep[i0]
         d = out['nav'][-1].disturbance
         on = k & ((out['t'] < GAP[0]) | (out['t'] >= GAP[1] + 1.0))
-        current = 'n/a' if not np.any(d) else f'{d[0]:+.3f} {d[1]:+.3f}'
+        current = 'n/a' if not np.any(d) else f'{d[0]:+.3f} {d[1]:+.3f} {d[2]:+.3f}'
         print(f'| {label} | {np.sqrt(np.mean(ep[k] ** 2)):.3f} | '
               f'{np.sqrt(np.mean(ev[k] ** 2)):.4f} | {np.sqrt(np.mean(ev[on] ** 2)):.4f} | '
               f'{growth:.3f} | {current} | {cpu:.2f} |')
