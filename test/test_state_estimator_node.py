@@ -156,6 +156,40 @@ def test_lockstep_in_process_tracks_the_truth(ros_context, convention):
     dist = cap.on('disturbance')[-1].data
     current = frames.world_vector_from_ned(np.array(CURRENT), convention)
     assert len(dist) == 6 and np.linalg.norm(np.array(dist[:2]) - current[:2]) < 0.1
+    # ~/model_error: the damping scales and the wrench bias (the node's body convention),
+    # then their standard deviations, as the filter has them
+    model_error = np.array(cap.on('model_error')[-1].data)
+    assert len(cap.on('model_error')) == len(odom) and model_error.shape == (24,)
+    np.testing.assert_allclose(model_error[:6], np.exp(nav.model_error[:6]), rtol=1e-12)
+    np.testing.assert_allclose(
+        model_error[6:12], frames.wrench_from_frd(nav.model_error[6:], convention),
+        rtol=1e-12, atol=1e-15)
+    sigma = np.sqrt(np.diag(nav.model_error_cov))
+    np.testing.assert_allclose(model_error[12:18], np.exp(nav.model_error[:6]) * sigma[:6],
+                               rtol=1e-12)
+    np.testing.assert_allclose(model_error[18:],
+                               np.abs(frames.wrench_from_frd(sigma[6:], convention)),
+                               rtol=1e-12)
+    node.destroy_node()
+
+
+@pytest.mark.parametrize('model_error, size', [('none', 0), ('damping', 12), ('bias', 12)])
+def test_model_error_topic_follows_the_model_error(ros_context, model_error, size):
+    node = StateEstimator(context=ros_context, parameter_overrides=[
+        Parameter('mode', value='lockstep'), Parameter('model_error', value=model_error)])
+    cap = Capture(node)
+    run = make_run(duration=0.5)
+    for t, events in _steps(run):
+        for kind, obj in events:
+            if kind == 'command':
+                deliver(node, 'cmd_wrench', wrench_msg(t, obj, 'enu_flu', 'base_link'))
+            else:
+                frame = 'odom' if kind in ('depth', 'position_fix') else 'base_link'
+                deliver(node, kind, BUILDERS[kind](obj, 'enu_flu', frame))
+    published = cap.on('model_error')
+    assert len(cap.on('odom')) == len(run.t)
+    assert len(published) == (len(run.t) if size else 0)
+    assert all(len(m.data) == size for m in published)
     node.destroy_node()
 
 

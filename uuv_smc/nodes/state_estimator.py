@@ -24,7 +24,10 @@ subscribes to ``imu`` (``sensor_msgs/Imu``), ``dvl``
 ``odom`` (remap it, e.g. ``-r odom:=odom_est``) and the disturbance estimate on
 ``~/disturbance`` (``std_msgs/Float64MultiArray``: the values, then their standard
 deviations; a current in the world frame, a force bias in the body frame, the node's
-convention).
+convention) and the model-error parameters on ``~/model_error`` (the same layout: the
+damping scales ``exp(eta)`` (6, 1 = the nominal's damping), then the wrench bias (6, N
+and N m, body frame, the node's convention), as ``model_error`` has them; then their
+standard deviations, the scales' to first order ``exp(eta) sigma_eta``).
 
 ``mode: realtime``
     A timer at ``rate`` publishes the estimate at the node clock's now, predicted from
@@ -127,6 +130,8 @@ class StateEstimator(Node):
         self._odom_pub = self.create_publisher(Odometry, 'odom', common.state_qos())
         self._dist_pub = self.create_publisher(Float64MultiArray, '~/disturbance',
                                                common.DEBUG_QOS)
+        self._model_error_pub = self.create_publisher(Float64MultiArray, '~/model_error',
+                                                      common.DEBUG_QOS)
         qos = common.state_qos(cfg['sensor_reliability'])
         qos.depth = SENSOR_QUEUE_DEPTH
         # imu last: the executor serves the subscriptions ready together in creation
@@ -269,7 +274,8 @@ class StateEstimator(Node):
         elif dist.size == 6:
             dist = frames.wrench_from_frd(dist, self._frames.convention)
             sigma = np.abs(frames.wrench_from_frd(sigma, self._frames.convention))
-        values = [nav.p, nav.q, nav.nu, pose_cov, twist_cov, dist, sigma]
+        model_error = self._model_error_values(nav)
+        values = [nav.p, nav.q, nav.nu, pose_cov, twist_cov, dist, sigma, model_error]
         if not all(np.all(np.isfinite(v)) for v in values):
             self.output_refused += 1
             self.get_logger().error('the estimate is not finite: not published',
@@ -283,6 +289,25 @@ class StateEstimator(Node):
         self.published += 1
         self._dist_pub.publish(Float64MultiArray(
             data=[float(v) for v in dist] + [float(v) for v in sigma]))
+        if model_error.size:
+            self._model_error_pub.publish(Float64MultiArray(
+                data=[float(v) for v in model_error]))
+
+    def _model_error_values(self, nav):
+        """Return ``~/model_error``'s data: the scales and the bias, then their sigmas."""
+        e = nav.model_error
+        sigma = np.sqrt(np.maximum(np.diag(nav.model_error_cov), 0.0))
+        values, sigmas = [], []
+        n = 0
+        if self.estimator.config.model_error in ('damping', 'damping_bias'):
+            scale = np.exp(e[:6])
+            values.append(scale)
+            sigmas.append(scale * sigma[:6])
+            n = 6
+        if e.size > n:
+            values.append(frames.wrench_from_frd(e[n:], self._frames.convention))
+            sigmas.append(np.abs(frames.wrench_from_frd(sigma[n:], self._frames.convention)))
+        return np.concatenate(values + sigmas) if values else np.zeros(0)
 
     # ------------------------------------------------------------------ introspection
     @property
