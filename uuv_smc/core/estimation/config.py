@@ -100,7 +100,7 @@ class EstimatorConfig:
         Estimate the current's down component too (default False: a horizontal current,
         its down component held at 0 with neither prior nor walk). A vertical current
         and a buoyancy error push alike on a vehicle flying level; ocean currents are
-        mostly horizontal (Fossen 2021 §10.3 has the 2-D current as the common case).
+        mostly horizontal (vertical speeds in the ocean are orders of magnitude smaller).
     estimate_gyro_bias : bool
         Estimate a constant gyro bias (random walk) in the IMU rate model
         ``omega_m = omega + b_g``.
