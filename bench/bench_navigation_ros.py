@@ -16,11 +16,12 @@
 """
 Navigation benchmark through the ROS stack: the nodes in lockstep, recorded and evaluated.
 
-The real nodes on one executor per run (its own rclpy context and domain id, discovery on
-localhost): plant_simulator in lockstep with the shipped plant file, trajectory_generator
-(the shipped helix, or a hold at the start pose for station keeping), smc_controller with
-the shipped gains, bag_recorder, and in configurations ``b`` and ``c`` state_estimator in
-lockstep in front of the controller. Configurations, as in ``bench_navigation.py``:
+The real nodes on one executor per run (:func:`uuv_smc.tools.scenario.run_scenario`: its
+own rclpy context and domain id, discovery on localhost): plant_simulator in lockstep with
+the shipped plant file, trajectory_generator (the shipped helix, or a hold at the start
+pose for station keeping), smc_controller with the shipped gains, bag_recorder, and in
+configurations ``b`` and ``c`` state_estimator in lockstep in front of the controller
+(``Scenario.estimator``). Configurations, as in ``bench_navigation.py``:
 
 * ``a``: the simulator's odometry with the robustness scenario's white noise (5 mm,
   0.5 deg, 0.01 m/s, 1 deg/s);
@@ -50,12 +51,13 @@ import shutil
 import tempfile
 import time
 
+from uuv_smc.tools.scenario import GROUND_TRUTH
+
 VEHICLES = {'bluerov2_heavy': ('plant_bluerov2_heavy', 'smc_bluerov2_heavy'),
             'rexrov': ('plant_rexrov', 'smc_rexrov')}
 SCENARIOS = {'helix': 'trajectory_helix', 'station': 'trajectory_hold'}
 CONTROLLERS = ('smc', 'pid')
 RATE = 50.0
-GROUND_TRUTH = 'plant_simulator/ground_truth'
 #: The robustness scenario's odometry noise and current (closed_loop.ROBUSTNESS_*), in the
 #: shipped files' ENU convention (the current's mean is north-east, symmetric in x and y).
 NOISE = {'noise.position_sigma': 0.005, 'noise.orientation_sigma': math.radians(0.5),
@@ -67,106 +69,34 @@ CURRENT = {'current.mean': [0.3 / math.sqrt(2.0), 0.3 / math.sqrt(2.0), 0.0],
 
 def _fly(job, bag):
     """Run one closed loop through the nodes into ``bag``; return the simulated time."""
-    import rclpy
-    from rclpy.context import Context
-    from rclpy.executors import SingleThreadedExecutor
-    from rclpy.qos import QoSProfile
-    from rclpy.qos import ReliabilityPolicy
-    from rclpy.signals import SignalHandlerOptions
-    from nav_msgs.msg import Odometry
-    from rosgraph_msgs.msg import Clock
-
-    from uuv_smc.core.config import read_ros_params
-    from uuv_smc.core.config import resolve_config
-    from uuv_smc.nodes.bag_recorder import BagRecorder
-    from uuv_smc.nodes.plant_simulator import PlantSimulator
-    from uuv_smc.nodes.smc_controller import SmcController
-    from uuv_smc.nodes.state_estimator import StateEstimator
-    from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator
-    from uuv_smc.tools.scenario import node_arguments
     from uuv_smc.tools.scenario import plant_start
-    from uuv_smc.tools.scenario import subscriber_counts
+    from uuv_smc.tools.scenario import run_scenario
+    from uuv_smc.tools.scenario import Scenario
 
     plant_cfg, ctrl_cfg = VEHICLES[job['vehicle']]
-    sensed = job['config'] in ('b', 'c')
-    context = Context()
-    rclpy.init(context=context, domain_id=job['domain_id'],
-               signal_handler_options=SignalHandlerOptions.NO)
-    executor = SingleThreadedExecutor(context=context)
-    sim = {'use_sim_time': True}
-    common = {'context': context, 'start_parameter_services': False}
-    nodes = []
-    clock = {'t': 0.0}
-    try:
-        nodes.append(BagRecorder(cli_args=node_arguments(None, dict(
-            sim, output=str(bag),
-            topics=[GROUND_TRUTH, 'odom', 'cmd_wrench', 'trajectory'])), **common))
+    plant = dict({'seed': job['seed'], 'odom_rate': RATE},
+                 **(CURRENT if job['current'] else {}))
+    trajectory = {}
+    if job['scenario'] == 'station':
         start = plant_start(plant_cfg)
-        trajectory = dict(sim, start_time=0.0, **start)
-        if job['scenario'] == 'station':
-            trajectory['hold.position'] = start['start.position']
-            trajectory['hold.yaw'] = [start['start.yaw']]
-        nodes.append(TrajectoryGenerator(cli_args=node_arguments(
-            SCENARIOS[job['scenario']], trajectory), **common))
-        if sensed:
-            nominal = read_ros_params(resolve_config(ctrl_cfg), 'smc_controller')
-            nodes.append(StateEstimator(cli_args=node_arguments(None, dict(
-                sim, mode='lockstep', vehicle_config=nominal['vehicle_config'],
-                propagation='model_aided' if job['config'] == 'b' else 'kinematic')),
-                **common))
-        controller = SmcController(cli_args=node_arguments(ctrl_cfg, dict(
-            sim, odom_reliability='reliable', controller_type=job['controller'])), **common)
-        nodes.append(controller)
-        user = rclpy.create_node('navigation_bench', context=context)
-        nodes.append(user)
-        user.create_subscription(
-            Clock, '/clock', lambda msg: clock.__setitem__(
-                't', msg.clock.sec + 1e-9 * msg.clock.nanosec),
-            QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
-        for node in nodes:
-            executor.add_node(node)
-        deadline = time.monotonic() + 30.0
-        while controller.trajectories_accepted == 0 and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        # the recorder learns the ground truth's type from a publisher in the graph: a
-        # stand-in until it has subscribed (the simulator is created after it)
-        recorder = nodes[0]
-        stand_in = user.create_publisher(Odometry, GROUND_TRUTH, 10)
-        deadline = time.monotonic() + 30.0
-        while time.monotonic() < deadline and not any(
-                s.topic_name == '/' + GROUND_TRUTH for s in recorder.subscriptions):
-            recorder._poll_graph()
-            executor.spin_once(timeout_sec=0.05)
-        user.destroy_publisher(stand_in)
-        wait = subscriber_counts(nodes)
-        plant = dict({'mode': 'lockstep', 'seed': job['seed'], 'odom_rate': RATE,
-                      'publish_ground_truth': True}, **(CURRENT if job['current'] else {}))
-        remap = []
-        if sensed:
-            # the simulator's odometry is moved out of the way: odom is the estimator's
-            plant['sensors.enabled'] = True
-            if job['dropout']:
-                plant['sensors.dvl.dropouts'] = list(job['dropout'])
-            wait = [e for e in wait if not e.startswith('/odom:')]
-            remap = ['-r', 'odom:=plant_odom']
-        else:
-            plant.update(NOISE)
-        plant['lockstep.wait_for_subscribers'] = wait
-        sim_node = PlantSimulator(cli_args=node_arguments(plant_cfg, plant) + remap, **common)
-        nodes.append(sim_node)
-        executor.add_node(sim_node)
-        deadline = time.monotonic() + 60.0 + 20.0 * job['duration']
-        while clock['t'] < job['duration'] and time.monotonic() < deadline:
-            executor.spin_once(timeout_sec=0.05)
-        controller.on_shutdown()
-        recorder.on_shutdown()
-        return clock['t']
-    finally:
-        for node in nodes:
-            executor.remove_node(node)
-            node.destroy_node()
-        executor.shutdown()
-        context.try_shutdown()
+        trajectory = {'hold.position': start['start.position'],
+                      'hold.yaw': [start['start.yaw']]}
+    estimator = {'a': None, 'b': 'model_aided', 'c': 'kinematic'}[job['config']]
+    if estimator is None:
+        plant.update(NOISE)
+        plant['publish_ground_truth'] = True
+        recorder = {'topics': [GROUND_TRUTH, 'odom', 'cmd_wrench', 'trajectory']}
+    else:
+        recorder = {}
+        if job['dropout']:
+            plant['sensors.dvl.dropouts'] = list(job['dropout'])
+    scenario = Scenario(duration=job['duration'], plant_config=plant_cfg,
+                        controller_config=ctrl_cfg,
+                        trajectory_config=SCENARIOS[job['scenario']],
+                        controller_type=job['controller'], plant_overrides=plant,
+                        trajectory_overrides=trajectory, recorder_overrides=recorder,
+                        estimator=estimator)
+    return run_scenario(scenario, bag, domain_id=job['domain_id'], progress=False)['sim_time']
 
 
 def _evaluate(bag, odom_topic, trajectory_topic, settle):
@@ -233,12 +163,28 @@ def jobs(args):
 
 
 #: The worker's own ROS domain id (set once per worker process by :func:`_worker_init`):
-#: two lockstep stacks on one domain would answer each other's steps.
-_DOMAIN = {'id': None}
+#: two lockstep stacks on one domain would answer each other's steps. Taken from 201-232,
+#: above the test suite's 1-200, and locked in the suite's lock folder, so that neither
+#: the tests nor another run of this benchmark can share it.
+_DOMAIN = {'id': None, 'lock': None}
+DOMAINS = range(201, 233)
 
 
-def _worker_init(ids):
-    _DOMAIN['id'] = ids.get()
+def _worker_init():
+    import fcntl
+
+    folder = os.path.join(tempfile.gettempdir(), 'uuv_smc_ros_domains')
+    os.makedirs(folder, exist_ok=True)
+    for domain in DOMAINS:
+        handle = open(os.path.join(folder, f'{domain}.lock'), 'w')
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            handle.close()
+            continue
+        _DOMAIN.update(id=domain, lock=handle)   # held until the worker exits
+        return
+    raise RuntimeError('no free ROS domain id in 201-232')
 
 
 def _f(x, fmt):
@@ -253,7 +199,8 @@ def main():
     p.add_argument('--dropout-start', type=float, default=20.0, help='DVL dropout start (s)')
     p.add_argument('--dropout', type=float, default=5.0, help='DVL dropout length (s)')
     p.add_argument('--seed', type=int, default=1, help="the simulator's seed")
-    p.add_argument('--jobs', type=int, default=2, help='runs at once (own domain ids)')
+    p.add_argument('--jobs', type=int, default=2,
+                   help='runs at once (each worker on its own domain id, 201-232)')
     p.add_argument('--vehicles', default=','.join(VEHICLES), help='comma-separated')
     p.add_argument('--json', help='also write the records here')
     args = p.parse_args()
@@ -261,12 +208,8 @@ def main():
     todo = jobs(args)
     start = time.monotonic()
     ctx = multiprocessing.get_context('spawn')
-    ids = ctx.Queue()
-    base = int(os.environ.get('ROS_DOMAIN_ID', '0'))
-    for k in range(args.jobs):
-        ids.put((base + 1 + k) % 101)
     with ProcessPoolExecutor(max_workers=args.jobs, mp_context=ctx,
-                             initializer=_worker_init, initargs=(ids,)) as pool:
+                             initializer=_worker_init) as pool:
         records = list(pool.map(run_one, todo))
     print(f'navigation through the ROS stack: {args.duration:g} s per run at {RATE:g} Hz, '
           f'metrics after {args.settle:g} s, seed {args.seed}; {len(records)} runs in '

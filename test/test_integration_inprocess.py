@@ -153,3 +153,35 @@ def test_enu_and_ned_conventions_give_the_same_motion(domain_id, tmp_path):
     np.testing.assert_allclose(ned_run.p[:n], p_enu_in_ned, rtol=0.0, atol=1e-6)
     nu_enu_in_frd = frames.twist_to_frd(enu.nu[:n], 'enu_flu')
     np.testing.assert_allclose(ned_run.nu[:n], nu_enu_in_frd, rtol=0.0, atol=1e-5)
+
+
+@pytest.mark.parametrize('estimator', ['model_aided', 'kinematic'])
+def test_a_scenario_with_an_estimator_flies_on_it_and_records_the_truth(
+        domain_id, tmp_path, estimator):
+    # Scenario.estimator: the simulator's sensors through state_estimator in lockstep; the
+    # controller flies on the estimator's odom, the truth is recorded beside it.
+    from uuv_smc.tools.scenario import GROUND_TRUTH
+    from uuv_smc.tools.scenario import plant_start
+
+    start = plant_start('plant_rexrov')
+    bag = tmp_path / 'bag'
+    scenario = Scenario(
+        duration=3.0, plant_config='plant_rexrov', controller_config='smc_rexrov',
+        trajectory_config='trajectory_hold', estimator=estimator,
+        trajectory_overrides={'hold.position': start['start.position'],
+                              'hold.yaw': [start['start.yaw']]})
+    run = run_scenario(scenario, bag, domain_id=domain_id, progress=False)
+    assert run['sim_time'] >= 3.0 and not run['interrupted']
+    truth = read_bag(bag, odom_topic=GROUND_TRUTH).odom
+    data = read_bag(bag)
+    est = data.odom
+    # one estimate per step, stamped like the step; every one answered by one wrench
+    n = len(truth.t)
+    assert n >= 0.95 * 3.0 * 50 and abs(len(est.t) - n) <= 1
+    m = min(n, len(est.t))
+    np.testing.assert_array_equal(est.t[:m], truth.t[:m])
+    assert np.isin(est.t, data.wrench.t).mean() > 0.99
+    # the controller's odom is the estimate, not the simulator's exact state: it differs
+    # from the truth, by the first USBL fixes' error at most (0.5 m, 3 sigma)
+    err = np.linalg.norm(est.p[:m] - truth.p[:m], axis=1)
+    assert np.all(np.isfinite(err)) and 0.0 < np.max(err) < 1.5

@@ -101,7 +101,7 @@ def _fly(context, executor, bag):
     # waits for that subscription before its first step). Its graph poll runs on the
     # simulated clock, which stands still until the simulator starts: poll here.
     stand_in = user.create_publisher(Odometry, 'ground_truth', 10)
-    assert spin_until(executor, lambda: recorder._poll_graph() or any(
+    assert spin_until(executor, lambda: recorder.poll_graph() or any(
         s.topic_name == '/ground_truth' for s in recorder.subscriptions), 30.0)
     user.destroy_publisher(stand_in)
     # The simulator's odom is remapped to ground_truth, and so are its wait entries: the

@@ -212,6 +212,16 @@ class BagRecorder(Node):
         self._writer.write_raw(topic.name, self.get_clock().now().nanoseconds, data)
         topic.count += 1
 
+    def poll_graph(self):
+        """
+        Look at the graph now: subscribe to the topics whose publishers have appeared.
+
+        The node does this on a 0.2 s timer of its clock; with simulated time that clock
+        stands still until ``/clock`` moves, so a launcher that needs a subscription in
+        place before the simulator starts calls this.
+        """
+        self._poll_graph()
+
     def _poll_graph(self):
         """Subscribe to topics whose type just appeared; adapt QoS to the publishers."""
         if self._writer is None or self._writer.closed:

@@ -64,6 +64,15 @@ class Scenario:
         Extra ``name: value`` parameters (applied after the files, like ``-p``).
     storage : str
         Bag storage plugin, ``mcap`` or ``sqlite3``.
+    estimator : str or None
+        None: the controller flies on the simulator's ``odom``. ``'model_aided'`` or
+        ``'kinematic'``: the simulator publishes its sensor topics (``sensors.enabled``) and
+        its true state on ``plant_simulator/ground_truth`` (recorded), its ``odom`` is
+        moved out of the way (to ``plant_odom``), and a ``state_estimator`` in lockstep
+        with that ``propagation`` (on the controller file's ``vehicle_config``) publishes
+        the ``odom`` the controller flies on (README, "Navigation").
+    estimator_overrides : dict
+        Extra ``state_estimator`` parameters.
 
     """
 
@@ -78,6 +87,14 @@ class Scenario:
     trajectory_overrides: dict = field(default_factory=dict)
     recorder_overrides: dict = field(default_factory=dict)
     storage: str = 'mcap'
+    estimator: str = None
+    estimator_overrides: dict = field(default_factory=dict)
+
+
+#: ``Scenario.estimator`` choices (None: no estimator).
+ESTIMATORS = ('model_aided', 'kinematic')
+#: Where a run with an estimator records the simulator's true state.
+GROUND_TRUTH = 'plant_simulator/ground_truth'
 
 
 def _param_text(value):
@@ -171,6 +188,32 @@ def plant_start(plant_config, plant_overrides=None):
     return {'start.position': position, 'start.yaw': yaw}
 
 
+def _subscribe_ground_truth(recorder, node, executor, timeout=30.0):
+    """
+    Have ``recorder`` subscribe to the simulator's ground truth before the simulator exists.
+
+    The topic is not a contract topic: the recorder learns its type from a publisher in the
+    graph. A stand-in publisher on ``node`` holds it there until the recorder has polled
+    the graph and subscribed (its poll timer runs on the simulated clock, which stands
+    still until the simulator starts: polled here), so the simulator's lockstep waits for
+    that subscription and the bag holds the truth from the first step.
+    """
+    from nav_msgs.msg import Odometry
+
+    stand_in = node.create_publisher(Odometry, GROUND_TRUTH, 10)
+    name = stand_in.topic_name
+    try:
+        deadline = time.monotonic() + timeout
+        while not any(s.topic_name == name for s in recorder.subscriptions):
+            if time.monotonic() > deadline:
+                raise ScenarioError(f'the recorder did not subscribe to {name} within '
+                                    f'{timeout:.0f} s')
+            recorder.poll_graph()
+            executor.spin_once(timeout_sec=0.05)
+    finally:
+        node.destroy_publisher(stand_in)
+
+
 def _simulated(done, total, elapsed):
     """Progress detail of a scenario: simulated seconds and the real-time factor."""
     rtf = done / elapsed if elapsed > 0 else 0.0
@@ -221,12 +264,17 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
     from rosgraph_msgs.msg import Clock
 
     from uuv_smc.nodes.bag_recorder import BagRecorder
+    from uuv_smc.nodes.bag_recorder import DEFAULT_TOPICS
     from uuv_smc.nodes.plant_simulator import PlantSimulator
     from uuv_smc.nodes.smc_controller import SmcController
+    from uuv_smc.nodes.state_estimator import StateEstimator
     from uuv_smc.nodes.trajectory_generator import TrajectoryGenerator
 
     if executor not in EXECUTORS:
         raise ScenarioError(f'executor must be one of {EXECUTORS}, got {executor!r}')
+    if scenario.estimator is not None and scenario.estimator not in ESTIMATORS:
+        raise ScenarioError(f'estimator must be None or one of {ESTIMATORS}, got '
+                            f'{scenario.estimator!r}')
     if domain_id is None:
         domain_id = int(os.environ.get('ROS_DOMAIN_ID', '0'))
     if wall_timeout is None:
@@ -241,8 +289,14 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
         controller_overrides['controller_type'] = scenario.controller_type
     sim = {'use_sim_time': True}
     recorder_overrides = dict(sim, output=os.fspath(bag_dir), storage=scenario.storage)
-    recorder_overrides.update(scenario.recorder_overrides)
     plant_overrides = dict({'mode': 'lockstep'}, **scenario.plant_overrides)
+    plant_remap = []
+    if scenario.estimator:
+        recorder_overrides['topics'] = list(DEFAULT_TOPICS) + [GROUND_TRUTH]
+        plant_overrides = dict({'sensors.enabled': True, 'publish_ground_truth': True},
+                               **plant_overrides)
+        plant_remap = ['-r', 'odom:=plant_odom']
+    recorder_overrides.update(scenario.recorder_overrides)
 
     context = Context()
     rclpy.init(context=context, domain_id=domain_id,
@@ -273,6 +327,15 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
         trajectory_overrides.update(scenario.trajectory_overrides)
         nodes.append(TrajectoryGenerator(cli_args=node_arguments(
             scenario.trajectory_config, trajectory_overrides), **common))
+        if scenario.estimator:
+            nominal = read_ros_params(resolve_config(scenario.controller_config),
+                                      'smc_controller').get('vehicle_config')
+            estimator_overrides = dict(sim, mode='lockstep', propagation=scenario.estimator)
+            if nominal:
+                estimator_overrides['vehicle_config'] = nominal
+            estimator_overrides.update(scenario.estimator_overrides)
+            nodes.append(StateEstimator(cli_args=node_arguments(None, estimator_overrides),
+                                        **common))
         controller = SmcController(cli_args=node_arguments(
             scenario.controller_config, dict(sim, **controller_overrides)), **common)
         nodes.append(controller)
@@ -291,11 +354,17 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
             if time.monotonic() - start > 30.0:
                 raise ScenarioError('the controller received no trajectory within 30 s')
             executor.spin_once(timeout_sec=0.05)
+        wait = subscriber_counts(nodes)
+        if scenario.estimator:
+            _subscribe_ground_truth(recorder, monitor, executor)
+            # the simulator's odometry is remapped, and so are its wait entries: the odom
+            # subscribers listen to the estimator
+            wait = [e for e in subscriber_counts(nodes) if not e.split(':')[0].endswith('/odom')]
         # Lockstep starts only once every subscription of the other nodes is matched (the
         # recorder's included), so the bag holds the run from its first step.
-        plant_overrides.setdefault('lockstep.wait_for_subscribers', subscriber_counts(nodes))
-        plant = PlantSimulator(cli_args=node_arguments(scenario.plant_config, plant_overrides),
-                               **common)
+        plant_overrides.setdefault('lockstep.wait_for_subscribers', wait)
+        plant = PlantSimulator(cli_args=node_arguments(scenario.plant_config, plant_overrides)
+                               + plant_remap, **common)
         nodes.append(plant)
         executor.add_node(plant)
         bar = ProgressBar(label, scenario.duration, detail=_simulated, period=1.0,
