@@ -68,7 +68,7 @@ CURRENT = {'current.mean': [0.3 / math.sqrt(2.0), 0.3 / math.sqrt(2.0), 0.0],
 
 
 def _fly(job, bag):
-    """Run one closed loop through the nodes into ``bag``; return the simulated time."""
+    """Fly one closed loop into ``bag``; return the simulated time and the lockstep timeouts."""
     from uuv_smc.tools.scenario import plant_start
     from uuv_smc.tools.scenario import run_scenario
     from uuv_smc.tools.scenario import Scenario
@@ -96,7 +96,8 @@ def _fly(job, bag):
                         controller_type=job['controller'], plant_overrides=plant,
                         trajectory_overrides=trajectory, recorder_overrides=recorder,
                         estimator=estimator)
-    return run_scenario(scenario, bag, domain_id=job['domain_id'], progress=False)['sim_time']
+    run = run_scenario(scenario, bag, domain_id=job['domain_id'], progress=False)
+    return run['sim_time'], run['lockstep_timeouts']
 
 
 def _evaluate(bag, odom_topic, trajectory_topic, settle):
@@ -127,8 +128,8 @@ def run_one(job):
     work = tempfile.mkdtemp(prefix='nav_ros_')
     try:
         bag = os.path.join(work, 'bag')
-        reached = _fly(job, bag)
-        rec = dict(job, reached=reached)
+        reached, timeouts = _fly(job, bag)
+        rec = dict(job, reached=reached, timeouts=timeouts)
         truth = _evaluate(bag, GROUND_TRUTH, 'trajectory', job['settle'])
         rec['position_rmse_m'] = truth['position_rmse_m']
         rec['chattering_mean'] = truth.get('chattering_mean', math.nan)
@@ -215,14 +216,15 @@ def main():
           f'metrics after {args.settle:g} s, seed {args.seed}; {len(records)} runs in '
           f'{time.monotonic() - start:.0f} s wall\n')
     print('| vehicle | scenario | current | ctrl | config | true RMSE (m) | chattering '
-          '| pos. est. RMSE (m) | simulated s |')
-    print('|---|---|---|---|---|---|---|---|---|')
+          '| pos. est. RMSE (m) | simulated s | lockstep timeouts |')
+    print('|---|---|---|---|---|---|---|---|---|---|')
     for r in records:
         scenario = r['scenario'] + (' +DVL out' if r['dropout'] else '')
         print(f'| {r["vehicle"]} | {scenario} | {"0.3 m/s" if r["current"] else "calm"} '
               f'| {r["controller"]} | {r["config"]} | {_f(r["position_rmse_m"], ".4f")} '
               f'| {_f(r["chattering_mean"], ".2f")} '
-              f'| {_f(r.get("position_est_rmse_m"), ".4f")} | {r["reached"]:.1f} |')
+              f'| {_f(r.get("position_est_rmse_m"), ".4f")} | {r["reached"]:.1f} '
+              f'| {r["timeouts"]} |')
     if args.json:
         with open(args.json, 'w') as fh:
             json.dump(records, fh, indent=1)

@@ -252,7 +252,9 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
     -------
     dict
         ``bag`` (path), ``sim_time`` (s reached), ``wall_time`` (s), ``real_time_factor``,
-        ``interrupted`` (True if SIGINT/SIGTERM stopped the run early).
+        ``interrupted`` (True if SIGINT/SIGTERM stopped the run early), ``lockstep_timeouts``
+        (steps the simulator took without their answer, after ``lockstep_timeout``: a run
+        with none is the deterministic one).
 
     """
     import rclpy
@@ -355,8 +357,10 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
                 raise ScenarioError('the controller received no trajectory within 30 s')
             executor.spin_once(timeout_sec=0.05)
         wait = subscriber_counts(nodes)
-        if scenario.estimator:
+        if scenario.estimator or GROUND_TRUTH in recorder_overrides.get('topics', ()):
             _subscribe_ground_truth(recorder, monitor, executor)
+            wait = subscriber_counts(nodes)
+        if scenario.estimator:
             # the simulator's odometry is remapped, and so are its wait entries: the odom
             # subscribers listen to the estimator
             wait = [e for e in subscriber_counts(nodes) if not e.split(':')[0].endswith('/odom')]
@@ -383,7 +387,8 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
         recorder.on_shutdown()
         return {'bag': os.fspath(bag_dir), 'sim_time': clock['t'], 'wall_time': wall,
                 'real_time_factor': clock['t'] / wall if wall > 0 else math.inf,
-                'interrupted': stop['signal'] is not None}
+                'interrupted': stop['signal'] is not None,
+                'lockstep_timeouts': plant.timeouts}
     finally:
         added = set(executor.get_nodes())
         for node in nodes:
