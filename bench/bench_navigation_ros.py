@@ -41,8 +41,6 @@ Usage: ``.venv/bin/python bench/bench_navigation_ros.py [--duration 40] [--jobs 
 
 import argparse
 from concurrent.futures import ProcessPoolExecutor
-import contextlib
-import io
 import json
 import math
 import multiprocessing
@@ -101,23 +99,12 @@ def _fly(job, bag):
 
 
 def _evaluate(bag, odom_topic, trajectory_topic, settle):
+    """Return ``evaluate_bag``'s record of ``bag`` (its JSON entry) for the two topics."""
+    from uuv_smc.bag.reader import read_bag
     from uuv_smc.tools import evaluate_bag
 
-    fd, out = tempfile.mkstemp(suffix='.json')
-    os.close(fd)
-    try:
-        said = io.StringIO()
-        with contextlib.redirect_stdout(said), contextlib.redirect_stderr(said):
-            code = evaluate_bag.main([str(bag), '--odom-topic', odom_topic, '--trajectory-topic',
-                                      trajectory_topic, '--settle-time', str(settle),
-                                      '--json', out, '--no-progress'])
-        if code != 0:
-            raise RuntimeError(f'evaluate_bag exited {code} on {bag}: '
-                               f'{said.getvalue().strip()[-500:]}')
-        with open(out) as fh:
-            return json.load(fh)[0]
-    finally:
-        os.unlink(out)
+    data = read_bag(bag, odom_topic=odom_topic, trajectory_topic=trajectory_topic)
+    return evaluate_bag.result_dict(evaluate_bag.evaluate(data, settle_time=settle))
 
 
 def run_one(job):

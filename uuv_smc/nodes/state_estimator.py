@@ -299,7 +299,7 @@ class StateEstimator(Node):
         sigma = np.sqrt(np.maximum(np.diag(nav.model_error_cov), 0.0))
         values, sigmas = [], []
         n = 0
-        if self.estimator.config.model_error in ('damping', 'damping_bias'):
+        if self.estimator.predictor.damping_scale:
             scale = np.exp(e[:6])
             values.append(scale)
             sigmas.append(scale * sigma[:6])

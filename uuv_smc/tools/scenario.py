@@ -356,14 +356,13 @@ def run_scenario(scenario, bag_dir, *, domain_id=None, label='run', progress=Tru
             if time.monotonic() - start > 30.0:
                 raise ScenarioError('the controller received no trajectory within 30 s')
             executor.spin_once(timeout_sec=0.05)
-        wait = subscriber_counts(nodes)
-        if scenario.estimator or GROUND_TRUTH in recorder_overrides.get('topics', ()):
+        if GROUND_TRUTH in recorder_overrides.get('topics', ()):
             _subscribe_ground_truth(recorder, monitor, executor)
-            wait = subscriber_counts(nodes)
+        wait = subscriber_counts(nodes)
         if scenario.estimator:
             # the simulator's odometry is remapped, and so are its wait entries: the odom
             # subscribers listen to the estimator
-            wait = [e for e in subscriber_counts(nodes) if not e.split(':')[0].endswith('/odom')]
+            wait = [e for e in wait if not e.split(':')[0].endswith('/odom')]
         # Lockstep starts only once every subscription of the other nodes is matched (the
         # recorder's included), so the bag holds the run from its first step.
         plant_overrides.setdefault('lockstep.wait_for_subscribers', wait)
