@@ -38,6 +38,9 @@
       velocity_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # speed (0 = auto); docs/theory.md sec. 7
       braking_fraction: 0.5            # error-driven speed <= sqrt(2 a |e_p|), a = 0.5 x the
                                        # thrust-limited deceleration (docs/theory.md eq. 7.2)
+      approach_gain: 2.0               # after a bounded approach: this x the law's slope beyond
+                                       # approach_radius until within it (docs/theory.md eq. 7.4)
+      approach_radius: 0.05            # m: where the tail ends
     pid:
       kp: [168.0, 168.0, 168.0, 49.0, 49.0, 36.8]     # N/m, N m/rad
       ki: [343.0, 343.0, 343.0, 43.9, 43.9, 32.9]     # N/(m s), N m/(rad s)
@@ -48,3 +51,6 @@
       velocity_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # m/s, rad/s; 0 = auto
       braking_fraction: 0.5            # error-driven speed <= sqrt(2 a |e_p|), a = 0.5 x the
                                        # thrust-limited deceleration (docs/theory.md eq. 7.2)
+      approach_gain: 1.0               # 1 = no tail: the PID lags a steeper one (docs/theory.md
+                                       # sec. 7.4); the sliding mode laws feed it forward
+      approach_radius: 0.05            # m: where the tail ends

@@ -12,7 +12,7 @@
 # See the License for the specific language governing permissions and
 # limitations under the License.
 
-"""The braking profile of the bounded approach (theory eq. 7.2, ``kernel.brake_velocity``)."""
+"""The braking profile of the bounded approach and its tail (theory eqs. 7.2, 7.4, ``bounds``)."""
 
 import math
 
@@ -22,8 +22,8 @@ import pytest
 
 from uuv_smc.core.control import ops
 from uuv_smc.core.control.approach import braking_decelerations
+from uuv_smc.core.control.bounds import brake_velocity
 from uuv_smc.core.control.builder import wrench_limits
-from uuv_smc.core.control.kernel import brake_velocity
 from uuv_smc.core.model.dynamics import VehicleModel
 from uuv_smc.core.model.vehicle_file import load_vehicle
 
@@ -131,3 +131,76 @@ def test_braking_at_a_over_the_fraction_takes_the_thrust_left_after_g(vehicle, f
     assert_allclose(np.diag(model.M)[:3] * a / fraction + g0, np.asarray(limits)[:3],
                     rtol=1e-12)
     assert braking_decelerations(model, limits, 0.0) is None
+
+
+# -- the approach's tail (theory eq. 7.4) --------------------------------------------------
+R_H = 0.05
+
+
+def _tail(k, k_x, e, e_dot, on=True):
+    """Return (binds, f, f_dot) with the tail ``(k_x, R_H, on)``, f = the law's where off."""
+    lim, out, out_d = brake_velocity(ops.SCALAR, list(k), list(e),
+                                     None if e_dot is None else list(e_dot), INV_A2,
+                                     (list(k_x), R_H, on))
+    if out is None:
+        out = np.asarray(k) * np.asarray(e)
+        out_d = None if e_dot is None else np.asarray(k) * np.asarray(e_dot)
+    return lim, np.array(out), None if out_d is None else np.array(out_d)
+
+
+def _tail_cases(seed, n, lo, hi):
+    """Yield (e, e_dot, k, k_x): errors of lo-hi m, slopes 0.5-2 /s, tail slopes 1-4 /s."""
+    rng = np.random.default_rng(seed)
+    for _ in range(n):
+        u = rng.standard_normal(3)
+        yield (rng.uniform(lo, hi) * u / np.linalg.norm(u), rng.standard_normal(3),
+               rng.uniform(0.5, 2.0, 3), rng.uniform(1.0, 4.0, 3))
+
+
+@pytest.mark.parametrize('seed', [11, 12])
+def test_the_tail_raises_the_slope_beyond_its_radius_and_is_continuous_at_it(seed):
+    for e, e_dot, k, k_x in _tail_cases(seed, 20, 0.06, 0.3):
+        lim, out, _ = _tail(k, k_x, e, e_dot)
+        if lim:
+            continue
+        n = np.linalg.norm(e)
+        # f = k e + k_x (|e| - r_h) e / |e|, to rounding
+        assert_allclose(out, k * e + k_x * (n - R_H) * e / n, rtol=1e-12, atol=1e-15)
+        # at the radius (and inside it) the linear law's speed, whatever k_x
+        at = e * R_H / n
+        assert_allclose(_tail(k, k_x, at, e_dot)[1], k * at, rtol=1e-12, atol=1e-15)
+        assert brake_velocity(ops.SCALAR, list(k), list(0.5 * at), list(e_dot), INV_A2,
+                              (list(k_x), R_H, True)) == (False, None, None)
+        # off: the law's speed
+        assert brake_velocity(ops.SCALAR, list(k), list(e), list(e_dot), INV_A2,
+                              (list(k_x), R_H, False)) == (False, None, None)
+
+
+@pytest.mark.parametrize('seed,lo,hi', [(13, 0.06, 0.1), (14, 1.0, 30.0)])
+def test_the_tail_derivative_is_its_speeds_time_derivative(seed, lo, hi):
+    # the tail alone (small errors) and the tail under the braking bound (large): central
+    # differences, step 1e-6 s, rtol 1e-6 of the scale (as above)
+    h = 1e-6
+    binds = []
+    for e, e_dot, k, k_x in _tail_cases(seed, 20, lo, hi):
+        lim, _, out_d = _tail(k, k_x, e, e_dot)
+        binds.append(bool(lim))
+        numeric = (_tail(k, k_x, e + h * e_dot, None)[1]
+                   - _tail(k, k_x, e - h * e_dot, None)[1]) / (2.0 * h)
+        assert_allclose(out_d, numeric, rtol=1e-6, atol=1e-6 * np.linalg.norm(numeric))
+    # both regimes are exercised
+    assert not any(binds) if hi < 1.0 else all(binds)
+
+
+def test_a_batch_with_the_tail_on_in_some_cases_gets_each_case_the_scalar_bits():
+    rows = list(_tail_cases(15, 16, 0.06, 20.0))
+    on = np.array([i % 3 != 0 for i in range(len(rows))])
+    cols = [[np.array([r[j][i] for r in rows]) for i in range(3)] for j in range(4)]
+    lim, out, out_d = brake_velocity(ops.ARRAY, cols[2], cols[0], cols[1],
+                                     [np.full(len(rows), x) for x in INV_A2],
+                                     (cols[3], R_H, on))
+    for j, (e, e_dot, k, k_x) in enumerate(rows):
+        s_lim, s_out, s_d = _tail(k, k_x, e, e_dot, bool(on[j]))
+        assert bool(lim[j]) == bool(s_lim)
+        assert np.array_equal([out[i][j] for i in range(3)], s_out)
+        assert np.array_equal([out_d[i][j] for i in range(3)], s_d)

@@ -39,7 +39,7 @@ and overshoots. So the error-driven part ``f`` of ``nu_r`` (``2 Lambda e_p``, or
     ||f|| <= sqrt(2 a ||e_p||),
 
 the speed from which the deceleration ``a`` stops the vehicle within ``||e_p||``
-(:func:`uuv_smc.core.control.kernel.brake_velocity`; ``a`` per DOF from
+(:func:`uuv_smc.core.control.bounds.brake_velocity`; ``a`` per DOF from
 :func:`braking_decelerations`, combined along ``e_p`` as an ellipsoid). Its demand is at
 most ``2 a`` along the whole approach (docs/theory.md sec. 7.3), so ``a`` is half the
 thrust-limited deceleration by default (``braking_fraction``).
@@ -49,6 +49,7 @@ import math
 
 import numpy as np
 
+from uuv_smc.core.control.bounds import bound_velocity
 from uuv_smc.core.control.ops import SCALAR
 
 __all__ = ['thrust_limited_speeds', 'velocity_bound', 'braking_decelerations',
@@ -197,7 +198,6 @@ def bound_reference_velocity(nu_r, nu_r_dot, v_max):
         unchanged).
 
     """
-    from uuv_smc.core.control.kernel import bound_velocity
     b, bd, lim_t, lim_y = bound_velocity(SCALAR, np.asarray(nu_r, dtype=float).tolist(),
                                          np.asarray(nu_r_dot, dtype=float).tolist(),
                                          np.asarray(v_max, dtype=float).tolist())

@@ -72,22 +72,38 @@ def _f6(*values):
     return tuple(float(v) for v in values)
 
 
-#: The bounded approach (control/approach.py), the same for every controller type.
-_APPROACH_SPECS = (
-    GainSpec('approach_fraction', 0.8, 'float', 0.0, 1.0,
-             'bounded approach (theory section 7): the reference velocity nu_r = nu + s '
-             'is bounded (translation in an ellipsoid, yaw rate alone, roll and pitch '
-             'never) to this fraction of the nominal thrust-limited speeds (velocity_limit '
-             'entries left at 0); 0 = off (-)'),
-    GainSpec('velocity_limit', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
-             'bound of the reference velocity nu_r per DOF (m/s, rad/s; entries 4-5, roll '
-             'and pitch, unused); 0 = approach_fraction x the thrust-limited speed'),
-    GainSpec('braking_fraction', 0.5, 'float', 0.0, 1.0,
-             'braking profile of the bounded approach (theory section 7.2): the error-driven '
-             'reference speed is at most sqrt(2 a |e_p|), a_i = this fraction x the nominal '
-             'thrust-limited deceleration (tau_max_i - |g_i|) / M_ii (added mass included); '
-             '0 = off (-)'),
-)
+def _approach_specs(tail_gain):
+    """
+    Return the bounded approach's gains (control/approach.py), alike for every law.
+
+    ``tail_gain``: the default ``approach_gain`` (2 for the sliding mode laws, which feed
+    the reference's deceleration forward; 1, off, for the PID, which lags it: a steeper
+    tail overshot and arrived later, docs/theory.md sec. 7.4).
+    """
+    return (
+        GainSpec('approach_fraction', 0.8, 'float', 0.0, 1.0,
+                 'bounded approach (theory section 7): the reference velocity nu_r = nu + s '
+                 'is bounded (translation in an ellipsoid, yaw rate alone, roll and pitch '
+                 'never) to this fraction of the nominal thrust-limited speeds (velocity_limit '
+                 'entries left at 0); 0 = off (-)'),
+        GainSpec('velocity_limit', _f6(0.0, 0.0, 0.0, 0.0, 0.0, 0.0), 'float6', 0.0, 1000.0,
+                 'bound of the reference velocity nu_r per DOF (m/s, rad/s; entries 4-5, roll '
+                 'and pitch, unused); 0 = approach_fraction x the thrust-limited speed'),
+        GainSpec('braking_fraction', 0.5, 'float', 0.0, 1.0,
+                 'braking profile of the bounded approach (theory section 7.2): the error-driven '
+                 'reference speed is at most sqrt(2 a |e_p|), a_i = this fraction x the nominal '
+                 'thrust-limited deceleration (tau_max_i - |g_i|) / M_ii (added mass included); '
+                 '0 = off (-)'),
+        GainSpec('approach_gain', float(tail_gain), 'float', 1.0, 20.0,
+                 'tail of a bounded approach (theory eq. 7.4): once the translation has been '
+                 'bounded toward a reference at rest, the error-driven reference speed has '
+                 "this times the linear law's slope beyond approach_radius (within the "
+                 'braking profile) until the error is within approach_radius; 1 = off (-)'),
+        GainSpec('approach_radius', 0.05, 'float', 1e-3, 100.0,
+                 "radius of the approach tail: where the slope returns to the linear law's and "
+                 'the tail ends (m)'),
+    )
+
 
 _SMC_SPECS = (
     GainSpec('surface', 'integral', 'str', None, None,
@@ -140,7 +156,7 @@ _SMC_SPECS = (
              'reset the constant unmodelled force (e.g. a weight or buoyancy error) is '
              'estimated from the momentum balance and handed to the super-twisting integral '
              '(theory eq. 6.4; not while the wrench saturates); 0 = off'),
-) + _APPROACH_SPECS
+) + _approach_specs(2.0)
 
 _PID_SPECS = (
     GainSpec('kp', _f6(168.0, 168.0, 168.0, 49.0, 49.0, 36.8), 'float6', 0.0, 1e7,
@@ -156,7 +172,7 @@ _PID_SPECS = (
     GainSpec('coriolis_feedforward', False, 'bool', None, None,
              'add the nominal Coriolis and centripetal moments (C_hat(nu) nu) in roll and '
              'pitch: the Munk moment at speed (docs/theory.md sec. 7.2)'),
-) + _APPROACH_SPECS
+) + _approach_specs(1.0)
 
 #: Gain schemas by controller type (``'inverse_dynamics'`` uses ``'smc'``).
 GAIN_SCHEMAS = {

@@ -29,6 +29,12 @@ shared by the batch (one nominal vehicle); gains and states may differ per case.
 
 import math
 
+from uuv_smc.core.control.bounds import bound_velocity
+from uuv_smc.core.control.bounds import brake_velocity
+from uuv_smc.core.control.bounds import governor
+from uuv_smc.core.control.bounds import latch_tail
+from uuv_smc.core.control.bounds import tail_mask
+from uuv_smc.core.control.bounds import unbounded
 from uuv_smc.core.geometry.rotations import cross3
 from uuv_smc.core.geometry.rotations import error_quaternion
 
@@ -99,141 +105,6 @@ def tracking(ops, p, q, nu, d):
     return e, e_dot, nt, nu_d, nu_d_dot
 
 
-# -- the bounded approach (theory sec. 7.1, eq. 7.1) ---------------------------------------
-def bound_velocity(ops, nu_r, nu_r_dot, v_max):
-    """
-    Bound ``nu_r``: translation in the ellipsoid of ``v_max``, the yaw rate by ``v_max[5]``.
-
-    Returns ``(nu_r, nu_r_dot, lim_t, lim_y)``: the bounded reference velocity, its exact
-    derivative, and whether the translation and the yaw rate were bounded (inside the
-    bound the inputs come back unchanged, to the bit).
-    (:func:`uuv_smc.core.control.approach.bound_reference_velocity` is its array form.)
-    """
-    x0 = nu_r[0] / v_max[0]
-    x1 = nu_r[1] / v_max[1]
-    x2 = nu_r[2] / v_max[2]
-    n2 = x0 * x0 + x1 * x1 + x2 * x2
-    lim_t = n2 > 1.0
-    b = list(nu_r)
-    bd = list(nu_r_dot)
-    if ops.any_(lim_t):
-        n2s = ops.where(lim_t, n2, 1.0)
-        n = ops.sqrt(n2s)
-        # d/dt (x / |x|) = (x_dot - x (x . x_dot) / |x|^2) / |x|, x = W^-1 nu_r
-        xd = (x0 * nu_r_dot[0] / v_max[0] + x1 * nu_r_dot[1] / v_max[1]
-              + x2 * nu_r_dot[2] / v_max[2]) / n2s
-        for i in range(3):
-            b[i] = ops.where(lim_t, nu_r[i] / n, nu_r[i])
-            bd[i] = ops.where(lim_t, (nu_r_dot[i] - nu_r[i] * xd) / n, nu_r_dot[i])
-    lim_y = abs(b[5]) > v_max[5]
-    if ops.any_(lim_y):
-        b[5] = ops.where(lim_y, ops.copysign(v_max[5], b[5]), b[5])
-        bd[5] = ops.where(lim_y, 0.0, bd[5])
-    return b, bd, lim_t, lim_y
-
-
-def brake_velocity(ops, k, e, e_dot, inv_a2):
-    """
-    Bound the error-driven reference speed by the braking profile (theory eq. 7.2).
-
-    The error-driven part of the reference translation is ``f = k e`` per DOF (``k`` (3):
-    ``2 Lambda`` of the integral surface, ``Lambda`` plain, ``Kd^-1 Kp`` of the PID; 1/s),
-    ``e`` (3) the position error ``e_p`` (m, body frame), ``e_dot`` (3) its rate (m/s; or
-    None: no derivative wanted), ``inv_a2`` (3) the braking decelerations ``a_i`` as
-    ``1 / a_i^2`` (s^4/m^2; 0: none on that DOF). The bound is ``||f|| <= v_b =
-    sqrt(2 a(u) ||e||)``, with ``a(u) = 1 / ||A^-1 u||``, ``u = e / ||e||``, ``A =
-    diag(a_i)`` (the deceleration along ``e``, an ellipsoid over the DOFs), i.e. ``v_b^2 =
-    2 ||e||^2 / ||A^-1 e||``: the speed from which ``a(u)`` stops the vehicle within
-    ``||e||``; flown exactly, ``v_b`` decelerates at ``a(u)``. It binds where
-    ``||f||^2 ||A^-1 e|| > 2 ||e||^2`` (never at ``e = 0``); there ``f`` is scaled by
-    ``1 / r``, ``r^2 = ||f||^2 ||A^-1 e|| / (2 ||e||^2)`` (its direction kept), with the
-    exact derivative (``f_dot = k e_dot``)
-
-        r_dot / r = f . f_dot / ||f||^2 + (sum_i e_i e_dot_i / a_i^2) / (2 ||A^-1 e||^2)
-                    - e . e_dot / ||e||^2.
-
-    Returns ``(lim_b, f, f_dot)``: whether it binds and, where it binds, the bounded speed
-    and its derivative (``f_dot`` None without ``e_dot``); ``(False, None, None)`` when it
-    binds nowhere, checked before anything else is computed (the control loop's case).
-    """
-    e2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
-    q2 = e[0] * e[0] * inv_a2[0] + e[1] * e[1] * inv_a2[1] + e[2] * e[2] * inv_a2[2]
-    f = [k[0] * e[0], k[1] * e[1], k[2] * e[2]]
-    f2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2]
-    lim_b = f2 * ops.sqrt(q2) > 2.0 * e2
-    if not ops.any_(lim_b):
-        return lim_b, None, None
-    # where it binds e2 > 0 and q2 > 0 (else both sides are 0); elsewhere any positive
-    e2s = ops.where(lim_b, e2, 1.0)
-    q2s = ops.where(lim_b, q2, 1.0)
-    f2s = ops.where(lim_b, f2, 1.0)
-    r = ops.sqrt(f2s * ops.sqrt(q2s) / (2.0 * e2s))
-    out = [ops.where(lim_b, f[i] / r, f[i]) for i in range(3)]
-    if e_dot is None:
-        return lim_b, out, None
-    f_dot = [k[0] * e_dot[0], k[1] * e_dot[1], k[2] * e_dot[2]]
-    rr = ((f[0] * f_dot[0] + f[1] * f_dot[1] + f[2] * f_dot[2]) / f2s
-          + (e[0] * e_dot[0] * inv_a2[0] + e[1] * e_dot[1] * inv_a2[1]
-             + e[2] * e_dot[2] * inv_a2[2]) / (2.0 * q2s)
-          - (e[0] * e_dot[0] + e[1] * e_dot[1] + e[2] * e_dot[2]) / e2s)
-    out_d = [ops.where(lim_b, (f_dot[i] - f[i] * rr) / r, f_dot[i]) for i in range(3)]
-    return lim_b, out, out_d
-
-
-def _unbounded(ops, e, lim_t, lim_y):
-    """Return ``e`` with the bounded blocks zeroed (conditional integration, sec. 7)."""
-    return [ops.where(lim_t, 0.0, e[0]), ops.where(lim_t, 0.0, e[1]),
-            ops.where(lim_t, 0.0, e[2]), e[3], e[4], ops.where(lim_y, 0.0, e[5])]
-
-
-#: Speed governor: shrink and recovery rates of ``kappa`` (1/s; the approach ramps up from
-#: the speed flown to the full bound in about 1 / GOV_RECOVER seconds), normalised speed
-#: margin above the flown speed (-), and the largest ``kappa`` (-): while the approach is
-#: bounded and the thrusters have headroom, ``kappa`` rises above 1 toward it, so the
-#: cruise is limited by the thrust, not by a nominal model that underrates the speed.
-GOV_SHRINK, GOV_RECOVER, GOV_MARGIN, GOV_CEIL = 1.0, 0.5, 0.1, 2.0
-
-
-def _governor(ops, st, v_max, nu, lim_t, saturated, dt):
-    """
-    Advance the speed governor's ``kappa`` (``st.gov_k``) by one period after an output.
-
-    The bound of :func:`~uuv_smc.core.control.approach.velocity_bound` comes from the
-    nominal model; a model whose damping is a third of the vehicle's (the WU BlueROV2
-    against the VB data) overrates the top speed threefold, and the vehicle then cruises
-    with the wrench saturated and a large ``s'``, whose ``M_hat a`` carries the model's
-    coupling errors into roll and pitch. While the translation is bounded and the wrench
-    saturates, ``kappa`` shrinks the translation ellipsoid toward the speed actually
-    flown, never below it plus :data:`GOV_MARGIN` (so the vehicle keeps accelerating).
-    While it is bounded and the wrench does not saturate, ``kappa`` rises toward
-    :data:`GOV_CEIL`: a model that underrates the speed, or whose error the law has no
-    term for (``inverse_dynamics`` while ``z`` holds), would otherwise cruise below what
-    the thrusters hold; so the cruise settles at the edge of the thrust. Once the bound
-    releases, ``kappa`` returns to 1 at the same rate. At the onset of a bounded approach
-    ``kappa`` starts from the speed flown, so a far reference ramps the thrust up instead
-    of stepping it. It stays 1 while the bound is inactive (ordinary tracking is
-    unchanged).
-    """
-    k = st.gov_k
-    onset = lim_t & ops.not_(st.gov_on)
-    st.gov_on = lim_t
-    shrink = lim_t & saturated
-    x0 = nu[0] / v_max[0]
-    x1 = nu[1] / v_max[1]
-    x2 = nu[2] / v_max[2]
-    flown = ops.sqrt(x0 * x0 + x1 * x1 + x2 * x2)
-    floor = ops.minimum(GOV_CEIL, flown + GOV_MARGIN)
-    # bounded and within the thrust: seek it (up to GOV_CEIL); released: back toward 1
-    free = ops.where(lim_t, ops.minimum(GOV_CEIL, k + GOV_RECOVER * dt),
-                     ops.where(k < 1.0, ops.minimum(1.0, k + GOV_RECOVER * dt),
-                               ops.maximum(1.0, k - GOV_RECOVER * dt)))
-    # at the onset of an approach: start from the speed flown (no step of thrust)
-    k_new = ops.where(onset, ops.minimum(k, floor),
-                      ops.where(shrink, ops.maximum(k - GOV_SHRINK * dt, floor), free))
-    k_new = ops.where(shrink, ops.minimum(k_new, st.gov_k), k_new)
-    st.gov_k = ops.where(ops.isfinite(k_new), k_new, st.gov_k)
-
-
 # -- states ----------------------------------------------------------------------------------
 class _StartEstimate:
     """
@@ -296,16 +167,18 @@ class SmcState:
         self.kappa = [zero + 1.0, zero + 1.0]
         self.gov_k = zero + 1.0
         self.gov_on = zero != zero
+        self.tail_on = zero != zero
         self.est = _StartEstimate(start_window, zero == zero) if start_window > 0.0 else None
 
 
 class PidState:
-    """The PID's states: the integral ``z`` and the governor (see :class:`SmcState`)."""
+    """The PID's states: the integral ``z``, the governor, the tail (see :class:`SmcState`)."""
 
     def __init__(self, zero):
         self.z = [zero] * 6
         self.gov_k = zero + 1.0
         self.gov_on = zero != zero
+        self.tail_on = zero != zero
 
 
 def _sumsq(x):
@@ -395,7 +268,7 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
     else:
         s = [nt[i] + lam[i] * e[i] for i in range(6)]
         nrd = [nu_d_dot[i] + lam[i] * e_dot[i] for i in range(6)]
-    lim_t = lim_y = lim_e = False
+    lim_t = lim_y = lim_e = lim = False
     if g.v_max is not None:
         # the approach part nu_d + 2 Lambda e is bounded (eq. 7.1); the integral term
         # Lambda^2 z stays whole (it holds on a bounded block, so adds no derivative)
@@ -407,24 +280,27 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         else:
             ap = [s[i] + nu[i] - zi[i] for i in range(6)]
             apd = [nrd[i] - lam2[i] * e[i] for i in range(6)]
-        lim_b = False
+        lim_b = tail = False
         if g.brake is not None:
-            # its error-driven part within the braking profile (eq. 7.2)
+            # its error-driven part within the braking profile (eq. 7.2), with the tail
+            # of an approach (eq. 7.4)
             lf = (2.0 * lam[0], 2.0 * lam[1], 2.0 * lam[2]) if zi is not None else lam
-            lim_b, f, fd = brake_velocity(ops, lf, e, e_dot, g.brake)
+            tail = tail_mask(ops, st, g)
+            lim_b, f, fd = brake_velocity(ops, lf, e, e_dot, g.brake,
+                                          None if tail is False else (g.tail_k, g.tail_r, tail))
             if f is not None:
-                ap = [ops.where(lim_b, nu_d[i] + f[i], ap[i]) for i in range(3)] + ap[3:]
-                apd = [ops.where(lim_b, nu_d_dot[i] + fd[i], apd[i])
-                       for i in range(3)] + apd[3:]
+                m = lim_b | tail
+                ap = [ops.where(m, nu_d[i] + f[i], ap[i]) for i in range(3)] + ap[3:]
+                apd = [ops.where(m, nu_d_dot[i] + fd[i], apd[i]) for i in range(3)] + apd[3:]
         b, bd, lim_e, lim_y = bound_velocity(ops, ap, apd, vm)
         lim_t = lim_e | lim_b
-        lim = lim_t | lim_y
+        lim = lim_t | lim_y | tail
         if ops.any_(lim):
             if zi is None:
                 s = [ops.where(lim, b[i] - nu[i], s[i]) for i in range(6)]
                 nrd = [ops.where(lim, bd[i], nrd[i]) for i in range(6)]
             else:
-                ue = _unbounded(ops, e, lim_t, lim_y)
+                ue = unbounded(ops, e, lim_t, lim_y)
                 s = [ops.where(lim, b[i] + zi[i] - nu[i], s[i]) for i in range(6)]
                 nrd = [ops.where(lim, bd[i] + lam2[i] * ue[i], nrd[i]) for i in range(6)]
     a_eq = [nrd[i] + g.k[i] * s[i] for i in range(6)]
@@ -463,7 +339,7 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         tau_r = nom.mass(delta_a)
     else:
         tau_r = [0.0] * 6
-    tau, sat = cut.apply(ops, [tau_eq[i] + tau_r[i] for i in range(6)], lim_t | lim_y)
+    tau, sat = cut.apply(ops, [tau_eq[i] + tau_r[i] for i in range(6)], lim)
     dt_ok = 0.0 < dt < math.inf
     if est is not None:
         # a saturated step ends the estimate: the applied wrench is unknown
@@ -475,7 +351,8 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         if not ops.any_(est.on):
             st.est = None
     if g.v_max is not None and dt_ok:
-        _governor(ops, st, g.v_max, nu, lim_t, sat, dt)
+        governor(ops, st, g.v_max, nu, lim_t, sat, dt)
+        latch_tail(ops, st, g, e, nu_d, lim_t)
     if dt_ok:
         _integrate_smc(ops, st, g, e, sigma, dt, sat, lim_t, lim_y)
     return tau, s, e, nt, tau_eq, tau_r, sat
@@ -489,7 +366,7 @@ def _integrate_smc(ops, st, g, e, sigma, dt, sat, lim_t, lim_y):
     if not ops.any_(ok) and not g.adaptive:
         return
     if g.integral:
-        ue = _unbounded(ops, e, lim_t, lim_y)
+        ue = unbounded(ops, e, lim_t, lim_y)
         z = [ops.clip(st.z[i] + ue[i] * dt, -g.z_lim[i], g.z_lim[i]) for i in range(6)]
         keep = ok & ops.isfinite(_sumsq(z))
         st.z = [ops.where(keep, z[i], st.z[i]) for i in range(6)]
@@ -514,23 +391,27 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
     """
     e, _, nt, nu_d, _ = tracking(ops, p, q, nu, d)
     tau_eq = [g.kp[i] * e[i] + g.ki[i] * st.z[i] + g.kd[i] * nt[i] for i in range(6)]
-    lim_t = lim_y = lim_e = False
+    lim_t = lim_y = lim_e = lim = False
     if g.v_max is not None:
         # tau = Kd (nu_r - nu) + Ki z, nu_r = nu_d + Kd^-1 Kp e bounded (theory eq. 7.3)
         zi = [g.ki[i] * st.z[i] for i in range(6)]
         vm = g.v_max
         vm = [vm[0] * st.gov_k, vm[1] * st.gov_k, vm[2] * st.gov_k, vm[3], vm[4], vm[5]]
         nu_r = [nu[i] + (tau_eq[i] - zi[i]) * g.inv_kd[i] for i in range(6)]
-        lim_b = False
+        lim_b = tail = False
         if g.brake is not None:
-            # its error-driven part Kd^-1 Kp e within the braking profile (eq. 7.2)
+            # its error-driven part Kd^-1 Kp e within the braking profile (eq. 7.2), with
+            # the tail of an approach (eq. 7.4)
+            tail = tail_mask(ops, st, g)
             lim_b, f, _ = brake_velocity(ops, (g.kp[0] * g.inv_kd[0], g.kp[1] * g.inv_kd[1],
-                                               g.kp[2] * g.inv_kd[2]), e, None, g.brake)
+                                               g.kp[2] * g.inv_kd[2]), e, None, g.brake,
+                                         None if tail is False else (g.tail_k, g.tail_r, tail))
             if f is not None:
-                nu_r = [ops.where(lim_b, nu_d[i] + f[i], nu_r[i]) for i in range(3)] + nu_r[3:]
+                m = lim_b | tail
+                nu_r = [ops.where(m, nu_d[i] + f[i], nu_r[i]) for i in range(3)] + nu_r[3:]
         b, _, lim_e, lim_y = bound_velocity(ops, nu_r, [0.0] * 6, vm)
         lim_t = lim_e | lim_b
-        lim = lim_t | lim_y
+        lim = lim_t | lim_y | tail
         if ops.any_(lim):
             tau_eq = [ops.where(lim, g.kd[i] * (b[i] - nu[i]) + zi[i], tau_eq[i])
                       for i in range(6)]
@@ -546,14 +427,15 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         cor = nom.coriolis(nu)
         tau_eq[3] = tau_eq[3] + cor[3]
         tau_eq[4] = tau_eq[4] + cor[4]
-    tau, sat = cut.apply(ops, tau_eq, lim_t | lim_y)
+    tau, sat = cut.apply(ops, tau_eq, lim)
     dt_ok = 0.0 < dt < math.inf
     if g.v_max is not None and dt_ok:
-        _governor(ops, st, g.v_max, nu, lim_t, sat, dt)
+        governor(ops, st, g.v_max, nu, lim_t, sat, dt)
+        latch_tail(ops, st, g, e, nu_d, lim_t)
     if dt_ok:
         ok = ops.not_(sat)
         if ops.any_(ok):
-            ue = _unbounded(ops, e, lim_t, lim_y)
+            ue = unbounded(ops, e, lim_t, lim_y)
             z = [ops.clip(st.z[i] + ue[i] * dt, -g.z_lim[i], g.z_lim[i]) for i in range(6)]
             keep = ok & ops.isfinite(_sumsq(z))
             st.z = [ops.where(keep, z[i], st.z[i]) for i in range(6)]

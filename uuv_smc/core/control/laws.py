@@ -211,6 +211,14 @@ def _floats(values):
     return [float(v) for v in values]
 
 
+def _tail_slopes(g, slopes):
+    """Return the approach tail's extra slopes ``(approach_gain - 1) k`` (1/s), or None."""
+    beta = float(g['approach_gain'])
+    if beta <= 1.0:
+        return None
+    return [(beta - 1.0) * float(k) for k in slopes]
+
+
 def _unpack(x):
     """Return a component list as an ndarray (6,) (a batch's (B, 6) is not for here)."""
     return np.array(x, dtype=float)
@@ -246,7 +254,10 @@ class SlidingModeController(Controller):
             bounds=g['rho_mode'] == 'bounds',
             beta=(float(g['mass_uncertainty']), float(g['damping_uncertainty']),
                   float(g['restoring_uncertainty'])),
-            dist=_floats(g['disturbance_bound']), v_max=None, brake=None)
+            dist=_floats(g['disturbance_bound']), v_max=None, brake=None,
+            tail_k=_tail_slopes(g, [2.0 * x if g['surface'] == 'integral' else x
+                                    for x in lam[:3]]),
+            tail_r=float(g['approach_radius']))
         self._start_window = float(g['start_estimate'])
         st = getattr(self, '_state', None)
         if st is not None:
@@ -366,6 +377,8 @@ class PidController(Controller):
         self._pack = pk = SimpleNamespace(
             kp=kp, ki=ki, kd=kd, ff=bool(g['restoring_feedforward']),
             cff=bool(g['coriolis_feedforward']), v_max=None, brake=None,
+            tail_k=_tail_slopes(g, [p / d if d > 0.0 else 0.0 for p, d in zip(kp[:3], kd[:3])]),
+            tail_r=float(g['approach_radius']),
             z_lim=[b / a if a > 0.0 else 0.0 for a, b in zip(ki, lim)],
             inv_kd=[1.0 / a if a > 0.0 else 0.0 for a in kd])
         st = getattr(self, '_state', None)

@@ -55,8 +55,9 @@ def _stack(values):
 
 
 #: Optional gains (None: off) and the value per component that means off in a batch:
-#: the velocity bound (inf) and the braking profile's ``1 / a^2`` (0).
-_OPTIONAL = {'v_max': (6, math.inf), 'brake': (3, 0.0)}
+#: the velocity bound (inf), the braking profile's ``1 / a^2`` (0) and the approach tail's
+#: extra slope (0).
+_OPTIONAL = {'v_max': (6, math.inf), 'brake': (3, 0.0), 'tail_k': (3, 0.0)}
 
 
 def _pack_batch(packs):
