@@ -23,9 +23,13 @@ largest roll and pitch, and the share of steps that keep both within 10 deg, end
 0.1 m, and arrive by 1.5 x the thrust-limited time plus the law's own linear-range time
 (docs/theory.md sec. 7.3).
 
-Run: ``python bench/bench_large_step.py [--cases N] [--seed S] [--workers W] [--late]``;
-``--late`` also lists every late step (and the share on time by 1.5 x the thrust-limited
-time alone, the issue's literal requirement).
+Run: ``python bench/bench_large_step.py [--cases N] [--seed S] [--workers W] [--late]
+[--set NAME=VALUE ...]``; ``--late`` also lists every late step and the share on time by
+1.5 x the thrust-limited time alone (the issue's literal requirement), both over all steps
+and over the steps where it can be met at all: where 1.5 x that time (distance over the top
+speed) is at least the thrusters' own minimum time from rest
+(``step_response.minimum_time``, full thrust then full reverse thrust); ``--set`` overrides
+a controller parameter (``--set smc.approach_gain=1`` flies without the approach's tail).
 """
 
 import argparse
@@ -50,8 +54,8 @@ def _draws(n, seed):
 
 
 def _one(args):
-    vehicle, ctype, d, dist, dyaw, cur = args
-    m = step_case(vehicle, ctype, d, dist, dyaw, cur)
+    vehicle, ctype, d, dist, dyaw, cur, overrides = args
+    m = step_case(vehicle, ctype, d, dist, dyaw, cur, overrides=overrides)
     m.update(direction=d, distance=dist, dyaw=dyaw, current=cur is not None)
     return vehicle, ctype, m
 
@@ -62,8 +66,19 @@ def main():
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--workers', type=int, default=2)
     ap.add_argument('--late', action='store_true', help='list the late steps')
+    ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
+                    help='controller parameter override, e.g. smc.approach_gain=1')
     a = ap.parse_args()
-    jobs = [(v,) + draw for v in ('bluerov2_heavy', 'rexrov')
+    overrides = {}
+    for item in a.set:
+        name, sep, value = item.partition('=')
+        if not sep:
+            ap.error(f'--set {item!r}: expected NAME=VALUE')
+        try:
+            overrides[name] = float(value)
+        except ValueError:
+            ap.error(f'--set {item!r}: the value must be a number')
+    jobs = [(v,) + draw + (overrides,) for v in ('bluerov2_heavy', 'rexrov')
             for draw in _draws(a.cases, a.seed)]
     rows = {}
     with ProcessPoolExecutor(a.workers) as pool:
@@ -84,15 +99,18 @@ def main():
     if not a.late:
         return
     print('\n| vehicle | controller | within 1.5 x t_thrust alone | median arrival / '
-          '1.5 t_thrust |')
-    print('|---|---|---|---|')
+          '1.5 t_thrust | steps where the thrusters allow it | within it there |')
+    print('|---|---|---|---|---|---|')
     for (vehicle, ctype), ms in sorted(rows.items()):
         lit = np.mean([m['arrival_s'] <= 1.5 * m['t_thrust'] for m in ms])
         rl = np.median([m['arrival_s'] / (1.5 * m['t_thrust']) for m in ms])
-        print(f'| {vehicle} | {ctype} | {lit:.0%} | {rl:.2f} |')
+        can = [m for m in ms if m['t_min'] <= 1.5 * m['t_thrust']]
+        met = sum(m['arrival_s'] <= 1.5 * m['t_thrust'] for m in can)
+        print(f'| {vehicle} | {ctype} | {lit:.0%} | {rl:.2f} | {len(can)}/{len(ms)} '
+              f'| {met}/{len(can)} |')
     print('\n| vehicle | controller | step (m) | direction (NED) | yaw change (deg) '
-          '| current | arrival (s) | allowed (s) | t_thrust (s) | t_linear (s) |')
-    print('|---|---|---|---|---|---|---|---|---|---|')
+          '| current | arrival (s) | allowed (s) | t_thrust (s) | t_linear (s) | t_min (s) |')
+    print('|---|---|---|---|---|---|---|---|---|---|---|')
     for (vehicle, ctype), ms in sorted(rows.items()):
         for m in ms:
             if m['arrival_s'] <= m['allowed_s']:
@@ -101,7 +119,7 @@ def main():
             print(f"| {vehicle} | {ctype} | {m['distance']:.1f} | {d} "
                   f"| {math.degrees(m['dyaw']):+.0f} | {'0.3 m/s' if m['current'] else '-'} "
                   f"| {m['arrival_s']:.2f} | {m['allowed_s']:.2f} | {m['t_thrust']:.2f} "
-                  f"| {m['t_linear']:.2f} |")
+                  f"| {m['t_linear']:.2f} | {m['t_min']:.2f} |")
 
 
 if __name__ == '__main__':

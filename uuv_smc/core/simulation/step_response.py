@@ -40,7 +40,7 @@ from uuv_smc.core.model.vehicle_file import load_vehicle
 from uuv_smc.core.simulation import closed_loop
 
 __all__ = ['max_wrench_along', 'speed_along', 'holds_velocity', 'thrust_limited_time',
-           'step_metrics', 'linear_range', 'step_case', 'SUBSTEP']
+           'minimum_time', 'step_metrics', 'linear_range', 'step_case', 'SUBSTEP']
 
 
 #: RK4 substep of the step runs (s): the study's (metrics within 4.3e-4 of 2.5 ms).
@@ -201,6 +201,71 @@ def thrust_limited_time(plant_params, p0, p1, yaw0, yaw1, current=(0.0, 0.0, 0.0
     return max(d / lo if lo > 0.0 else math.inf, t_yaw)
 
 
+def minimum_time(plant_params, distance, direction, yaw1):
+    """
+    Return the least time in which the plant's thrusters move it ``distance`` from rest (s).
+
+    Full thrust along the step, then full reverse thrust, ending at rest: the time-optimal
+    motion along a line (level at the heading ``yaw1``, calm water, the restoring force
+    held). Along the body direction ``n`` the effective inertia is ``n^T M n`` (added mass
+    included), the damping ``n . D(v n) v n`` (Fossen eq. 6.3) and the thrust ``F_+``,
+    ``F_-`` the largest the allocation gives along ``+n`` and ``-n``
+    (:func:`max_wrench_along`). Accelerating to ``v`` takes ``t_a(v) = int_0^v m /
+    (F_+ - D(u)) du`` over ``x_a(v) = int_0^v m u / (F_+ - D(u)) du``, braking from it
+    ``t_b``, ``x_b`` with ``F_- + D(u)``; the switch speed solves ``x_a + x_b = distance``,
+    or, past 0.999 of the top speed, the rest is cruised. No controller arrives sooner:
+    it bounds what 1.5 x :func:`thrust_limited_time` asks of a short step, which that
+    time (distance over top speed) leaves out.
+
+    Parameters
+    ----------
+    plant_params : VehicleParams
+        The true vehicle.
+    distance : float
+        Step length (m).
+    direction : array_like, shape (3,)
+        Unit direction, world NED.
+    yaw1 : float
+        Heading flown (rad).
+
+    Returns
+    -------
+    float
+        Seconds (0 for no step, ``inf`` if the thrusters cannot move it).
+
+    """
+    if distance <= 0.0:
+        return 0.0
+    model = VehicleModel(plant_params)
+    alloc = ThrusterAllocator(plant_params.thrusters)
+    R = quat_to_rotmat(quat_from_euler(0.0, 0.0, float(yaw1)))
+    n_b = R.T @ np.asarray(direction, dtype=float)
+    n6 = np.concatenate((n_b / np.linalg.norm(n_b), np.zeros(3)))
+    bias = model.g(np.array((1.0, 0.0, 0.0, 0.0)))
+    f_p = max_wrench_along(alloc, n6, bias)
+    f_m = max_wrench_along(alloc, -n6, bias)
+    v_top = speed_along(model, alloc, n6[:3])
+    if f_p <= 0.0 or f_m <= 0.0 or v_top <= 0.0:
+        return math.inf
+    m = float(n6 @ model.M @ n6)
+    v = np.linspace(0.0, 0.999 * v_top, 4001)
+    drag = np.array([float(n6 @ model.damping_forces(x * n6)) for x in v])
+
+    def cumulative(y):
+        return np.concatenate(([0.0], np.cumsum(0.5 * (y[1:] + y[:-1]) * np.diff(v))))
+
+    t_a = cumulative(m / (f_p - drag))
+    x_a = cumulative(m * v / (f_p - drag))
+    t_b = cumulative(m / (f_m + drag))
+    x_b = cumulative(m * v / (f_m + drag))
+    x = x_a + x_b
+    if distance >= x[-1]:
+        return float(t_a[-1] + t_b[-1] + (distance - x[-1]) / v[-1])
+    i = int(np.searchsorted(x, distance))
+    w = (distance - x[i - 1]) / (x[i] - x[i - 1])
+    return float((1.0 - w) * (t_a[i - 1] + t_b[i - 1]) + w * (t_a[i] + t_b[i]))
+
+
 def step_metrics(result, target, tolerance=0.1):
     """
     Return the step-response figures of a closed-loop result.
@@ -252,9 +317,10 @@ def linear_range(controller):
     return float(np.min(v / (2.0 * lam if g['surface'] == 'integral' else lam)))
 
 
-def _run(vehicle, ctype, plant, start, target, dyaw, current, duration):
+def _run(vehicle, ctype, plant, start, target, dyaw, current, duration, overrides=None):
     params = read_ros_params(resolve_config(f'smc_{vehicle}'))
     params['controller_type'] = ctype
+    params.update(overrides or {})
     b = builder.build_controller(params)
     ref = closed_loop.StationKeeping(p=target, q=quat_from_euler(0.0, 0.0, dyaw))
     x0 = np.concatenate((start, (1.0, 0.0, 0.0, 0.0), np.zeros(6)))
@@ -264,7 +330,8 @@ def _run(vehicle, ctype, plant, start, target, dyaw, current, duration):
     return step_metrics(out, target), b.controller
 
 
-def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3.0):
+def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3.0,
+              overrides=None):
     """
     Fly one step with the shipped files of ``vehicle`` and measure it (issue 16).
 
@@ -289,14 +356,17 @@ def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3
         Constant world current (m/s).
     horizon : float
         The run lasts ``horizon x t_thrust + t_linear + 3 s``.
+    overrides : dict, optional
+        Controller parameters over the shipped file's (``{'smc.approach_gain': 1.0}``).
 
     Returns
     -------
     dict
         :func:`step_metrics` of the run plus ``t_thrust`` (:func:`thrust_limited_time`),
         ``t_linear`` (arrival time of the same law for a step of :func:`linear_range`
-        along the same direction, in the same current: its own time without the bound)
-        and ``allowed_s = 1.5 t_thrust + t_linear``.
+        along the same direction, in the same current: its own time without the bound),
+        ``allowed_s = 1.5 t_thrust + t_linear`` and ``t_min`` (:func:`minimum_time` to
+        within 0.1 m, calm water).
 
     """
     name = read_ros_params(resolve_config(f'plant_{vehicle}'), 'plant_simulator')
@@ -305,11 +375,13 @@ def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3
     start = np.array((0.0, 0.0, 60.0))
     t_thrust = thrust_limited_time(plant, start, start + distance * direction, 0.0, dyaw,
                                    np.zeros(3) if current is None else current)
-    probe = _run(vehicle, ctype, plant, start, start, 0.0, None, 0.02)[1]
+    probe = _run(vehicle, ctype, plant, start, start, 0.0, None, 0.02, overrides)[1]
     r_lin = min(linear_range(probe), distance)
-    lin = _run(vehicle, ctype, plant, start, start + r_lin * direction, 0.0, current, 40.0)[0]
+    lin = _run(vehicle, ctype, plant, start, start + r_lin * direction, 0.0, current, 40.0,
+               overrides)[0]
     t_lin = lin['arrival_s']
     m = _run(vehicle, ctype, plant, start, start + distance * direction, dyaw, current,
-             horizon * t_thrust + t_lin + 3.0)[0]
-    m.update(t_thrust=t_thrust, t_linear=t_lin, allowed_s=1.5 * t_thrust + t_lin)
+             horizon * t_thrust + t_lin + 3.0, overrides)[0]
+    m.update(t_thrust=t_thrust, t_linear=t_lin, allowed_s=1.5 * t_thrust + t_lin,
+             t_min=minimum_time(plant, max(distance - 0.1, 0.0), direction, dyaw))
     return m
