@@ -20,7 +20,7 @@ default law (full 6x6 Coriolis matrix from ``skew`` blocks, ``quat_to_rotmat`` a
 ``quat_multiply`` from ``rotations.py``, ``np.block``, no caching). The goal is a
 median under 50 us on this machine.
 
-Run: ``python bench/bench_controller.py [--n N] [--braking ROUNDS]``.
+Run: ``python bench/bench_controller.py [--n N] [--braking ROUNDS] [--tail ROUNDS]``.
 """
 
 import argparse
@@ -115,6 +115,8 @@ def main():
     ap.add_argument('--n', type=int, default=20000)
     ap.add_argument('--braking', type=int, default=0, metavar='ROUNDS',
                     help='also time the braking profile on against off, ROUNDS alternations')
+    ap.add_argument('--tail', type=int, default=0, metavar='ROUNDS',
+                    help='also time the approach tail on (approach_gain 2) against off (1)')
     args = ap.parse_args()
     params = load_vehicle('bluerov2_heavy_wu')
     inputs = _inputs(args.n)
@@ -134,23 +136,26 @@ def main():
               f'{med_base / np.median(ts):12.2f}')
     print(f'goal: smc median < 50 us -> {"met" if np.median(rows[0][1]) < 50 else "NOT met"}')
     if args.braking:
-        _braking_cost(params, inputs[:2000], args.braking)
+        _option_cost(params, inputs[:2000], args.braking, 'braking profile (theory eq. 7.2)',
+                     'braking_fraction', 0.0, 0.5)
+    if args.tail:
+        _option_cost(params, inputs[:2000], args.tail, 'approach tail (theory eq. 7.4)',
+                     'approach_gain', 1.0, 2.0)
 
 
-def _braking_cost(params, inputs, rounds):
-    """Print what the braking profile costs: on (0.5) against off, alternated in-process."""
-    print(f'braking profile (theory eq. 7.2), median of {rounds} alternations of '
-          f'{len(inputs)} calls:')
+def _option_cost(params, inputs, rounds, label, gain, off, on):
+    """Print what a gain's ``on`` value costs against ``off``, alternated in-process."""
+    print(f'{label}, median of {rounds} alternations of {len(inputs)} calls:')
     for name in ('smc', 'pid'):
-        med = {0.0: [], 0.5: []}
+        med = {off: [], on: []}
         for _ in range(rounds):
-            for frac in med:
-                ctrl = make_controller(name, params, {'braking_fraction': frac},
+            for value in med:
+                ctrl = make_controller(name, params, {gain: value},
                                        wrench_limits=np.full(6, 1e3))
                 _time(ctrl.update, inputs[:200])
-                med[frac].append(np.median(_time(ctrl.update, inputs)))
-        ratio = np.median(np.array(med[0.5]) / np.array(med[0.0]))
-        print(f'  {name:<6} off {np.median(med[0.0]):6.1f} us, on {np.median(med[0.5]):6.1f} us:'
+                med[value].append(np.median(_time(ctrl.update, inputs)))
+        ratio = np.median(np.array(med[on]) / np.array(med[off]))
+        print(f'  {name:<6} off {np.median(med[off]):6.1f} us, on {np.median(med[on]):6.1f} us:'
               f' on/off {ratio:.3f}')
 
 

@@ -22,8 +22,8 @@ components with an arithmetic backend ``ops`` (one controller or a batch).
 decelerations from the nominal model).
 """
 
-__all__ = ['bound_velocity', 'brake_velocity', 'unbounded', 'governor', 'tail_mask',
-           'latch_tail', 'TAIL_STILL', 'GOV_SHRINK', 'GOV_RECOVER', 'GOV_MARGIN', 'GOV_CEIL']
+__all__ = ['bound_velocity', 'brake_velocity', 'unbounded', 'governor', 'latch_tail',
+           'TAIL_STILL', 'GOV_SHRINK', 'GOV_RECOVER', 'GOV_MARGIN', 'GOV_CEIL']
 
 
 # -- the bound (theory sec. 7.1, eq. 7.1) ---------------------------------------------------
@@ -183,13 +183,6 @@ def governor(ops, st, v_max, nu, lim_t, saturated, dt):
     st.gov_k = ops.where(ops.isfinite(k_new), k_new, st.gov_k)
 
 
-def tail_mask(ops, st, g):
-    """Return where the approach's tail is on (False when it is off everywhere)."""
-    if g.tail_k is None or not ops.any_(st.tail_on):
-        return False
-    return st.tail_on
-
-
 #: A reference slower than this is a point to arrive at, for the approach's tail (m/s).
 TAIL_STILL = 0.01
 
@@ -203,10 +196,10 @@ def latch_tail(ops, st, g, e, nu_d, lim_t):
     current) catches up at the gains it was tuned with. It stays on until ``||e_p|| <=
     r_h``, where its extra speed has fallen to zero, so the hand-back to the linear law is
     continuous, or until the reference moves; ordinary tracking never bounds the
-    translation and never turns it on.
+    translation and never turns it on. The laws call it only when the tail exists
+    (``g.tail_k``) and the translation is bounded or the tail latched: in ordinary
+    tracking it costs them two checks.
     """
-    if g.tail_k is None or not (ops.any_(lim_t) or ops.any_(st.tail_on)):
-        return      # off, or nothing to latch nor to release (ordinary tracking)
     k_x = g.tail_k
     # a batch's case without a tail has k_x = 0 (batch._OPTIONAL): never latched
     has = (k_x[0] > 0.0) | (k_x[1] > 0.0) | (k_x[2] > 0.0)

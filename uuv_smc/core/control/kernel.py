@@ -33,7 +33,6 @@ from uuv_smc.core.control.bounds import bound_velocity
 from uuv_smc.core.control.bounds import brake_velocity
 from uuv_smc.core.control.bounds import governor
 from uuv_smc.core.control.bounds import latch_tail
-from uuv_smc.core.control.bounds import tail_mask
 from uuv_smc.core.control.bounds import unbounded
 from uuv_smc.core.geometry.rotations import cross3
 from uuv_smc.core.geometry.rotations import error_quaternion
@@ -285,7 +284,7 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
             # its error-driven part within the braking profile (eq. 7.2), with the tail
             # of an approach (eq. 7.4)
             lf = (2.0 * lam[0], 2.0 * lam[1], 2.0 * lam[2]) if zi is not None else lam
-            tail = tail_mask(ops, st, g)
+            tail = st.tail_on if g.tail_k is not None and ops.any_(st.tail_on) else False
             lim_b, f, fd = brake_velocity(ops, lf, e, e_dot, g.brake,
                                           None if tail is False else (g.tail_k, g.tail_r, tail))
             if f is not None:
@@ -352,7 +351,8 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
             st.est = None
     if g.v_max is not None and dt_ok:
         governor(ops, st, g.v_max, nu, lim_t, sat, dt)
-        latch_tail(ops, st, g, e, nu_d, lim_t)
+        if g.tail_k is not None and (ops.any_(lim_t) or ops.any_(st.tail_on)):
+            latch_tail(ops, st, g, e, nu_d, lim_t)
     if dt_ok:
         _integrate_smc(ops, st, g, e, sigma, dt, sat, lim_t, lim_y)
     return tau, s, e, nt, tau_eq, tau_r, sat
@@ -402,7 +402,7 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         if g.brake is not None:
             # its error-driven part Kd^-1 Kp e within the braking profile (eq. 7.2), with
             # the tail of an approach (eq. 7.4)
-            tail = tail_mask(ops, st, g)
+            tail = st.tail_on if g.tail_k is not None and ops.any_(st.tail_on) else False
             lim_b, f, _ = brake_velocity(ops, (g.kp[0] * g.inv_kd[0], g.kp[1] * g.inv_kd[1],
                                                g.kp[2] * g.inv_kd[2]), e, None, g.brake,
                                          None if tail is False else (g.tail_k, g.tail_r, tail))
@@ -431,7 +431,8 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
     dt_ok = 0.0 < dt < math.inf
     if g.v_max is not None and dt_ok:
         governor(ops, st, g.v_max, nu, lim_t, sat, dt)
-        latch_tail(ops, st, g, e, nu_d, lim_t)
+        if g.tail_k is not None and (ops.any_(lim_t) or ops.any_(st.tail_on)):
+            latch_tail(ops, st, g, e, nu_d, lim_t)
     if dt_ok:
         ok = ops.not_(sat)
         if ops.any_(ok):
