@@ -283,9 +283,8 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         if g.brake is not None:
             # its error-driven part within the braking profile (eq. 7.2), with the tail
             # of an approach (eq. 7.4)
-            lf = (2.0 * lam[0], 2.0 * lam[1], 2.0 * lam[2]) if zi is not None else lam
             tail = st.tail_on if g.tail_k is not None and ops.any_(st.tail_on) else False
-            lim_b, f, fd = brake_velocity(ops, lf, e, e_dot, g.brake,
+            lim_b, f, fd = brake_velocity(ops, g.brake_k, e, e_dot, g.brake,
                                           None if tail is False else (g.tail_k, g.tail_r, tail))
             if f is not None:
                 m = lim_b | tail
@@ -403,8 +402,7 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
             # its error-driven part Kd^-1 Kp e within the braking profile (eq. 7.2), with
             # the tail of an approach (eq. 7.4)
             tail = st.tail_on if g.tail_k is not None and ops.any_(st.tail_on) else False
-            lim_b, f, _ = brake_velocity(ops, (g.kp[0] * g.inv_kd[0], g.kp[1] * g.inv_kd[1],
-                                               g.kp[2] * g.inv_kd[2]), e, None, g.brake,
+            lim_b, f, _ = brake_velocity(ops, g.brake_k, e, None, g.brake,
                                          None if tail is False else (g.tail_k, g.tail_r, tail))
             if f is not None:
                 m = lim_b | tail
