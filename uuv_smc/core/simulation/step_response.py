@@ -364,7 +364,8 @@ def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3
     dict
         :func:`step_metrics` of the run plus ``t_thrust`` (:func:`thrust_limited_time`),
         ``t_linear`` (arrival time of the same law for a step of :func:`linear_range`
-        along the same direction, in the same current: its own time without the bound),
+        along the same direction, in the same current, with the bounded approach off:
+        the linear law's own time, whatever the approach's parameters),
         ``allowed_s = 1.5 t_thrust + t_linear`` and ``t_min`` (:func:`minimum_time` to
         within 0.1 m, calm water).
 
@@ -377,8 +378,12 @@ def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3
                                    np.zeros(3) if current is None else current)
     probe = _run(vehicle, ctype, plant, start, start, 0.0, None, 0.02, overrides)[1]
     r_lin = min(linear_range(probe), distance)
+    # the linear law alone (approach_fraction 0: no bound, no braking, no tail), so that
+    # the allowance does not move with the approach's own parameters
+    plain = dict(overrides or {})
+    plain[f"{'pid' if ctype == 'pid' else 'smc'}.approach_fraction"] = 0.0
     lin = _run(vehicle, ctype, plant, start, start + r_lin * direction, 0.0, current, 40.0,
-               overrides)[0]
+               plain)[0]
     t_lin = lin['arrival_s']
     m = _run(vehicle, ctype, plant, start, start + distance * direction, dyaw, current,
              horizon * t_thrust + t_lin + 3.0, overrides)[0]
