@@ -58,7 +58,8 @@
       approach_fraction: 0.5            # start of the approach; the governor raises it
       velocity_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # m/s, rad/s; 0 = auto
       braking_fraction: 0.5            # error-driven speed <= sqrt(2 a |e_p|), a = 0.5 x the
-                                       # thrust-limited deceleration (docs/theory.md eq. 7.2)
-      approach_gain: 1.0               # 1 = no tail: the PID lags a steeper one (docs/theory.md
-                                       # sec. 7.4); the sliding mode laws feed it forward
+                                       # thrust-limited deceleration (docs/theory.md eq. 7.2;
+                                       # its change of speed fed forward, eq. 7.5)
+      approach_gain: 2.0               # after a bounded approach: this x the law's slope beyond
+                                       # approach_radius until within it (docs/theory.md eq. 7.4)
       approach_radius: 0.05            # m: where the tail ends

@@ -219,11 +219,29 @@ def test_holding_a_speed_level_takes_the_munk_moment_too():
     ('bluerov2_heavy', 'inverse_dynamics', (0.408, 0.318, -0.856), 14.2, 0.26),
     # a half-turn while it descends: pitched 13.3 deg before (the Munk moment)
     ('rexrov', 'pid', (0.958, 0.0, 0.287), 30.0, math.pi),
+    # 4.38 s against 3.95 allowed before the PID fed its braking reference forward
+    # (theory eq. 7.5): it lagged the profile and closed the rest on its linear law
+    ('rexrov', 'pid', (-0.49, 0.85, -0.21), 2.4, math.radians(-144.0)),
 ])
 def test_steps_that_were_late_or_tilted_are_upright_and_on_time(vehicle, ctype, direction,
                                                                 distance, dyaw):
     m = step_case(vehicle, ctype, np.asarray(direction), distance, dyaw)
     assert max(m['max_roll_deg'], m['max_pitch_deg']) <= 10.0, m
+    assert m['final_error_m'] <= 0.1, m
+    assert m['arrival_s'] <= m['allowed_s'], m
+
+
+@pytest.mark.slow
+def test_the_pid_feeds_forward_the_change_of_speed_not_the_turn_of_the_reference():
+    # a 46 m RexROV step in the 0.3 m/s current: fed forward whole, nu_r_dot carries the
+    # turn of the reference in the body frame (omega x e of a far e), which the PID's
+    # missing C(nu) nu does not cancel, and the cruise rocked in heave and pitch to 17 deg;
+    # along nu_r only (theory eq. 7.5) it stays level
+    dyaw = math.radians(-57.0)
+    direction = np.array((-0.72, 0.69, 0.01)) / np.linalg.norm((-0.72, 0.69, 0.01))
+    m = step_case('rexrov', 'pid', direction, 46.4, dyaw,
+                  CURRENT * np.array((math.cos(dyaw), math.sin(dyaw), 0.0)))
+    assert max(m['max_roll_deg'], m['max_pitch_deg']) <= 5.0, m
     assert m['final_error_m'] <= 0.1, m
     assert m['arrival_s'] <= m['allowed_s'], m
 

@@ -17,7 +17,7 @@ The tail of a bounded approach (theory eq. 7.4) in the closed loop.
 
 It latches only once the translation has been bounded, so ordinary tracking is flown to
 the bit as without it; after a large step it shortens the linear law's slow tail; and it
-is the sliding mode laws' default, not the PID's. The 200 hypothesis steps of
+is every law's default. The 200 hypothesis steps of
 test_approach.py fly it too (tilt and arrival).
 """
 
@@ -76,9 +76,11 @@ def test_the_tail_shortens_the_arrival_after_a_large_step(vehicle, distance):
     assert max(on['max_roll_deg'], on['max_pitch_deg']) <= 10.0
 
 
-def test_the_tail_is_on_for_the_sliding_mode_laws_and_off_for_the_pid():
-    assert default_gains('smc')['approach_gain'] > OFF
-    assert default_gains('pid')['approach_gain'] == OFF
+@pytest.mark.parametrize('ctype', ['smc', 'pid'])
+def test_the_tail_is_on_for_every_law(ctype):
+    # the PID too, now that it feeds its braking reference's change of speed forward
+    # (theory eq. 7.5)
+    assert default_gains(ctype)['approach_gain'] > OFF
 
 
 @pytest.mark.parametrize('ctype', ['smc', 'pid'])

@@ -72,14 +72,8 @@ def _f6(*values):
     return tuple(float(v) for v in values)
 
 
-def _approach_specs(tail_gain):
-    """
-    Return the bounded approach's gains (control/approach.py), alike for every law.
-
-    ``tail_gain``: the default ``approach_gain`` (2 for the sliding mode laws, which feed
-    the reference's deceleration forward; 1, off, for the PID, which lags it: a steeper
-    tail overshot and arrived later, docs/theory.md sec. 7.4).
-    """
+def _approach_specs():
+    """Return the bounded approach's gains (control/approach.py), alike for every law."""
     return (
         GainSpec('approach_fraction', 0.8, 'float', 0.0, 1.0,
                  'bounded approach (theory section 7): the reference velocity nu_r = nu + s '
@@ -94,7 +88,7 @@ def _approach_specs(tail_gain):
                  'reference speed is at most sqrt(2 a |e_p|), a_i = this fraction x the nominal '
                  'thrust-limited deceleration (tau_max_i - |g_i|) / M_ii (added mass included); '
                  '0 = off (-)'),
-        GainSpec('approach_gain', float(tail_gain), 'float', 1.0, 20.0,
+        GainSpec('approach_gain', 2.0, 'float', 1.0, 20.0,
                  'tail of a bounded approach (theory eq. 7.4): once the translation has been '
                  'bounded toward a reference at rest, the error-driven reference speed has '
                  "this times the linear law's slope beyond approach_radius (within the "
@@ -156,7 +150,7 @@ _SMC_SPECS = (
              'reset the constant unmodelled force (e.g. a weight or buoyancy error) is '
              'estimated from the momentum balance and handed to the super-twisting integral '
              '(theory eq. 6.4; not while the wrench saturates); 0 = off'),
-) + _approach_specs(2.0)
+) + _approach_specs()
 
 _PID_SPECS = (
     GainSpec('kp', _f6(168.0, 168.0, 168.0, 49.0, 49.0, 36.8), 'float6', 0.0, 1e7,
@@ -172,7 +166,7 @@ _PID_SPECS = (
     GainSpec('coriolis_feedforward', False, 'bool', None, None,
              'add the nominal Coriolis and centripetal moments (C_hat(nu) nu) in roll and '
              'pitch: the Munk moment at speed (docs/theory.md sec. 7.2)'),
-) + _approach_specs(1.0)
+) + _approach_specs()
 
 #: Gain schemas by controller type (``'inverse_dynamics'`` uses ``'smc'``).
 GAIN_SCHEMAS = {

@@ -385,10 +385,11 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
     One update of the body-frame PID ``tau = Kp e + Ki z + Kd nu_tilde (+ g_hat(q))``.
 
     The same interface and returns as :func:`smc_update` (``s = nu_tilde``); the
-    reference velocity ``nu_d + Kd^-1 Kp e`` is bounded (theory eq. 7.3). With
+    reference velocity ``nu_d + Kd^-1 Kp e`` is bounded (theory eq. 7.3), and where its
+    translation is, the change of its speed is fed forward with ``M_hat`` (eq. 7.5). With
     ``coriolis_feedforward`` the nominal ``C_hat(nu) nu`` is added in roll and pitch.
     """
-    e, _, nt, nu_d, _ = tracking(ops, p, q, nu, d)
+    e, e_dot, nt, nu_d, nu_d_dot = tracking(ops, p, q, nu, d)
     tau_eq = [g.kp[i] * e[i] + g.ki[i] * st.z[i] + g.kd[i] * nt[i] for i in range(6)]
     lim_t = lim_y = lim_e = lim = False
     if g.v_max is not None:
@@ -397,21 +398,34 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         vm = g.v_max
         vm = [vm[0] * st.gov_k, vm[1] * st.gov_k, vm[2] * st.gov_k, vm[3], vm[4], vm[5]]
         nu_r = [nu[i] + (tau_eq[i] - zi[i]) * g.inv_kd[i] for i in range(6)]
+        # the translation's reference acceleration nu_d_dot + Kd^-1 Kp e_dot (its rotation
+        # is not fed forward: the attitude keeps its PD)
+        nrd = [nu_d_dot[i] + g.brake_k[i] * e_dot[i] for i in range(3)] + [0.0] * 3
         lim_b = tail = False
         if g.brake is not None:
             # its error-driven part Kd^-1 Kp e within the braking profile (eq. 7.2), with
             # the tail of an approach (eq. 7.4)
             tail = st.tail_on if g.tail_k is not None and ops.any_(st.tail_on) else False
-            lim_b, f, _ = brake_velocity(ops, g.brake_k, e, None, g.brake,
-                                         None if tail is False else (g.tail_k, g.tail_r, tail))
+            lim_b, f, fd = brake_velocity(ops, g.brake_k, e, e_dot, g.brake,
+                                          None if tail is False else (g.tail_k, g.tail_r, tail))
             if f is not None:
                 m = lim_b | tail
                 nu_r = [ops.where(m, nu_d[i] + f[i], nu_r[i]) for i in range(3)] + nu_r[3:]
-        b, _, lim_e, lim_y = bound_velocity(ops, nu_r, [0.0] * 6, vm)
+                nrd = [ops.where(m, nu_d_dot[i] + fd[i], nrd[i]) for i in range(3)] + nrd[3:]
+        b, bd, lim_e, lim_y = bound_velocity(ops, nu_r, nrd, vm)
         lim_t = lim_e | lim_b
         lim = lim_t | lim_y | tail
         if ops.any_(lim):
-            tau_eq = [ops.where(lim, g.kd[i] * (b[i] - nu[i]) + zi[i], tau_eq[i])
+            # where the translation is bounded, the reference's change of speed is fed
+            # forward, M_hat (b . b_dot / |b|^2) b (theory eq. 7.5): a velocity loop of gain
+            # Kd alone lags a braking reference by M_hat a / Kd. Along b only: the turn of
+            # b in the body frame (omega x b while the vehicle pitches, omega x e of a far
+            # e) is the rigid body's own C(nu) nu, which the PID does not cancel
+            bb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2]
+            w = ops.where(lim_t & (bb > 0.0), (b[0] * bd[0] + b[1] * bd[1] + b[2] * bd[2])
+                          / ops.where(bb > 0.0, bb, 1.0), 0.0)
+            m_a = nom.mass([w * b[0], w * b[1], w * b[2], 0.0, 0.0, 0.0])
+            tau_eq = [ops.where(lim, g.kd[i] * (b[i] - nu[i]) + zi[i] + m_a[i], tau_eq[i])
                       for i in range(6)]
     if g.ff:
         res = nom.restoring(ops, q)
