@@ -93,7 +93,7 @@ def brake_velocity(ops, k, e, e_dot, inv_a2, tail=None):
     e2 = e[0] * e[0] + e[1] * e[1] + e[2] * e[2]
     q2 = e[0] * e[0] * inv_a2[0] + e[1] * e[1] * inv_a2[1] + e[2] * e[2] * inv_a2[2]
     f = [k[0] * e[0], k[1] * e[1], k[2] * e[2]]
-    f_dot = None if e_dot is None else [k[0] * e_dot[0], k[1] * e_dot[1], k[2] * e_dot[2]]
+    f_dot = None
     on = False
     if tail is not None and ops.any_(tail[2]):
         k_x, r_h, on = tail
@@ -102,10 +102,11 @@ def brake_velocity(ops, k, e, e_dot, inv_a2, tail=None):
         if ops.any_(on):
             ns = ops.where(on, n, 1.0)
             w = ops.where(on, 1.0 - r_h / ns, 0.0)
-            if f_dot is not None:
+            if e_dot is not None:
                 wd = ops.where(on, r_h * (e[0] * e_dot[0] + e[1] * e_dot[1]
                                           + e[2] * e_dot[2]) / (ns * ns * ns), 0.0)
-                f_dot = [f_dot[i] + k_x[i] * (w * e_dot[i] + wd * e[i]) for i in range(3)]
+                f_dot = [k[i] * e_dot[i] + k_x[i] * (w * e_dot[i] + wd * e[i])
+                         for i in range(3)]
             f = [f[i] + k_x[i] * w * e[i] for i in range(3)]
     f2 = f[0] * f[0] + f[1] * f[1] + f[2] * f[2]
     lim_b = f2 * ops.sqrt(q2) > 2.0 * e2
@@ -113,6 +114,8 @@ def brake_velocity(ops, k, e, e_dot, inv_a2, tail=None):
         if ops.any_(on):
             return lim_b, f, f_dot
         return lim_b, None, None
+    if f_dot is None and e_dot is not None:
+        f_dot = [k[0] * e_dot[0], k[1] * e_dot[1], k[2] * e_dot[2]]
     # where it binds e2 > 0 and q2 > 0 (else both sides are 0); elsewhere any positive
     e2s = ops.where(lim_b, e2, 1.0)
     q2s = ops.where(lim_b, q2, 1.0)

@@ -380,6 +380,27 @@ def _integrate_smc(ops, st, g, e, sigma, dt, sat, lim_t, lim_y):
             _adapt(ops, st, g, sigma, dt, mask)
 
 
+def _speed_feedforward(ops, g, nom, nu_r, b, vm, e_dot, nu_d_dot, fd, braked, lim_t):
+    """
+    Return the PID's feed-forward ``M_hat (b . b_dot / |b|^2) b`` of a bounded approach.
+
+    Where the translation is bounded (``lim_t``), the change of speed of its bounded
+    reference ``b`` (theory eq. 7.5): a velocity loop of gain Kd alone lags a braking
+    reference by ``M_hat a / Kd``. Along ``b`` only: the turn of ``b`` in the body frame
+    (omega x b while the vehicle pitches, omega x e of a far e) is the rigid body's own
+    C(nu) nu, which the PID does not cancel. ``b_dot`` is the exact derivative of eqs.
+    7.1-7.4: from ``nu_d_dot + Kd^-1 Kp e_dot``, or the braking profile's ``fd`` where it
+    binds or the tail is on (``braked``). Called only in a bounded approach.
+    """
+    nrd = [ops.where(braked, nu_d_dot[i] + fd[i], nu_d_dot[i] + g.brake_k[i] * e_dot[i])
+           if fd is not None else nu_d_dot[i] + g.brake_k[i] * e_dot[i] for i in range(3)]
+    _, bd, _, _ = bound_velocity(ops, nu_r, nrd + [0.0] * 3, vm)
+    bb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2]
+    w = ops.where(lim_t & (bb > 0.0), (b[0] * bd[0] + b[1] * bd[1] + b[2] * bd[2])
+                  / ops.where(bb > 0.0, bb, 1.0), 0.0)
+    return nom.mass([w * b[0], w * b[1], w * b[2], 0.0, 0.0, 0.0])
+
+
 def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
     """
     One update of the body-frame PID ``tau = Kp e + Ki z + Kd nu_tilde (+ g_hat(q))``.
@@ -398,10 +419,8 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         vm = g.v_max
         vm = [vm[0] * st.gov_k, vm[1] * st.gov_k, vm[2] * st.gov_k, vm[3], vm[4], vm[5]]
         nu_r = [nu[i] + (tau_eq[i] - zi[i]) * g.inv_kd[i] for i in range(6)]
-        # the translation's reference acceleration nu_d_dot + Kd^-1 Kp e_dot (its rotation
-        # is not fed forward: the attitude keeps its PD)
-        nrd = [nu_d_dot[i] + g.brake_k[i] * e_dot[i] for i in range(3)] + [0.0] * 3
         lim_b = tail = False
+        fd = None
         if g.brake is not None:
             # its error-driven part Kd^-1 Kp e within the braking profile (eq. 7.2), with
             # the tail of an approach (eq. 7.4)
@@ -411,20 +430,12 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
             if f is not None:
                 m = lim_b | tail
                 nu_r = [ops.where(m, nu_d[i] + f[i], nu_r[i]) for i in range(3)] + nu_r[3:]
-                nrd = [ops.where(m, nu_d_dot[i] + fd[i], nrd[i]) for i in range(3)] + nrd[3:]
-        b, bd, lim_e, lim_y = bound_velocity(ops, nu_r, nrd, vm)
+        b, _, lim_e, lim_y = bound_velocity(ops, nu_r, [0.0] * 6, vm)
         lim_t = lim_e | lim_b
         lim = lim_t | lim_y | tail
         if ops.any_(lim):
-            # where the translation is bounded, the reference's change of speed is fed
-            # forward, M_hat (b . b_dot / |b|^2) b (theory eq. 7.5): a velocity loop of gain
-            # Kd alone lags a braking reference by M_hat a / Kd. Along b only: the turn of
-            # b in the body frame (omega x b while the vehicle pitches, omega x e of a far
-            # e) is the rigid body's own C(nu) nu, which the PID does not cancel
-            bb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2]
-            w = ops.where(lim_t & (bb > 0.0), (b[0] * bd[0] + b[1] * bd[1] + b[2] * bd[2])
-                          / ops.where(bb > 0.0, bb, 1.0), 0.0)
-            m_a = nom.mass([w * b[0], w * b[1], w * b[2], 0.0, 0.0, 0.0])
+            m_a = _speed_feedforward(ops, g, nom, nu_r, b, vm, e_dot, nu_d_dot, fd,
+                                     lim_b | tail, lim_t)
             tau_eq = [ops.where(lim, g.kd[i] * (b[i] - nu[i]) + zi[i] + m_a[i], tau_eq[i])
                       for i in range(6)]
     if g.ff:
