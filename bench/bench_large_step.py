@@ -24,10 +24,13 @@ largest roll and pitch, and the share of steps that keep both within 10 deg, end
 (docs/theory.md sec. 7.3).
 
 Run: ``python bench/bench_large_step.py [--cases N] [--seed S] [--workers W] [--late]
-[--set NAME=VALUE ...]``; ``--late`` also lists every late step and the share on time by
-1.5 x the thrust-limited time alone (the issue's literal requirement), both over all steps
-and over the steps where it can be met at all: where 1.5 x that time (distance over the top
-speed) is at least the thrusters' own minimum time from rest
+[--vehicles V,...] [--nominal VEHICLE_FILE] [--set NAME=VALUE ...]``; ``--nominal`` flies
+the controller on another nominal model than the shipped file's (``--vehicles
+bluerov2_heavy --nominal bluerov2_heavy``: the BlueROV2 on its own model, as
+identification gives it, instead of the [WU] set); ``--late`` also lists every late step
+and the share on time by 1.5 x the thrust-limited time alone (the issue's literal
+requirement), both over all steps and over the steps where it can be met at all: where
+1.5 x that time (distance over the top speed) is at least the thrusters' own minimum time from rest
 (``step_response.minimum_time``, full thrust then full reverse thrust); ``--set`` overrides
 a controller parameter (``--set smc.approach_gain=1`` flies without the approach's tail).
 """
@@ -66,6 +69,12 @@ def main():
     ap.add_argument('--seed', type=int, default=1)
     ap.add_argument('--workers', type=int, default=2)
     ap.add_argument('--late', action='store_true', help='list the late steps')
+    ap.add_argument('--vehicles', default='bluerov2_heavy,rexrov',
+                    help='comma-separated suffixes of the shipped files')
+    ap.add_argument('--nominal', metavar='VEHICLE_FILE',
+                    help="the controller's vehicle_config instead of the shipped file's "
+                         "(e.g. bluerov2_heavy: the simulated vehicle's own model, as "
+                         'identification gives it)')
     ap.add_argument('--set', action='append', default=[], metavar='NAME=VALUE',
                     help='controller parameter override, e.g. smc.approach_gain=1')
     a = ap.parse_args()
@@ -78,15 +87,18 @@ def main():
             overrides[name] = float(value)
         except ValueError:
             ap.error(f'--set {item!r}: the value must be a number')
-    jobs = [(v,) + draw + (overrides,) for v in ('bluerov2_heavy', 'rexrov')
+    if a.nominal:
+        overrides['vehicle_config'] = a.nominal
+    jobs = [(v,) + draw + (overrides,) for v in a.vehicles.split(',')
             for draw in _draws(a.cases, a.seed)]
     rows = {}
     with ProcessPoolExecutor(a.workers) as pool:
         for vehicle, ctype, m in pool.map(_one, jobs):
             rows.setdefault((vehicle, ctype), []).append(m)
     print('| vehicle | controller | steps | max roll / pitch (deg) | upright <= 10 deg '
-          '| within 0.1 m | on time | median arrival / allowed |')
-    print('|---|---|---|---|---|---|---|---|')
+          '| within 0.1 m | on time | median arrival / allowed | heading overshoot, max / '
+          'median (deg) |')
+    print('|---|---|---|---|---|---|---|---|---|')
     for (vehicle, ctype), ms in sorted(rows.items()):
         roll = max(m['max_roll_deg'] for m in ms)
         pitch = max(m['max_pitch_deg'] for m in ms)
@@ -94,8 +106,10 @@ def main():
         near = np.mean([m['final_error_m'] <= 0.1 for m in ms])
         ontime = np.mean([m['arrival_s'] <= m['allowed_s'] for m in ms])
         ratio = np.median([m['arrival_s'] / m['allowed_s'] for m in ms])
+        over = [m['yaw_overshoot_deg'] for m in ms]
         print(f'| {vehicle} | {ctype} | {len(ms)} | {roll:.1f} / {pitch:.1f} | {up:.0%} '
-              f'| {near:.0%} | {ontime:.0%} | {ratio:.2f} |')
+              f'| {near:.0%} | {ontime:.0%} | {ratio:.2f} | {max(over):.1f} / '
+              f'{np.median(over):.1f} |')
     if not a.late:
         return
     print('\n| vehicle | controller | within 1.5 x t_thrust alone | median arrival / '

@@ -266,7 +266,7 @@ def minimum_time(plant_params, distance, direction, yaw1):
     return float((1.0 - w) * (t_a[i - 1] + t_b[i - 1]) + w * (t_a[i] + t_b[i]))
 
 
-def step_metrics(result, target, tolerance=0.1):
+def step_metrics(result, target, tolerance=0.1, yaw_target=None):
     """
     Return the step-response figures of a closed-loop result.
 
@@ -278,13 +278,17 @@ def step_metrics(result, target, tolerance=0.1):
         Target position, world NED (m).
     tolerance : float
         Arrival radius (m).
+    yaw_target : float, optional
+        Target heading (rad), the run starting at heading 0 and turning the short way.
 
     Returns
     -------
     dict
         ``max_roll_deg``, ``max_pitch_deg`` (largest ``|roll|``, ``|pitch|`` of the run),
         ``final_error_m``, ``arrival_s`` (first time after which the position error stays
-        within ``tolerance``; ``inf`` if it never does), ``saturation_fraction``.
+        within ``tolerance``; ``inf`` if it never does), ``saturation_fraction``; with
+        ``yaw_target``, ``yaw_overshoot_deg``: how far the heading went past the target
+        in the direction of the turn (0 if it never did).
 
     """
     eul = np.array([quat_to_euler(q) for q in result['q']])
@@ -296,10 +300,14 @@ def step_metrics(result, target, tolerance=0.1):
         arrival = float(result['t'][out_idx[-1] + 1])
     else:
         arrival = math.inf
-    return {'max_roll_deg': float(np.degrees(np.max(np.abs(eul[:, 0])))),
-            'max_pitch_deg': float(np.degrees(np.max(np.abs(eul[:, 1])))),
-            'final_error_m': float(err[-1]), 'arrival_s': arrival,
-            'saturation_fraction': float(np.mean(result['saturated']))}
+    out = {'max_roll_deg': float(np.degrees(np.max(np.abs(eul[:, 0])))),
+           'max_pitch_deg': float(np.degrees(np.max(np.abs(eul[:, 1])))),
+           'final_error_m': float(err[-1]), 'arrival_s': arrival,
+           'saturation_fraction': float(np.mean(result['saturated']))}
+    if yaw_target is not None:
+        past = math.copysign(1.0, yaw_target) * (np.unwrap(eul[:, 2]) - yaw_target)
+        out['yaw_overshoot_deg'] = float(np.degrees(max(float(np.max(past)), 0.0)))
+    return out
 
 
 def linear_range(controller):
@@ -327,7 +335,7 @@ def _run(vehicle, ctype, plant, start, target, dyaw, current, duration, override
     out = closed_loop.simulate(plant, b.vehicle, ctype, None, ref, duration,
                                controller=b.controller, x0=x0, substep=SUBSTEP,
                                current=None if current is None else {'mean': current})
-    return step_metrics(out, target), b.controller
+    return step_metrics(out, target, yaw_target=dyaw), b.controller
 
 
 def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3.0,
