@@ -37,7 +37,8 @@
       approach_fraction: 0.8            # bounded approach: nu_r within 0.8 x the thrust-limited
       velocity_limit: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0]  # speed (0 = auto); docs/theory.md sec. 7
       braking_fraction: 0.5            # error-driven speed <= sqrt(2 a |e_p|), a = 0.5 x the
-                                       # thrust-limited deceleration (docs/theory.md eq. 7.2)
+                                       # thrust-limited deceleration, and the yaw rate alike
+                                       # (docs/theory.md eqs. 7.2, 7.6)
       approach_gain: 2.0               # after a bounded approach: this x the law's slope beyond
                                        # approach_radius until within it (docs/theory.md eq. 7.4)
       approach_radius: 0.05            # m: where the tail ends

@@ -53,7 +53,7 @@ from uuv_smc.core.control.bounds import bound_velocity
 from uuv_smc.core.control.ops import SCALAR
 
 __all__ = ['thrust_limited_speeds', 'velocity_bound', 'braking_decelerations',
-           'bound_reference_velocity']
+           'yaw_braking_deceleration', 'bound_reference_velocity']
 
 
 def thrust_limited_speeds(model, wrench_limits):
@@ -167,6 +167,31 @@ def braking_decelerations(model, wrench_limits, fraction):
     with np.errstate(invalid='ignore', divide='ignore'):
         out = np.where(np.isfinite(f) & (f > 0.0) & (m > 0.0), fraction * f / m, np.inf)
     return None if np.all(np.isinf(out)) else out
+
+
+def yaw_braking_deceleration(model, wrench_limits, fraction):
+    """
+    Return the yaw braking profile's deceleration (rad/s^2), or None when off.
+
+    ``a = fraction tau_max_N / M_66`` (the yaw moment limit over the nominal yaw inertia,
+    added inertia included; damping not counted), as :func:`braking_decelerations` for
+    the translation (docs/theory.md eq. 7.6).
+
+    Parameters
+    ----------
+    model : uuv_smc.core.model.dynamics.VehicleModel
+        The nominal model.
+    wrench_limits : array_like, shape (6,)
+        Per-axis wrench bound (N, N m); an infinite yaw limit gives no braking.
+    fraction : float
+        Share of the thrust-limited deceleration (-); 0 turns the profile off.
+
+    """
+    lim = float(np.asarray(wrench_limits, dtype=float)[5])
+    m = float(np.asarray(model.M, dtype=float)[5, 5])
+    if fraction <= 0.0 or not math.isfinite(lim) or lim <= 0.0 or m <= 0.0:
+        return None
+    return fraction * lim / m
 
 
 def bound_reference_velocity(nu_r, nu_r_dot, v_max):

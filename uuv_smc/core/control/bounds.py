@@ -22,7 +22,8 @@ components with an arithmetic backend ``ops`` (one controller or a batch).
 decelerations from the nominal model).
 """
 
-__all__ = ['bound_velocity', 'brake_velocity', 'unbounded', 'governor', 'latch_tail',
+__all__ = ['bound_velocity', 'brake_velocity', 'brake_yaw', 'unbounded', 'governor',
+           'latch_tail',
            'TAIL_STILL', 'GOV_SHRINK', 'GOV_RECOVER', 'GOV_MARGIN', 'GOV_CEIL']
 
 
@@ -130,6 +131,30 @@ def brake_velocity(ops, k, e, e_dot, inv_a2, tail=None):
           - (e[0] * e_dot[0] + e[1] * e_dot[1] + e[2] * e_dot[2]) / e2s)
     out_d = [ops.where(lim_b, (f_dot[i] - f[i] * rr) / r, f_dot[i]) for i in range(3)]
     return lim_b, out, out_d
+
+
+def brake_yaw(ops, k, e, e_dot, inv_2a):
+    """
+    Bound the error-driven yaw rate ``f = k e`` by the braking profile (theory eq. 7.6).
+
+    ``k`` the law's slope in yaw (1/s: ``2 Lambda``, ``Lambda`` or ``Kp / Kd``), ``e`` the
+    heading error (rad), ``e_dot`` its rate (rad/s), ``inv_2a`` the braking profile's
+    ``1 / (2 a)`` (s^2/rad; 0: none). The bound is ``|f| <= sqrt(2 a |e|)``, the rate from
+    which ``a`` stops the turn within ``|e|``, as eq. 7.2 for the translation; it binds
+    where ``k^2 e^2 / (2 a) > |e|``, i.e. beyond ``|e| = 2 a / k^2``. There the rate is
+    ``sign(e) sqrt(2 a |e|)``, with the exact derivative ``a e_dot / sqrt(2 a |e|)``.
+
+    Returns ``(lim, f, f_dot)``: whether it binds and, where it does, the bounded rate and
+    its derivative; ``(False, None, None)`` where it binds nowhere.
+    """
+    ae = abs(e)
+    lim = k * k * e * e * inv_2a > ae
+    if not ops.any_(lim):
+        return lim, None, None
+    # where it binds inv_2a > 0 and |e| > 0
+    inv = ops.where(lim, inv_2a, 1.0)
+    v = ops.sqrt(ops.where(lim, ae, 1.0) / inv)
+    return lim, ops.copysign(v, e), 0.5 * e_dot / (inv * v)
 
 
 def unbounded(ops, e, lim_t, lim_y):

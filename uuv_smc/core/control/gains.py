@@ -87,7 +87,8 @@ def _approach_specs():
                  'braking profile of the bounded approach (theory section 7.2): the error-driven '
                  'reference speed is at most sqrt(2 a |e_p|), a_i = this fraction x the nominal '
                  'thrust-limited deceleration (tau_max_i - |g_i|) / M_ii (added mass included); '
-                 '0 = off (-)'),
+                 'the error-driven yaw rate likewise, at most sqrt(2 a |e_yaw|), a = this '
+                 'fraction x tau_max_N / M_66 (theory eq. 7.6); 0 = off (-)'),
         GainSpec('approach_gain', 2.0, 'float', 1.0, 20.0,
                  'tail of a bounded approach (theory eq. 7.4): once the translation has been '
                  'bounded toward a reference at rest, the error-driven reference speed has '

@@ -31,6 +31,7 @@ import math
 
 from uuv_smc.core.control.bounds import bound_velocity
 from uuv_smc.core.control.bounds import brake_velocity
+from uuv_smc.core.control.bounds import brake_yaw
 from uuv_smc.core.control.bounds import governor
 from uuv_smc.core.control.bounds import latch_tail
 from uuv_smc.core.control.bounds import unbounded
@@ -275,7 +276,7 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
         vm = [vm[0] * st.gov_k, vm[1] * st.gov_k, vm[2] * st.gov_k, vm[3], vm[4], vm[5]]
         if zi is None:
             ap = [s[i] + nu[i] for i in range(6)]
-            apd = nrd
+            apd = list(nrd)
         else:
             ap = [s[i] + nu[i] - zi[i] for i in range(6)]
             apd = [nrd[i] - lam2[i] * e[i] for i in range(6)]
@@ -290,7 +291,15 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
                 m = lim_b | tail
                 ap = [ops.where(m, nu_d[i] + f[i], ap[i]) for i in range(3)] + ap[3:]
                 apd = [ops.where(m, nu_d_dot[i] + fd[i], apd[i]) for i in range(3)] + apd[3:]
+        lim_w = False
+        if g.brake_yaw is not None:
+            # the error-driven yaw rate within its braking profile (eq. 7.6)
+            lim_w, fw, fwd = brake_yaw(ops, g.yaw_k, e[5], e_dot[5], g.brake_yaw[0])
+            if fw is not None:
+                ap[5] = ops.where(lim_w, nu_d[5] + fw, ap[5])
+                apd[5] = ops.where(lim_w, nu_d_dot[5] + fwd, apd[5])
         b, bd, lim_e, lim_y = bound_velocity(ops, ap, apd, vm)
+        lim_y = lim_y | lim_w
         lim_t = lim_e | lim_b
         lim = lim_t | lim_y | tail
         if ops.any_(lim):
@@ -407,7 +416,8 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
 
     The same interface and returns as :func:`smc_update` (``s = nu_tilde``); the
     reference velocity ``nu_d + Kd^-1 Kp e`` is bounded (theory eq. 7.3), and where its
-    translation is, the change of its speed is fed forward with ``M_hat`` (eq. 7.5). With
+    translation is, the change of its speed is fed forward with ``M_hat`` (eq. 7.5), as
+    is the yaw braking profile's change of rate (eq. 7.6). With
     ``coriolis_feedforward`` the nominal ``C_hat(nu) nu`` is added in roll and pitch.
     """
     e, e_dot, nt, nu_d, nu_d_dot = tracking(ops, p, q, nu, d)
@@ -430,12 +440,24 @@ def pid_update(ops, st, g, nom, cut, p, q, nu, d, dt):
             if f is not None:
                 m = lim_b | tail
                 nu_r = [ops.where(m, nu_d[i] + f[i], nu_r[i]) for i in range(3)] + nu_r[3:]
-        b, _, lim_e, lim_y = bound_velocity(ops, nu_r, [0.0] * 6, vm)
+        lim_w = False
+        if g.brake_yaw is not None:
+            # the error-driven yaw rate Kp / Kd e within its braking profile (eq. 7.6)
+            lim_w, fw, fwd = brake_yaw(ops, g.yaw_k, e[5], e_dot[5], g.brake_yaw[0])
+            if fw is not None:
+                nu_r[5] = ops.where(lim_w, nu_d[5] + fw, nu_r[5])
+        b, _, lim_e, lim_r = bound_velocity(ops, nu_r, [0.0] * 6, vm)
+        lim_y = lim_r | lim_w
         lim_t = lim_e | lim_b
         lim = lim_t | lim_y | tail
         if ops.any_(lim):
             m_a = _speed_feedforward(ops, g, nom, nu_r, b, vm, e_dot, nu_d_dot, fd,
                                      lim_b | tail, lim_t)
+            if ops.any_(lim_w):
+                # the braking profile's change of yaw rate, fed forward (eq. 7.6)
+                ry = nom.mass([0.0] * 5
+                              + [ops.where(lim_w & ops.not_(lim_r), nu_d_dot[5] + fwd, 0.0)])
+                m_a = [m_a[i] + ry[i] for i in range(6)]
             tau_eq = [ops.where(lim, g.kd[i] * (b[i] - nu[i]) + zi[i] + m_a[i], tau_eq[i])
                       for i in range(6)]
     if g.ff:

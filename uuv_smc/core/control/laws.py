@@ -47,6 +47,7 @@ import numpy as np
 from uuv_smc.core.control import kernel
 from uuv_smc.core.control.approach import braking_decelerations
 from uuv_smc.core.control.approach import velocity_bound
+from uuv_smc.core.control.approach import yaw_braking_deceleration
 from uuv_smc.core.control.gains import CONTROLLER_TYPES
 from uuv_smc.core.control.gains import default_gains
 from uuv_smc.core.control.gains import GAIN_SCHEMAS
@@ -184,6 +185,11 @@ class Controller:
         # the kernel's form: 1 / a_i^2 (s^4/m^2), 0 where none; only with the bound on
         self._brake = None if a is None or self.velocity_bound is None else \
             _floats(1.0 / (a * a))
+        a_y = yaw_braking_deceleration(self.nominal, self.wrench_limits,
+                                       g['braking_fraction'])
+        # 1 / (2 a) (s^2/rad), only with the bound on (theory eq. 7.6)
+        self._brake_yaw = None if a_y is None or self.velocity_bound is None else \
+            [0.5 / a_y]
 
     def reset(self):
         """Clear every internal state (integrators, adaptation, governor)."""
@@ -256,8 +262,9 @@ class SlidingModeController(Controller):
             bounds=g['rho_mode'] == 'bounds',
             beta=(float(g['mass_uncertainty']), float(g['damping_uncertainty']),
                   float(g['restoring_uncertainty'])),
-            dist=_floats(g['disturbance_bound']), v_max=None, brake=None,
-            brake_k=slopes, tail_k=_tail_slopes(g, slopes),
+            dist=_floats(g['disturbance_bound']), v_max=None, brake=None, brake_yaw=None,
+            brake_k=slopes, yaw_k=2.0 * lam[5] if g['surface'] == 'integral' else lam[5],
+            tail_k=_tail_slopes(g, slopes),
             tail_r=float(g['approach_radius']))
         self._start_window = float(g['start_estimate'])
         st = getattr(self, '_state', None)
@@ -271,6 +278,7 @@ class SlidingModeController(Controller):
         b = self.velocity_bound
         self._pack.v_max = None if b is None else _floats(b)
         self._pack.brake = self._brake
+        self._pack.brake_yaw = self._brake_yaw
 
     def reset(self):
         """Clear the integral, the super-twisting state, the adaptive gain, the governor."""
@@ -371,6 +379,7 @@ class PidController(Controller):
                                                       math.inf)
         self._pack.v_max = None if self._bound is None else _floats(self._bound)
         self._pack.brake = self._brake
+        self._pack.brake_yaw = self._brake_yaw
 
     def _apply_gains(self, g):
         kp, ki, kd = _floats(g['kp']), _floats(g['ki']), _floats(g['kd'])
@@ -380,8 +389,8 @@ class PidController(Controller):
         slopes = [p * i for p, i in zip(kp[:3], inv_kd[:3])]
         self._pack = pk = SimpleNamespace(
             kp=kp, ki=ki, kd=kd, ff=bool(g['restoring_feedforward']),
-            cff=bool(g['coriolis_feedforward']), v_max=None, brake=None,
-            brake_k=slopes, tail_k=_tail_slopes(g, slopes),
+            cff=bool(g['coriolis_feedforward']), v_max=None, brake=None, brake_yaw=None,
+            brake_k=slopes, yaw_k=kp[5] * inv_kd[5], tail_k=_tail_slopes(g, slopes),
             tail_r=float(g['approach_radius']),
             z_lim=[b / a if a > 0.0 else 0.0 for a, b in zip(ki, lim)],
             inv_kd=inv_kd)

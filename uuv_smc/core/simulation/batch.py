@@ -55,9 +55,10 @@ def _stack(values):
 
 
 #: Optional gains (None: off) and the value per component that means off in a batch:
-#: the velocity bound (inf), the braking profile's ``1 / a^2`` (0) and the approach tail's
-#: extra slope (0).
-_OPTIONAL = {'v_max': (6, math.inf), 'brake': (3, 0.0), 'tail_k': (3, 0.0)}
+#: the velocity bound (inf), the braking profile's ``1 / a^2`` (0), the yaw braking
+#: profile's ``1 / (2 a)`` (0) and the approach tail's extra slope (0).
+_OPTIONAL = {'v_max': (6, math.inf), 'brake': (3, 0.0), 'brake_yaw': (1, 0.0),
+             'tail_k': (3, 0.0)}
 
 
 def _pack_batch(packs):
