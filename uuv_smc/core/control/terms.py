@@ -64,6 +64,11 @@ class NominalTerms:
         lin = self._d_lin(nu)
         return [lin[i] + self.d_quad[i] * abs(nu[i]) * nu[i] for i in range(6)]
 
+    def damping_along(self, nu, x):
+        """Return ``D(nu) x = D_lin x + d_q |nu| x``: the damping matrix at ``nu`` on ``x``."""
+        lin = self._d_lin(x)
+        return [lin[i] + self.d_quad[i] * abs(nu[i]) * x[i] for i in range(6)]
+
     def restoring(self, ops, q):
         """Return ``g(q) = -[(W - B) k; (W r_g - B r_b) x k]``, ``k = R^T e_z`` (eq. 4.6)."""
         w, x, y, z = q
