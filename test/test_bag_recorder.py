@@ -62,6 +62,22 @@ def _odom(i):
     return msg
 
 
+def _snapshot(src, dst):
+    """
+    Copy the directory ``src`` to ``dst`` as a power loss leaves it, the writer running.
+
+    A file that vanishes between listing and copying (the recorder replaces
+    ``metadata.yaml`` through a renamed ``metadata.yaml.tmp``) is not on the disk any more
+    at that instant: it is left out, as ``shutil.copytree`` cannot.
+    """
+    dst.mkdir(parents=True)
+    for f in sorted(src.iterdir()):
+        try:
+            shutil.copy2(f, dst / f.name)
+        except FileNotFoundError:
+            pass
+
+
 def _make_trajectory():
     from geometry_msgs.msg import Transform
     from geometry_msgs.msg import Twist
@@ -301,7 +317,7 @@ def test_sigkill_and_power_loss_lose_at_most_the_last_flush(ros_env, ros_context
                 time.sleep(CRASH_PERIOD)
             cuts[name] = time.monotonic()
             if name == 'copy':
-                shutil.copytree(out, copy)       # power loss: the disk as it is now
+                _snapshot(out, copy)             # power loss: the disk as it is now
             else:
                 proc.send_signal(signal.SIGKILL)    # messages still flowing
         proc.communicate(timeout=20)
