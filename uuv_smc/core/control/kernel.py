@@ -312,12 +312,13 @@ def smc_update(ops, st, g, nom, cut, p, q, nu, d, dt):
                 nrd = [ops.where(lim, bd[i] + lam2[i] * ue[i], nrd[i]) for i in range(6)]
     a_eq = [nrd[i] + g.k[i] * s[i] for i in range(6)]
     cor = nom.coriolis(nu)
-    dmp = nom.damping(nu)
     if ops.any_(lim_t):
-        # in a bounded approach the damping is fed forward at the bounded reference
-        # velocity, not at the velocity flown (theory eq. 7.7)
-        d_b = nom.damping_along(nu, [b[0], b[1], b[2], nu[3], nu[4], nu[5]])
-        dmp = [ops.where(lim_t, d_b[i], dmp[i]) for i in range(6)]
+        # in a bounded approach the damping D(nu) acts on the bounded reference velocity,
+        # not on the velocity flown (theory eq. 7.7); D(nu) nu elsewhere, the same bits
+        dmp = nom.damping_along(nu, [ops.where(lim_t, b[i], nu[i]) for i in range(3)]
+                                + list(nu[3:]))
+    else:
+        dmp = nom.damping(nu)
     res = nom.restoring(ops, q)
     m_a = nom.mass(a_eq)
     tau_eq = [m_a[i] + cor[i] + dmp[i] + res[i] for i in range(6)]
