@@ -249,8 +249,8 @@ class SlidingModeController(Controller):
 
     def _apply_gains(self, g):
         lam = _floats(g['lambda'])
-        # the error-driven slopes of the translation (theory eq. 7.2): 2 Lambda, Lambda plain
-        slopes = [2.0 * x for x in lam[:3]] if g['surface'] == 'integral' else lam[:3]
+        # the error-driven slopes (theory eqs. 7.2, 7.6): 2 Lambda, Lambda plain
+        slopes = [2.0 * x for x in lam] if g['surface'] == 'integral' else lam
         self._pack = pk = SimpleNamespace(
             integral=g['surface'] == 'integral', robust=self._robust, lam=lam,
             lam2=[x * x for x in lam], k=_floats(g['k']), rho0=_floats(g['rho']),
@@ -263,8 +263,7 @@ class SlidingModeController(Controller):
             beta=(float(g['mass_uncertainty']), float(g['damping_uncertainty']),
                   float(g['restoring_uncertainty'])),
             dist=_floats(g['disturbance_bound']), v_max=None, brake=None, brake_yaw=None,
-            brake_k=slopes, yaw_k=2.0 * lam[5] if g['surface'] == 'integral' else lam[5],
-            tail_k=_tail_slopes(g, slopes),
+            brake_k=slopes[:3], yaw_k=slopes[5], tail_k=_tail_slopes(g, slopes[:3]),
             tail_r=float(g['approach_radius']))
         self._start_window = float(g['start_estimate'])
         st = getattr(self, '_state', None)
@@ -385,12 +384,12 @@ class PidController(Controller):
         kp, ki, kd = _floats(g['kp']), _floats(g['ki']), _floats(g['kd'])
         lim = _floats(g['integral_limit'])
         inv_kd = [1.0 / a if a > 0.0 else 0.0 for a in kd]
-        # the error-driven slopes of the translation, Kd^-1 Kp (theory eq. 7.3)
-        slopes = [p * i for p, i in zip(kp[:3], inv_kd[:3])]
+        # the error-driven slopes Kd^-1 Kp (theory eqs. 7.3, 7.6)
+        slopes = [p * i for p, i in zip(kp, inv_kd)]
         self._pack = pk = SimpleNamespace(
             kp=kp, ki=ki, kd=kd, ff=bool(g['restoring_feedforward']),
             cff=bool(g['coriolis_feedforward']), v_max=None, brake=None, brake_yaw=None,
-            brake_k=slopes, yaw_k=kp[5] * inv_kd[5], tail_k=_tail_slopes(g, slopes),
+            brake_k=slopes[:3], yaw_k=slopes[5], tail_k=_tail_slopes(g, slopes[:3]),
             tail_r=float(g['approach_radius']),
             z_lim=[b / a if a > 0.0 else 0.0 for a, b in zip(ki, lim)],
             inv_kd=inv_kd)

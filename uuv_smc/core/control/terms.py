@@ -60,9 +60,8 @@ class NominalTerms:
         return [a[0], a[1], a[2], b[0] + c[0], b[1] + c[1], b[2] + c[2]]
 
     def damping(self, nu):
-        """Return ``D_lin nu + d_q |nu| nu`` (eq. 6.57)."""
-        lin = self._d_lin(nu)
-        return [lin[i] + self.d_quad[i] * abs(nu[i]) * nu[i] for i in range(6)]
+        """Return ``D(nu) nu = D_lin nu + d_q |nu| nu`` (eq. 6.57)."""
+        return self.damping_along(nu, nu)
 
     def damping_along(self, nu, x):
         """Return ``D(nu) x = D_lin x + d_q |nu| x``: the damping matrix at ``nu`` on ``x``."""
