@@ -39,6 +39,15 @@
         min_depth: 0.3              # m below the surface: no lock above (typical)
         max_yaw_rate: 1.0           # rad/s: no lock in sharper turns (typical)
         # dropouts: [40.0, 45.0]    # scheduled outages [t0, t1, ...] in plant time (s)
+      water_track:                  # the DVL's water-tracking mode (velocity through the water)
+        enabled: false              # true: topic water_track (Teledyne Pathfinder class: with
+                                    # bottom track; an A50 runs one mode: set dvl.enabled false)
+        rate: 2.0                   # Hz: Water Linked docs, "Water Tracking", 2 Hz update
+        latency: 0.0                # s
+        dropout_probability: 0.0
+        sigma: 0.02                 # m/s per body axis (typical)
+        min_altitude: 4.5           # m: layer 1.5-4.5 m below the DVL (Water Linked docs)
+        max_speed: 7.5              # m/s through the water: Water Linked docs
       depth:                        # Blue Robotics Bar30 (TE MS5837-30BA)
         enabled: true
         rate: 20.0                  # Hz (typical for 10-50 Hz)

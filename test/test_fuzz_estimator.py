@@ -57,9 +57,10 @@ from uuv_smc.core.model.measurements import DvlMeasurement
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes.state_estimator import StateEstimator
 
-EXAMPLES = {'imu': 150, 'dvl': 100, 'depth': 80, 'position_fix': 80, 'cmd_wrench': 80}
-SENSOR = {'imu': 'imu', 'dvl': 'dvl', 'depth': 'depth', 'position_fix': 'position_fix',
-          'cmd_wrench': 'command'}
+EXAMPLES = {'imu': 150, 'dvl': 100, 'water_track': 80, 'depth': 80, 'position_fix': 80,
+            'cmd_wrench': 80}
+SENSOR = {'imu': 'imu', 'dvl': 'dvl', 'water_track': 'water_track', 'depth': 'depth',
+          'position_fix': 'position_fix', 'cmd_wrench': 'command'}
 
 
 def _settings(topic):
@@ -221,6 +222,12 @@ def test_imu(estimator, case):
 @given(case=dvl())
 def test_dvl(estimator, case):
     _case(estimator, 'dvl', case)
+
+
+@_settings('water_track')
+@given(case=dvl())
+def test_water_track(estimator, case):
+    _case(estimator, 'water_track', case)
 
 
 @_settings('depth')

@@ -28,6 +28,7 @@ from uuv_smc.core.model.measurements import DepthMeasurement
 from uuv_smc.core.model.measurements import DvlMeasurement
 from uuv_smc.core.model.measurements import ImuMeasurement
 from uuv_smc.core.model.measurements import PositionFix
+from uuv_smc.core.model.measurements import WaterTrackMeasurement
 from uuv_smc.core.model.plant import Plant
 from uuv_smc.core.model.sensor_config import FIELDS
 from uuv_smc.core.model.sensor_config import SensorConfig
@@ -40,7 +41,9 @@ from uuv_smc.core.model.vehicle_file import load_vehicle
 DT_NS = 20_000_000  # 50 Hz steps, as the node's default odom_rate
 G = 9.80665
 TYPES = {ImuMeasurement: 'imu', DvlMeasurement: 'dvl', DepthMeasurement: 'depth',
-         PositionFix: 'position_fix'}
+         PositionFix: 'position_fix', WaterTrackMeasurement: 'water_track'}
+#: Every sensor on (the water track is off by default).
+ALL_ON = {'water_track': {'enabled': True}}
 
 
 def state(depth=5.0, yaw=0.0, nu=(0.0,) * 6):
@@ -142,9 +145,9 @@ def flat(steps, name):
 
 
 def test_same_seed_same_measurements_other_seed_others():
-    a = run(SensorSuite(None, seed=5), 3.0)
-    b = run(SensorSuite(None, seed=5), 3.0)
-    c = run(SensorSuite(None, seed=6), 3.0)
+    a = run(SensorSuite(ALL_ON, seed=5), 3.0)
+    b = run(SensorSuite(ALL_ON, seed=5), 3.0)
+    c = run(SensorSuite(ALL_ON, seed=6), 3.0)
     for name in FIELDS:
         np.testing.assert_array_equal(flat(a, name), flat(b, name))
         assert not np.array_equal(flat(a, name), flat(c, name))
@@ -167,10 +170,11 @@ def test_reset_replays_and_reset_with_a_seed_changes():
     {'dvl': {'enabled': False, 'sigma': 0.5}},
     {'depth': {'rate': 50.0, 'dropout_probability': 0.3}},
     {'dvl': {'dropouts': [[0.5, 1.5]]}, 'depth': {'enabled': False}},
+    {'water_track': {'enabled': False}},
 ])
 def test_one_sensor_never_changes_another_sensors_draws(change):
-    base = run(SensorSuite(None, seed=9), 3.0)
-    changed = run(SensorSuite(change, seed=9), 3.0)
+    base = run(SensorSuite(ALL_ON, seed=9), 3.0)
+    changed = run(SensorSuite(dict(ALL_ON, **change), seed=9), 3.0)
     for name in FIELDS:
         if name not in change:
             np.testing.assert_array_equal(flat(base, name), flat(changed, name))
@@ -195,7 +199,7 @@ RTOL_VAR = 0.15
 
 
 def stats_suite(**imu):
-    cfg = {name: {'rate': 50.0, 'latency': 0.0} for name in FIELDS}
+    cfg = {name: {'rate': 50.0, 'latency': 0.0, 'enabled': True} for name in FIELDS}
     cfg['imu'].update(imu)
     return SensorSuite(cfg, seed=11)
 
@@ -204,10 +208,12 @@ def test_reported_covariance_is_the_noise_drawn():
     suite = stats_suite(gyro_bias_random_walk=0.0)
     x = state(yaw=0.4)
     steps = run(suite, (N_STATS - 1) * DT_NS * 1e-9, x=x)
-    dvl, depth, fixes, imu = (of(steps, n) for n in ('dvl', 'depth', 'position_fix', 'imu'))
-    assert min(len(dvl), len(depth), len(imu)) == N_STATS
-    v = np.array([m.v for m in dvl])
-    np.testing.assert_allclose(np.var(v, axis=0), np.diag(dvl[0].cov), rtol=RTOL_VAR)
+    names = ('dvl', 'water_track', 'depth', 'position_fix', 'imu')
+    dvl, water, depth, fixes, imu = (of(steps, n) for n in names)
+    assert min(len(dvl), len(water), len(depth), len(imu)) == N_STATS
+    for sensor in (dvl, water):
+        v = np.array([m.v for m in sensor])
+        np.testing.assert_allclose(np.var(v, axis=0), np.diag(sensor[0].cov), rtol=RTOL_VAR)
     np.testing.assert_allclose(np.var([m.z for m in depth]), depth[0].var, rtol=RTOL_VAR)
     p = np.array([m.p for m in fixes])
     np.testing.assert_allclose(np.var(p[:, :2], axis=0), np.diag(fixes[0].cov)[:2],

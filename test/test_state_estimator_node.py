@@ -76,6 +76,7 @@ def test_lockstep_over_dds_one_odom_per_imu_stamped_like_it(ros_context, executo
     pubs = {topic: sim.create_publisher(type_, topic, qos) for topic, type_ in (
         ('imu', imu_msg(run.events[-2][2]).__class__),
         ('dvl', BUILDERS['dvl'](run.events[0][2]).__class__),
+        ('water_track', BUILDERS['dvl'](run.events[0][2]).__class__),
         ('depth', BUILDERS['depth'](run.events[1][2]).__class__),
         ('position_fix', BUILDERS['depth'](run.events[1][2]).__class__),
         ('cmd_wrench', wrench_msg(0.0, np.zeros(6)).__class__))}

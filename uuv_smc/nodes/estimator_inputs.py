@@ -28,6 +28,7 @@ Readers turn the sensor messages of the contract into the core measurement types
   as that of the body-frame error rotation vector.
 * ``dvl`` (``geometry_msgs/TwistWithCovarianceStamped``, frame ``dvl_frame``, default the
   body frame): the linear part, velocity over ground; its 3x3 covariance block.
+* ``water_track`` (the same type and frame): the DVL's velocity through the water.
 * ``depth`` (``geometry_msgs/PoseWithCovarianceStamped``, world frame): ``z`` and its
   variance ``covariance[14]``; the rest of the message is not read.
 * ``position_fix`` (same type, world frame): the position and its 3x3 covariance block,
@@ -47,11 +48,13 @@ from uuv_smc.core.model.measurements import DepthMeasurement
 from uuv_smc.core.model.measurements import DvlMeasurement
 from uuv_smc.core.model.measurements import ImuMeasurement
 from uuv_smc.core.model.measurements import PositionFix
+from uuv_smc.core.model.measurements import WaterTrackMeasurement
 from uuv_smc.nodes import conversions
 from uuv_smc.nodes.conversions import MessageRejected
 
-__all__ = ['imu_to_measurement', 'dvl_to_measurement', 'depth_to_measurement',
-           'fix_to_measurement', 'odometry_covariances', 'UNKNOWN_VARIANCE']
+__all__ = ['imu_to_measurement', 'dvl_to_measurement', 'water_track_to_measurement',
+           'depth_to_measurement', 'fix_to_measurement', 'odometry_covariances',
+           'UNKNOWN_VARIANCE']
 
 #: The variance written for a component a message does not provide (the filter's
 #: ``unknown_variance`` default is 1e6: such components are not fused).
@@ -135,8 +138,12 @@ def imu_to_measurement(msg, frame_config, imu_frame, fallback):
                                 cov_f=np.eye(3) * UNKNOWN_VARIANCE)
 
 
-def dvl_to_measurement(msg, frame_config, dvl_frame, fallback):
-    """Read a ``TwistWithCovarianceStamped`` (DVL) into ``(t_ns, DvlMeasurement)``."""
+def dvl_to_measurement(msg, frame_config, dvl_frame, fallback, kind=DvlMeasurement):
+    """
+    Read a ``TwistWithCovarianceStamped`` (DVL) into ``(t_ns, DvlMeasurement)``.
+
+    ``kind`` is the measurement type built (:func:`water_track_to_measurement`).
+    """
     conversions._check_frame('header.frame_id', msg.header.frame_id, dvl_frame)
     conv = frame_config.convention
     B = _matrix(frames.body_vector_to_frd, conv)
@@ -145,7 +152,12 @@ def dvl_to_measurement(msg, frame_config, dvl_frame, fallback):
     conversions.check_magnitude('velocity', v, conversions.MAX_RATE)
     cov = _cov3('covariance', msg.twist.covariance, 0, 6, fallback, B)
     t_ns = conversions.stamp_to_ns(msg.header.stamp)
-    return t_ns, DvlMeasurement(t_ns * 1e-9, B @ v, cov)
+    return t_ns, kind(t_ns * 1e-9, B @ v, cov)
+
+
+def water_track_to_measurement(msg, frame_config, dvl_frame, fallback):
+    """Read a water-track ``TwistWithCovarianceStamped`` into ``(t_ns, WaterTrackMeasurement)``."""
+    return dvl_to_measurement(msg, frame_config, dvl_frame, fallback, WaterTrackMeasurement)
 
 
 def _pose_position(msg, frame_config):

@@ -33,7 +33,7 @@ from uuv_smc.nodes import common
 
 MODES = ('realtime', 'lockstep')
 PROPAGATIONS = (MODEL_AIDED, KINEMATIC)
-TIMEOUT_SENSORS = ('imu', 'dvl', 'depth', 'position_fix', 'command')
+TIMEOUT_SENSORS = ('imu', 'dvl', 'water_track', 'depth', 'position_fix', 'command')
 #: Parameters that may change at run time (the rest are read-only).
 RUNTIME = ('noise.linear_acceleration', 'noise.angular_acceleration',
            'noise.kinematic_linear_acceleration', 'noise.kinematic_angular_acceleration',
@@ -137,18 +137,19 @@ def declare_parameters(node):
             'current cannot be told apart', additional_constraints='6 values >= 0')
     declare('gate_probability', 0.9999, 'chi-square gate of every update (1 = no gate)',
             float_range=(0.5, 1.0))
-    for sensor, default in (('imu', 0.5), ('dvl', 1.0), ('depth', 1.0),
+    for sensor, default in (('imu', 0.5), ('dvl', 1.0), ('water_track', 2.0), ('depth', 1.0),
                             ('position_fix', 5.0), ('command', 1.0)):
         declare(f'timeout.{sensor}', default, f'{sensor} is reported live on /diagnostics '
                 f'while its newest sample is at most this old (s)', float_range=(0.01, 3600.0))
     declare('imu_frame', '', 'header.frame_id of imu messages; empty = body_frame')
-    declare('dvl_frame', '', 'header.frame_id of dvl messages; empty = body_frame')
+    declare('dvl_frame', '', 'header.frame_id of dvl and water_track messages; empty = '
+            'body_frame')
     declare('fallback.orientation_variance', 1e-4, 'imu orientation variance (rad^2) used '
             'when the message gives an all-zero covariance', float_range=(1e-12, 10.0))
     declare('fallback.angular_velocity_variance', 1e-6, 'imu angular velocity variance '
             '((rad/s)^2) for an all-zero covariance', float_range=(1e-12, 10.0))
-    declare('fallback.dvl_variance', 1e-4, 'dvl velocity variance ((m/s)^2) for an '
-            'all-zero covariance', float_range=(1e-12, 10.0))
+    declare('fallback.dvl_variance', 1e-4, 'dvl and water_track velocity variance '
+            '((m/s)^2) for an all-zero covariance', float_range=(1e-12, 10.0))
     declare('fallback.depth_variance', 1e-4, 'depth variance (m^2) for a zero variance',
             float_range=(1e-12, 100.0))
     declare('fallback.position_variance', 1.0, 'position_fix variance (m^2) for an '

@@ -193,7 +193,7 @@ def recorder_status(node, window):
 
 
 #: Sensors whose silence the estimator's status reports (the command too).
-ESTIMATOR_SENSORS = ('imu', 'dvl', 'depth', 'position_fix', 'command')
+ESTIMATOR_SENSORS = ('imu', 'dvl', 'water_track', 'depth', 'position_fix', 'command')
 
 
 def estimator_status(node, window):

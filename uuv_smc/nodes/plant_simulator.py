@@ -382,7 +382,8 @@ class PlantSimulator(Node):
         if self._sensors is not None:
             # Lockstep: the step's time exactly; realtime: plant time (dropout windows).
             t = stamp_ns * 1e-9 if self._mode == 'lockstep' else self._plant.t
-            self._sensors.publish(stamp_ns, t, self._plant.x, self._plant.derivative()[7:13])
+            self._sensors.publish(stamp_ns, t, self._plant.x, self._plant.derivative()[7:13],
+                                  self._plant.current_velocity)
 
     def _on_realtime_tick(self):
         now_ns = self.get_clock().now().nanoseconds

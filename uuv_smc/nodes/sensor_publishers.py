@@ -17,7 +17,9 @@ The sensor topics of ``plant_simulator``: its ``sensors.*`` parameters and publi
 
 With ``sensors.enabled`` the node runs a :class:`uuv_smc.core.model.sensor_suite.SensorSuite`
 on the true state after every odometry it publishes, and publishes what it returns on
-``imu``, ``dvl``, ``depth`` and ``position_fix`` (message layout:
+``imu``, ``dvl``, ``depth`` and ``position_fix``, and on ``water_track`` (the DVL's
+velocity through the water, ``TwistWithCovarianceStamped`` like ``dvl``) when
+``sensors.water_track.enabled`` (message layout:
 :mod:`uuv_smc.nodes.sensor_conversions`). Each message is stamped with the time its
 measurement describes: in lockstep that is the step's time t, except a ``position_fix``
 (or any sensor given a ``latency``), stamped with the earlier time it describes; ``imu``
@@ -40,6 +42,7 @@ from uuv_smc.core.model.measurements import DepthMeasurement
 from uuv_smc.core.model.measurements import DvlMeasurement
 from uuv_smc.core.model.measurements import ImuMeasurement
 from uuv_smc.core.model.measurements import PositionFix
+from uuv_smc.core.model.measurements import WaterTrackMeasurement
 from uuv_smc.core.model.sensor_config import FIELDS
 from uuv_smc.core.model.sensor_config import SensorConfig
 from uuv_smc.core.model.sensor_suite import SensorSuite
@@ -54,6 +57,8 @@ SENSOR_QOS = QoSProfile(
 
 _OUTPUTS = {
     DvlMeasurement: ('dvl', TwistWithCovarianceStamped, sensor_conversions.fill_dvl),
+    WaterTrackMeasurement: ('water_track', TwistWithCovarianceStamped,
+                            sensor_conversions.fill_dvl),
     DepthMeasurement: ('depth', PoseWithCovarianceStamped, sensor_conversions.fill_depth),
     PositionFix: ('position_fix', PoseWithCovarianceStamped,
                   sensor_conversions.fill_position_fix),
@@ -78,9 +83,10 @@ def declare_parameters(node):
 
     """
     enabled = node.declare_parameter('sensors.enabled', False, common.descriptor(
-        'publish the simulated sensors on imu, dvl, depth and position_fix (each with '
-        'its own rate, noise, bias, latency and dropouts; sensors.<sensor>.*); odom '
-        'stays the true state plus noise.*', read_only=True)).value
+        'publish the simulated sensors on imu, dvl, depth and position_fix, and on '
+        'water_track if sensors.water_track.enabled (each with its own rate, noise, bias, '
+        'latency and dropouts; sensors.<sensor>.*); odom stays the true state plus '
+        'noise.*', read_only=True)).value
     values = {}
     for sensor, fields in FIELDS.items():
         values[sensor] = {}
@@ -115,7 +121,7 @@ def sensor_config(values, gravity):
 
 class SensorPublishers:
     """
-    The sensor suite of a ``plant_simulator`` and its four publishers.
+    The sensor suite of a ``plant_simulator`` and its publishers (one per enabled sensor).
 
     Parameters
     ----------
@@ -141,7 +147,7 @@ class SensorPublishers:
                                     msg_type, writer)
         self.published = dict.fromkeys(self.suite.enabled, 0)
 
-    def publish(self, stamp_ns, t, x, nu_dot):
+    def publish(self, stamp_ns, t, x, nu_dot, current=None):
         """
         Publish the measurements due at suite time ``t`` (imu last).
 
@@ -153,6 +159,8 @@ class SensorPublishers:
             Suite time (s): simulated time in lockstep, plant time in realtime.
         x, nu_dot : ndarray
             True state (13,) and body acceleration (6,), NED/FRD.
+        current : ndarray, optional
+            The current at the vehicle (3,), world NED (m/s), for the water track.
 
         Returns
         -------
@@ -160,7 +168,7 @@ class SensorPublishers:
             The measurements published, in order.
 
         """
-        out = self.suite.measure(t, x, nu_dot)
+        out = self.suite.measure(t, x, nu_dot, current)
         for meas in out:
             pub, msg_type, writer = self._pubs[type(meas)]
             msg_stamp = stamp_ns - int(round((t - meas.t) * 1e9))

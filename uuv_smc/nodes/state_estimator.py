@@ -17,8 +17,9 @@ The ``state_estimator`` node: sensor topics and ``cmd_wrench`` in, ``odom`` out.
 
 A thin wrapper around :class:`uuv_smc.core.estimation.ModelAidedEstimator` (an
 error-state EKF on the vehicle model with the commanded wrench, docs/estimation.md). It
-subscribes to ``imu`` (``sensor_msgs/Imu``), ``dvl``
-(``geometry_msgs/TwistWithCovarianceStamped``), ``depth`` and ``position_fix``
+subscribes to ``imu`` (``sensor_msgs/Imu``), ``dvl`` and the optional ``water_track``
+(the DVL's velocity through the water; ``geometry_msgs/TwistWithCovarianceStamped``),
+``depth`` and ``position_fix``
 (``geometry_msgs/PoseWithCovarianceStamped``) and ``cmd_wrench``
 (``geometry_msgs/WrenchStamped``), and publishes ``nav_msgs/Odometry`` with covariance on
 ``odom`` (remap it, e.g. ``-r odom:=odom_est``) and the disturbance estimate on
@@ -72,7 +73,7 @@ from uuv_smc.nodes.estimator_params import StateEstimatorError  # noqa: F401 - r
 
 #: Queue depth of the sensor subscriptions: a step's messages arrive together.
 SENSOR_QUEUE_DEPTH = 20
-TOPICS = ('imu', 'dvl', 'depth', 'position_fix', 'cmd_wrench')
+TOPICS = ('imu', 'dvl', 'water_track', 'depth', 'position_fix', 'cmd_wrench')
 
 
 class StateEstimator(Node):
@@ -109,7 +110,8 @@ class StateEstimator(Node):
         self._fallback = {
             'imu': {'orientation': cfg['fallback.orientation_variance'],
                     'angular_velocity': cfg['fallback.angular_velocity_variance']},
-            'dvl': cfg['fallback.dvl_variance'], 'depth': cfg['fallback.depth_variance'],
+            'dvl': cfg['fallback.dvl_variance'], 'water_track': cfg['fallback.dvl_variance'],
+            'depth': cfg['fallback.depth_variance'],
             'position_fix': cfg['fallback.position_variance']}
         try:
             config = estimator_params.estimator_config(cfg)
@@ -139,6 +141,8 @@ class StateEstimator(Node):
         self.create_subscription(WrenchStamped, 'cmd_wrench', self._on_wrench,
                                  common.COMMAND_QOS)
         self.create_subscription(TwistWithCovarianceStamped, 'dvl', self._on_dvl, qos)
+        self.create_subscription(TwistWithCovarianceStamped, 'water_track',
+                                 self._on_water_track, qos)
         self.create_subscription(PoseWithCovarianceStamped, 'depth', self._on_depth, qos)
         self.create_subscription(PoseWithCovarianceStamped, 'position_fix', self._on_fix, qos)
         self.create_subscription(Imu, 'imu', self._on_imu, qos)
@@ -219,6 +223,12 @@ class StateEstimator(Node):
                          self._fallback['dvl'])
         if got is not None:
             self._fuse('dvl', got[1])
+
+    def _on_water_track(self, msg):
+        got = self._read('water_track', estimator_inputs.water_track_to_measurement, msg,
+                         self._dvl_frame, self._fallback['water_track'])
+        if got is not None:
+            self._fuse('water_track', got[1])
 
     def _on_depth(self, msg):
         got = self._read('depth', estimator_inputs.depth_to_measurement, msg,

@@ -36,8 +36,9 @@ __all__ = ['EstimatorConfig', 'EstimatorConfigError', 'EstimatorError', 'DISTURB
 #: Disturbance models: the world current (3, NED, m/s) in the relative velocity
 #: ``nu_r``; a generalised body force bias (6, FRD, N and N m) added to ``tau``; none.
 DISTURBANCES = ('current', 'force', 'none')
-#: The sensors of the contract, and ``command`` (the commanded wrench).
-SENSORS = ('imu', 'dvl', 'depth', 'position_fix', 'command')
+#: The sensors of the contract, the optional DVL ``water_track`` (velocity through the
+#: water) and ``command`` (the commanded wrench).
+SENSORS = ('imu', 'dvl', 'water_track', 'depth', 'position_fix', 'command')
 #: Model-error parameters estimated with the state: none; ``damping``: the log of a
 #: per-DOF scale of the nominal damping ``D(nu_r) nu_r`` (6); ``bias``: a generalised body
 #: wrench bias (6, N and N m); ``damping_bias``: both (12).
@@ -53,8 +54,8 @@ MODEL_ERRORS = ('auto', 'none', 'damping', 'bias', 'damping_bias')
 WRENCH_BIAS_PRIOR = (0.5, 0.5, 20.0, 5.0, 5.0, 0.2)
 WRENCH_BIAS_WALK = (0.02, 0.02, 0.5, 0.5, 0.5, 0.02)
 #: Age (s) beyond which a sensor is not live (:meth:`ModelAidedEstimator.sensor_status`).
-DEFAULT_TIMEOUTS = {'imu': 0.5, 'dvl': 1.0, 'depth': 1.0, 'position_fix': 5.0,
-                    'command': 1.0}
+DEFAULT_TIMEOUTS = {'imu': 0.5, 'dvl': 1.0, 'water_track': 2.0, 'depth': 1.0,
+                    'position_fix': 5.0, 'command': 1.0}
 
 
 class EstimatorConfigError(UuvSmcError):

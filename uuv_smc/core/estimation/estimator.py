@@ -300,6 +300,7 @@ class ModelAidedEstimator:
             sensor, t, values = check_measurement(measurement, self.config)
         except Rejected as exc:
             sensor = {'ImuMeasurement': 'imu', 'DvlMeasurement': 'dvl',
+                      'WaterTrackMeasurement': 'water_track',
                       'DepthMeasurement': 'depth', 'PositionFix': 'position_fix'}.get(
                 type(measurement).__name__)
             if sensor is None:
@@ -319,7 +320,7 @@ class ModelAidedEstimator:
             s.nu[:3] = values['v']
         elif sensor == 'depth':
             s.p[2] = values['z'][0]
-        else:
+        elif sensor == 'position_fix':
             known = np.diag(values['cov']) < self.config.unknown_variance
             s.p[known] = values['p'][known]
         self._base = s.copy()

@@ -22,6 +22,10 @@ and a covariance ``R``:
 * imu rate: ``omega_m = omega + b_g + n_w``; ``r = omega_m - omega - b_g``, ``H = I`` on
   domega and on db_g;
 * dvl: ``v_m = v + n_v`` (body, over ground); ``r = v_m - v``, ``H = I`` on dv;
+* water_track: ``v_m = v - R^T V_c + n_v`` (body, through the water; needs the current
+  in the state); ``r = v_m - v + R^T V_c``, ``H = I`` on dv, ``-[R^T V_c]x`` on dtheta
+  (``R = R_hat Exp(dtheta)``, so ``R^T V_c = R_hat^T V_c + [R_hat^T V_c]x dtheta``) and
+  ``-R^T`` on dV_c;
 * depth: ``z_m = p_z + n_z``; ``r = z_m - p_z``, ``H = e_z`` on dp;
 * position_fix: ``p_m = p + n_p`` at the time it describes; ``r = p_m - p``, ``H = I`` on
   dp.
@@ -40,10 +44,13 @@ from uuv_smc.core.estimation.errorstate import TH
 from uuv_smc.core.estimation.errorstate import V
 from uuv_smc.core.estimation.errorstate import W
 from uuv_smc.core.geometry.rotations import error_quaternion
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.geometry.rotations import skew
 from uuv_smc.core.model.measurements import DepthMeasurement
 from uuv_smc.core.model.measurements import DvlMeasurement
 from uuv_smc.core.model.measurements import ImuMeasurement
 from uuv_smc.core.model.measurements import PositionFix
+from uuv_smc.core.model.measurements import WaterTrackMeasurement
 
 __all__ = ['Rejected', 'sensor_of', 'check_measurement', 'measurement_rows', 'kalman_update',
            'MAX_POSITION', 'MAX_RATE']
@@ -53,7 +60,7 @@ MAX_POSITION = 1e7
 MAX_RATE = 1e4
 
 _SENSOR = {ImuMeasurement: 'imu', DvlMeasurement: 'dvl', DepthMeasurement: 'depth',
-           PositionFix: 'position_fix'}
+           PositionFix: 'position_fix', WaterTrackMeasurement: 'water_track'}
 
 
 class Rejected(Exception):
@@ -111,8 +118,9 @@ def check_measurement(m, config):
     Raises
     ------
     Rejected
-        ``unknown_type``, ``malformed``, ``non_finite``, ``out_of_range`` or
-        ``bad_covariance``.
+        ``unknown_type``, ``malformed``, ``non_finite``, ``out_of_range``,
+        ``bad_covariance``, or ``no_current`` (a water track, when the disturbance is not
+        the current: the velocity through the water has nothing to refer to).
 
     """
     sensor = sensor_of(m)
@@ -130,7 +138,10 @@ def check_measurement(m, config):
         values = {'q': q / n, 'omega': _vector('omega', m.omega, 3, MAX_RATE),
                   'cov_q': _covariance('cov_q', m.cov_q, 3, config),
                   'cov_omega': _covariance('cov_omega', m.cov_omega, 3, config)}
-    elif sensor == 'dvl':
+    elif sensor in ('dvl', 'water_track'):
+        if sensor == 'water_track' and config.disturbance != 'current':
+            raise Rejected('no_current', f'a water track needs disturbance: current, not '
+                                         f'{config.disturbance}')
         values = {'v': _vector('v', m.v, 3, MAX_RATE),
                   'cov': _covariance('cov', m.cov, 3, config)}
     elif sensor == 'depth':
@@ -166,6 +177,14 @@ def measurement_rows(sensor, values, s, config):
         H = np.zeros((3, n))
         H[:, V] = np.eye(3)
         blocks.append((values['v'] - s.nu[:3], H, values['cov']))
+    elif sensor == 'water_track':
+        Rt = quat_to_rotmat(s.q).T
+        vc_b = Rt @ s.d
+        H = np.zeros((3, n))
+        H[:, V] = np.eye(3)
+        H[:, TH] = -skew(vc_b)
+        H[:, s.D] = -Rt
+        blocks.append((values['v'] - (s.nu[:3] - vc_b), H, values['cov']))
     elif sensor == 'depth':
         H = np.zeros((1, n))
         H[0, 2] = 1.0

@@ -17,9 +17,10 @@ Sensor measurements as the navigation sensors deliver them (NED/FRD, SI units).
 
 The one interface between the simulated sensors (:mod:`uuv_smc.core.model`, the
 ``plant_simulator`` node's ``sensors.*``), the ROS messages (``imu``, ``dvl``, ``depth``,
-``position_fix``) and the state estimator (:mod:`uuv_smc.core.estimation`). Every
-measurement carries ``t``, the time it describes (s): the message stamp. A late
-measurement (a USBL fix) arrives after ``t``; ``arrival`` says when (``t`` if on time).
+``position_fix`` and the optional ``water_track``) and the state estimator
+(:mod:`uuv_smc.core.estimation`). Every measurement carries ``t``, the time it
+describes (s): the message stamp. A late measurement (a USBL fix) arrives after ``t``;
+``arrival`` says when (``t`` if on time).
 
 Frames: world NED, body FRD, as in the rest of the core; the conversion to REP-103
 ENU/FLU happens at the ROS boundary. Covariances are the sensor's honest ones: the
@@ -31,8 +32,8 @@ from dataclasses import field
 
 import numpy as np
 
-__all__ = ['ImuMeasurement', 'DvlMeasurement', 'DepthMeasurement', 'PositionFix',
-           'MEASUREMENT_TYPES']
+__all__ = ['ImuMeasurement', 'DvlMeasurement', 'WaterTrackMeasurement', 'DepthMeasurement',
+           'PositionFix', 'MEASUREMENT_TYPES']
 
 
 def _arr(x, shape):
@@ -101,6 +102,34 @@ class DvlMeasurement:
 
 
 @dataclass
+class WaterTrackMeasurement:
+    """
+    A DVL water-track velocity: body-frame linear velocity relative to the water (m/s).
+
+    A DVL in water-tracking mode ranges on the scatterers of a water layer a few metres
+    below it instead of the seabed: it measures ``v_r = v - R^T V_c``, the velocity through
+    the water (Fossen 2021 eq. 10.1, the current ``V_c`` taken uniform over the layer).
+
+    Attributes
+    ----------
+    t : float
+        Time described (s).
+    v : ndarray, shape (3,)
+        Body linear velocity relative to the water (m/s), body FRD.
+    cov : ndarray, shape (3, 3)
+        Its covariance ((m/s)^2).
+    arrival : float or None
+        When it was delivered (s); ``None``: at ``t``.
+
+    """
+
+    t: float
+    v: np.ndarray
+    cov: np.ndarray
+    arrival: float = None
+
+
+@dataclass
 class DepthMeasurement:
     """
     A pressure depth: the NED ``z`` of the body origin (m, positive down).
@@ -148,7 +177,8 @@ class PositionFix:
     arrival: float = None
 
 
-#: The sensor names of the contract (topics ``imu``, ``dvl``, ``depth``,
-#: ``position_fix``) and their measurement types.
+#: The sensor names (topics ``imu``, ``dvl``, ``depth``, ``position_fix`` of the contract,
+#: and the optional ``water_track``) and their measurement types.
 MEASUREMENT_TYPES = {'imu': ImuMeasurement, 'dvl': DvlMeasurement,
-                     'depth': DepthMeasurement, 'position_fix': PositionFix}
+                     'water_track': WaterTrackMeasurement, 'depth': DepthMeasurement,
+                     'position_fix': PositionFix}

@@ -35,6 +35,14 @@ usual value for that class of instrument; datasheet figures are named):
     (8 Hz here), 2-15 Hz over all modes. Per-ping noise 0.01 m/s, loss of bottom
     lock closer than 0.3 m below the surface and beyond 1 rad/s of yaw rate: *typical*.
     The flat seabed at 30 m depth is a scenario choice.
+``water_track`` -- the DVL's water-tracking mode, off by default: the velocity through
+    the water, from the scatterers of a layer about 1.5-4.5 m below the DVL, valid when
+    the seabed is farther than 4.5 m (``min_altitude``), 2 Hz, at most 7.5 m/s (Water
+    Linked's DVL A50 documentation, "Water Tracking"; on the A50 it is a mode instead of
+    bottom tracking, a Teledyne Pathfinder interleaves water-track pings with the
+    bottom-track ones, Pathfinder DVL Guide, "Water Tracking"). Noise 0.02 m/s per axis
+    (a water layer scatters less than the seabed): *typical*. The seabed is ``dvl``'s
+    ``seabed_depth``.
 ``depth`` -- Blue Robotics Bar30 (TE MS5837-30BA). Datasheet: 0.2 mbar resolution, i.e.
     2 mm of water depth. Noise 0.01 m (resolution plus the pressure fluctuations of a
     moving vehicle) and 20 Hz: *typical*.
@@ -55,7 +63,7 @@ __all__ = ['SENSORS', 'FIELDS', 'GRAVITY_FIELD', 'SensorConfig', 'SensorSettings
            'UNKNOWN_VARIANCE']
 
 #: The sensors, in the order their measurements of one step are returned (``imu`` last).
-SENSORS = ('dvl', 'depth', 'position_fix', 'imu')
+SENSORS = ('dvl', 'water_track', 'depth', 'position_fix', 'imu')
 
 #: Variance reported for a component a sensor does not measure (``depth`` x, y, the
 #: orientation of ``depth`` and ``position_fix``, the z of a horizontal-only fix).
@@ -98,9 +106,9 @@ class Field:
         self.lo_open = lo_open
 
 
-def _common(rate, latency, rate_text):
+def _common(rate, latency, rate_text, enabled=True):
     return [
-        Field('enabled', True, 'bool', 'simulate this sensor'),
+        Field('enabled', enabled, 'bool', 'simulate this sensor'),
         Field('rate', rate, 'float', f'sample rate (Hz); {rate_text}; at most one sample '
               'per simulation step', lo=0.0, hi=10000.0, lo_open=True),
         Field('latency', latency, 'float', 'delay between the time a sample describes '
@@ -151,6 +159,17 @@ FIELDS = {
               'typical)', lo=0.0, hi=1000.0),
         Field('max_yaw_rate', 1.0, 'float', 'no bottom lock in turns faster than this '
               '|yaw rate| (rad/s; typical)', lo=0.0, hi=100.0, lo_open=True),
+    ],
+    'water_track': _common(2.0, 0.0, 'Water Linked DVL A50 water tracking: 2 Hz',
+                           enabled=False) + [
+        Field('sigma', 0.02, 'float', 'white noise of the velocity through the water per '
+              'body axis (m/s; typical)', lo=0.0, hi=10.0),
+        Field('min_altitude', 4.5, 'float', 'no water track closer to the seabed (m; the '
+              "layer 1.5-4.5 m below the DVL, Water Linked's documentation); the seabed "
+              'is dvl.seabed_depth', lo=0.0, hi=12000.0),
+        Field('max_speed', 7.5, 'float', 'no water track beyond this speed through the '
+              "water (m/s; Water Linked's documentation 7.5)", lo=0.0, hi=100.0,
+              lo_open=True),
     ],
     'depth': _common(20.0, 0.0, 'Blue Robotics Bar30 (MS5837-30BA): 10-50 Hz') + [
         Field('sigma', 0.01, 'float', 'white depth noise (m; typical, datasheet '
@@ -258,7 +277,7 @@ class SensorConfig:
 
     Attributes
     ----------
-    imu, dvl, depth, position_fix : SensorSettings
+    imu, dvl, water_track, depth, position_fix : SensorSettings
         The settings per sensor.
     gravity : float
         Gravity (m/s^2) in the specific force.

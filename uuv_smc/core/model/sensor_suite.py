@@ -19,7 +19,8 @@ Seeded navigation sensors at their own rates: IMU/AHRS, DVL, pressure depth, USB
 measurements of :mod:`uuv_smc.core.model.measurements` (NED/FRD) that are due then::
 
     suite = SensorSuite({'dvl': {'dropouts': [[30.0, 35.0]]}}, seed=3)
-    for each step t:   measurements = suite.measure(t, plant.x, plant.derivative()[7:13])
+    for each step t:   measurements = suite.measure(t, plant.x, plant.derivative()[7:13],
+                                           plant.current_velocity)
 
 Semantics (the contract of the ``plant_simulator`` sensor topics):
 
@@ -29,13 +30,15 @@ Semantics (the contract of the ``plant_simulator`` sensor topics):
 * A sample is delivered (returned, its ``arrival`` set) at the first step at or after
   ``t + latency``: with ``latency`` 0 at once, stamped ``t``; a ``position_fix`` (1 s
   by default) describes an earlier time than the step that returns it.
-* One step's measurements come in the order ``dvl``, ``depth``, ``position_fix``,
-  ``imu``: the IMU sample is always last.
+* One step's measurements come in the order ``dvl``, ``water_track``, ``depth``,
+  ``position_fix``, ``imu``: the IMU sample is always last. ``water_track`` (the DVL's
+  velocity through the water, ``v - R^T V_c``) is off unless enabled.
 * Lost samples (``dropouts`` windows, random ``dropout_probability``, and the DVL's
   bottom lock: altitude above the seabed outside ``[min_altitude, max_altitude]``, depth
-  below ``min_depth``, ``|r| > max_yaw_rate``) are not returned; :meth:`SensorSuite.status`
-  says why. The noise of a lost sample is drawn all the same, so an outage does not
-  shift the later draws.
+  below ``min_depth``, ``|r| > max_yaw_rate``; the water track: altitude below its
+  ``min_altitude``, speed through the water beyond ``max_speed``) are not returned;
+  :meth:`SensorSuite.status` says why. The noise of a lost sample is drawn all the same,
+  so an outage does not shift the later draws.
 * Each sensor has its own generators, keyed by the seed and the sensor's name: enabling
   or configuring one sensor never changes another's draws. Same seed, same inputs:
   bit-for-bit the same measurements.
@@ -53,10 +56,12 @@ import numpy as np
 
 from uuv_smc.core.errors import UuvSmcError
 from uuv_smc.core.geometry.rotations import quat_multiply
+from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.core.model.measurements import DepthMeasurement
 from uuv_smc.core.model.measurements import DvlMeasurement
 from uuv_smc.core.model.measurements import ImuMeasurement
 from uuv_smc.core.model.measurements import PositionFix
+from uuv_smc.core.model.measurements import WaterTrackMeasurement
 from uuv_smc.core.model.sensor_config import SensorConfig
 from uuv_smc.core.model.sensor_config import SENSORS
 from uuv_smc.core.model.sensor_config import UNKNOWN_VARIANCE
@@ -67,7 +72,7 @@ __all__ = ['SensorSuite', 'SensorStatus', 'SensorSuiteError', 'specific_force']
 # from integer nanoseconds, so k / f and t + latency are met within rounding.
 _EPS = 1e-6
 # Stable generator keys per sensor name (not the order of SENSORS, not enabled-ness).
-_KEYS = {'imu': 1, 'dvl': 2, 'depth': 3, 'position_fix': 4}
+_KEYS = {'imu': 1, 'dvl': 2, 'depth': 3, 'position_fix': 4, 'water_track': 5}
 
 
 class SensorSuiteError(UuvSmcError):
@@ -82,7 +87,7 @@ class SensorStatus:
     Attributes
     ----------
     name : str
-        ``imu``, ``dvl``, ``depth`` or ``position_fix``.
+        ``imu``, ``dvl``, ``water_track``, ``depth`` or ``position_fix``.
     enabled : bool
         Simulated at all.
     rate : float
@@ -94,7 +99,7 @@ class SensorStatus:
         due sample lost at random).
     reason : str
         ``''``, ``'scheduled'``, ``'random'``, or for the DVL ``'altitude'``, ``'surface'``,
-        ``'turn'``.
+        ``'turn'``, for the water track ``'altitude'``, ``'speed'``.
     delivered, dropped, pending : int
         Measurements returned so far, samples lost so far, samples taken but not
         delivered yet (latency).
@@ -163,7 +168,7 @@ def _exp_quat(delta):
 
 
 class _Sensor:
-    """Timing, dropouts, latency queue and status shared by the four sensors."""
+    """Timing, dropouts, latency queue and status shared by the sensors."""
 
     name = ''
 
@@ -188,18 +193,18 @@ class _Sensor:
     def reset_state(self):
         """Draw the per-run errors (biases) of the sensor; none by default."""
 
-    def lock_lost(self, t, x):
+    def lock_lost(self, t, x, v_c):
         """Return why the sensor cannot measure in state ``x`` ('' if it can)."""
         return ''
 
     def scheduled(self, t):
         return any(t0 - 1e-9 <= t < t1 - 1e-9 for t0, t1 in self.s.dropouts)
 
-    def step(self, t, x, nu_dot, out):
-        condition = 'scheduled' if self.scheduled(t) else self.lock_lost(t, x)
+    def step(self, t, x, nu_dot, v_c, out):
+        condition = 'scheduled' if self.scheduled(t) else self.lock_lost(t, x, v_c)
         if t * self.rate >= self.k_next - _EPS:
             self.k_next = math.floor(t * self.rate + _EPS) + 1
-            meas = self.sample(t, x, nu_dot)
+            meas = self.sample(t, x, nu_dot, v_c)
             self.last_t = t
             p_loss = self.s.dropout_probability
             self.random_loss = bool(p_loss > 0.0 and self.event_rng.random() < p_loss)
@@ -235,7 +240,7 @@ class _Imu(_Sensor):
         self.cov_omega = np.eye(3) * self.sigma_gyro ** 2
         self.cov_f = np.eye(3) * self.sigma_accel ** 2
 
-    def sample(self, t, x, nu_dot):
+    def sample(self, t, x, nu_dot, v_c):
         s = self.s
         n = self.noise_rng.standard_normal(12)
         dt = 0.0 if self.last_t is None else t - self.last_t
@@ -263,7 +268,7 @@ class _Dvl(_Sensor):
         self.bias = self.s.bias_sigma * n[1:4]
         self.cov = np.eye(3) * self.s.sigma ** 2
 
-    def lock_lost(self, t, x):
+    def lock_lost(self, t, x, v_c):
         s = self.s
         depth = float(x[2])
         altitude = s.seabed_depth - depth
@@ -275,10 +280,37 @@ class _Dvl(_Sensor):
             return 'turn'
         return ''
 
-    def sample(self, t, x, nu_dot):
+    def sample(self, t, x, nu_dot, v_c):
         n = self.noise_rng.standard_normal(3)
         v = self.scale * x[7:10] + self.bias + self.s.sigma * n
         return DvlMeasurement(t=t, v=v, cov=self.cov.copy())
+
+
+class _WaterTrack(_Sensor):
+    name = 'water_track'
+
+    def __init__(self, settings, gravity, seabed_depth):
+        super().__init__(settings, gravity)
+        self.seabed_depth = seabed_depth
+
+    def reset_state(self):
+        self.cov = np.eye(3) * self.s.sigma ** 2
+
+    @staticmethod
+    def _through_water(x, v_c):
+        return x[7:10] - quat_to_rotmat(x[3:7]).T @ v_c
+
+    def lock_lost(self, t, x, v_c):
+        if self.seabed_depth - float(x[2]) < self.s.min_altitude:
+            return 'altitude'
+        if float(np.linalg.norm(self._through_water(x, v_c))) > self.s.max_speed:
+            return 'speed'
+        return ''
+
+    def sample(self, t, x, nu_dot, v_c):
+        n = self.noise_rng.standard_normal(3)
+        v = self._through_water(x, v_c) + self.s.sigma * n
+        return WaterTrackMeasurement(t=t, v=v, cov=self.cov.copy())
 
 
 class _Depth(_Sensor):
@@ -287,7 +319,7 @@ class _Depth(_Sensor):
     def reset_state(self):
         self.bias = self.s.bias_sigma * float(self.noise_rng.standard_normal())
 
-    def sample(self, t, x, nu_dot):
+    def sample(self, t, x, nu_dot, v_c):
         z = float(x[2]) + self.bias + self.s.sigma * float(self.noise_rng.standard_normal())
         return DepthMeasurement(t=t, z=z, var=self.s.sigma ** 2)
 
@@ -300,7 +332,7 @@ class _PositionFix(_Sensor):
         var_z = UNKNOWN_VARIANCE if s.horizontal_only else s.sigma_vertical ** 2
         self.cov = np.diag([s.sigma_horizontal ** 2, s.sigma_horizontal ** 2, var_z])
 
-    def sample(self, t, x, nu_dot):
+    def sample(self, t, x, nu_dot, v_c):
         s = self.s
         n = self.noise_rng.standard_normal(3)
         p = x[0:3] + np.array([s.sigma_horizontal * n[0], s.sigma_horizontal * n[1],
@@ -310,7 +342,8 @@ class _PositionFix(_Sensor):
         return PositionFix(t=t, p=p, cov=self.cov.copy())
 
 
-_CLASSES = {'imu': _Imu, 'dvl': _Dvl, 'depth': _Depth, 'position_fix': _PositionFix}
+_CLASSES = {'imu': _Imu, 'dvl': _Dvl, 'depth': _Depth, 'position_fix': _PositionFix,
+            'water_track': _WaterTrack}
 
 
 class SensorSuite:
@@ -321,7 +354,7 @@ class SensorSuite:
     ----------
     config : SensorConfig or dict or None
         The configuration (a dict is validated by :class:`SensorConfig`; None: every
-        default, all four sensors on).
+        default: the four sensors of the contract on, ``water_track`` off).
     seed : int or None
         Seed of every generator (None: fresh entropy, not reproducible).
 
@@ -334,8 +367,15 @@ class SensorSuite:
 
     def __init__(self, config=None, seed=None):
         self.config = config if isinstance(config, SensorConfig) else SensorConfig(config)
-        self._sensors = [_CLASSES[name](self.config.settings(name), self.config.gravity)
-                         for name in SENSORS if self.config.settings(name).enabled]
+        self._sensors = []
+        for name in SENSORS:
+            settings = self.config.settings(name)
+            if not settings.enabled:
+                continue
+            args = (settings, self.config.gravity)
+            if name == 'water_track':
+                args += (self.config.dvl.seabed_depth,)
+            self._sensors.append(_CLASSES[name](*args))
         self.reset(seed)
 
     @property
@@ -369,7 +409,7 @@ class SensorSuite:
         for sensor in self._sensors:
             sensor.reset(seed)
 
-    def measure(self, t, x, nu_dot):
+    def measure(self, t, x, nu_dot, current=None):
         """
         Take the samples due at step time ``t``; return the measurements delivered now.
 
@@ -381,13 +421,17 @@ class SensorSuite:
             True plant state ``[p (NED), q (body to NED, [w, x, y, z]), nu (body FRD)]``.
         nu_dot : array_like, shape (6,)
             True body acceleration (``Plant.derivative()[7:13]``).
+        current : array_like, shape (3,), optional
+            The current at the vehicle, world NED (m/s; ``Plant.current_velocity``): what
+            the water track measures against. Default: still water.
 
         Returns
         -------
         list
-            :class:`ImuMeasurement`, :class:`DvlMeasurement`, :class:`DepthMeasurement`,
-            :class:`PositionFix`, in the order ``dvl, depth, position_fix, imu``
-            (the IMU sample last); each with ``arrival = t``.
+            :class:`ImuMeasurement`, :class:`DvlMeasurement`,
+            :class:`WaterTrackMeasurement`, :class:`DepthMeasurement`,
+            :class:`PositionFix`, in the order ``dvl, water_track, depth, position_fix,
+            imu`` (the IMU sample last); each with ``arrival = t``.
 
         Raises
         ------
@@ -413,6 +457,10 @@ class SensorSuite:
         if nu_dot.shape != (6,) or not np.all(np.isfinite(nu_dot)):
             raise SensorSuiteError(f'nu_dot: expected 6 finite values, got shape '
                                    f'{nu_dot.shape}')
+        v_c = np.zeros(3) if current is None else np.array(current, dtype=float).reshape(-1)
+        if v_c.shape != (3,) or not np.all(np.isfinite(v_c)):
+            raise SensorSuiteError(f'current: expected 3 finite values, got shape '
+                                   f'{v_c.shape}')
         norm = float(np.linalg.norm(x[3:7]))
         if norm < 1e-9:
             raise SensorSuiteError('x: the quaternion x[3:7] is zero')
@@ -420,11 +468,11 @@ class SensorSuite:
         self._t = t
         out = []
         for sensor in self._sensors:
-            sensor.step(t, x, nu_dot, out)
+            sensor.step(t, x, nu_dot, v_c, out)
         return out
 
     def status(self):
-        """Return ``{name: SensorStatus}`` of all four sensors (disabled ones included)."""
+        """Return ``{name: SensorStatus}`` of every sensor (disabled ones included)."""
         by_name = {s.name: s.status for s in self._sensors}
         return {name: by_name.get(name, SensorStatus(name, False,
                                                      self.config.settings(name).rate))

@@ -19,8 +19,9 @@ The order of operations per control period ``k`` (time ``t = k / rate``) is the 
 the lockstep node loop with ``plant_simulator`` (sensors on), ``state_estimator`` and
 ``smc_controller``:
 
-1. the sensors sample the true state: ``SensorSuite.measure(t, x, nu_dot)`` with
-   ``nu_dot`` from ``Plant.derivative()`` (the wrench of the last step);
+1. the sensors sample the true state: ``SensorSuite.measure(t, x, nu_dot, current)`` with
+   ``nu_dot`` from ``Plant.derivative()`` (the wrench of the last step) and the current
+   at the vehicle (for the water track);
 2. every measurement delivered now goes to ``estimator.update`` (the IMU last);
 3. ``estimator.estimate(t)`` is the odometry the controller sees;
 4. ``Controller.update`` answers it; the wrench goes to ``estimator.command(t, tau)``
@@ -184,7 +185,7 @@ def simulate_sensed(plant_params, nominal_params, controller_type, gains, refere
         t = k * dt
         x = plant.x
         nu_dot = plant.derivative()[7:13]
-        delivered = suite.measure(t, x, nu_dot)
+        delivered = suite.measure(t, x, nu_dot, plant.current_velocity)
         for m in delivered:
             estimator.update(m)
         nav = estimator.estimate(t)
