@@ -25,6 +25,10 @@ kinematic EKF. Configurations (same plant, reference, current and seed in each):
   on the controller's nominal vehicle with the commanded wrench
   (:func:`sensed_loop.simulate_sensed`);
 * ``b_model``: the same estimator on the plant's own model (an identified model);
+* ``b_wt`` (with ``--water-track``): configuration ``b`` with the DVL's water track on as
+  well (``sensors.water_track``: the velocity through the water at 2 Hz, Teledyne
+  Pathfinder class, interleaved with the bottom track), which makes the current
+  observable while holding still;
 * ``c``: the same sensors + :class:`kinematic_ekf.KinematicEkf` (constant velocity) with
   robot_localization's default process noise (what a user gets out of the box);
 * ``c_tuned``: the same EKF with the position and attitude process noise 1000x lower
@@ -37,7 +41,8 @@ RexROV (``smc_bluerov2_heavy``, ``smc_rexrov``), calm water and the robustness c
 there the position estimate's error growth over the dropout is compared. Prints the
 table (true position RMSE, chattering, estimation errors) and the goal checks.
 
-Usage: ``.venv/bin/python bench/bench_navigation.py [--duration 40] [--jobs 2]``.
+Usage: ``.venv/bin/python bench/bench_navigation.py [--duration 40] [--jobs 2]
+[--water-track]``.
 """
 
 import argparse
@@ -90,7 +95,9 @@ def run_one(job):
                               current=cur, noise=cl.ROBUSTNESS_NOISE, seed=seed,
                               controller=built.controller)
         else:
-            sensors = {'dvl': {'dropouts': [list(dropout)]}} if dropout else None
+            sensors = {'dvl': {'dropouts': [list(dropout)]}} if dropout else {}
+            if config == 'b_wt':
+                sensors['water_track'] = {'enabled': True}
             if config in ('c', 'c_tuned'):
                 est = KinematicEkf(TUNED_PROCESS_NOISE if config == 'c_tuned' else None,
                                    gravity=plant.gravity)
@@ -114,6 +121,8 @@ def jobs(args):
     out = []
     for vehicle in args.vehicles:
         extra = ['b_model'] if vehicle == 'bluerov2_heavy' else []
+        if args.water_track:
+            extra.append('b_wt')
         configs = ['a', 'b', 'c', 'c_tuned'] + extra
         for scenario in SCENARIOS:
             for current in (False, True):
@@ -215,6 +224,8 @@ def main():
     p.add_argument('--seed', type=int, default=1, help='sensor and current seed')
     p.add_argument('--jobs', type=int, default=2, help='worker processes')
     p.add_argument('--vehicles', default=','.join(VEHICLES), help='comma-separated')
+    p.add_argument('--water-track', action='store_true',
+                   help='also fly configuration b_wt: b with the DVL water track on')
     p.add_argument('--json', help='also write the records here')
     args = p.parse_args()
     args.vehicles = [v for v in args.vehicles.split(',') if v]
@@ -228,8 +239,9 @@ def main():
     print()
     for c_name in ('c', 'c_tuned'):
         print('\n'.join(goals(records, 'b', c_name)))
-        if any(r['config'] == 'b_model' for r in records):
-            print('\n'.join(goals(records, 'b_model', c_name)))
+        for extra in ('b_model', 'b_wt'):
+            if any(r['config'] == extra for r in records):
+                print('\n'.join(goals(records, extra, c_name)))
     if args.json:
         with open(args.json, 'w') as fh:
             json.dump(records, fh, indent=1)
