@@ -187,8 +187,9 @@ def tune(name, plant, nominal, start=None, sweeps=SWEEPS, log=print):
 def tune_from_starts(name, plant, nominal, log=print):
     """Tune from every start in ``STARTS`` and return the best ``(gains, details)``."""
     ctype = CANDIDATES[name][0]
-    schema = 'pid' if ctype == 'pid' else 'smc'
+    from uuv_smc.core.control.gains import schema_prefix
     from uuv_smc.core.control.laws import GAIN_SCHEMAS
+    schema = schema_prefix(ctype)
     best = None
     for start in STARTS:
         start = start.get(schema, start)  # a start may give each schema its own gains

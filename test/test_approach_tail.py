@@ -31,6 +31,7 @@ from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
 from uuv_smc.core.control import builder
 from uuv_smc.core.control.gains import default_gains
+from uuv_smc.core.control.gains import schema_prefix
 from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.geometry.state import DesiredState
 from uuv_smc.core.model.vehicle_file import load_vehicle
@@ -44,7 +45,7 @@ OFF = 1.0
 def _fly(vehicle, ctype, reference, duration, gain, current=None):
     params = read_ros_params(resolve_config(f'smc_{vehicle}'))
     params['controller_type'] = ctype
-    block = 'pid' if ctype == 'pid' else 'smc'
+    block = schema_prefix(ctype)
     params[f'{block}.approach_gain'] = gain
     b = builder.build_controller(params)
     name = read_ros_params(resolve_config(f'plant_{vehicle}'), 'plant_simulator')
@@ -93,7 +94,7 @@ def test_a_batch_with_the_tail_on_and_off_gives_each_controller_its_bits(ctype):
     for gain in (1.0, 2.0, 3.0, 1.0):
         params = read_ros_params(resolve_config('smc_rexrov'))
         params['controller_type'] = ctype
-        params[f'{"pid" if ctype == "pid" else "smc"}.approach_gain'] = gain
+        params[f'{schema_prefix(ctype)}.approach_gain'] = gain
         flats.append(params)
     alone = [builder.build_controller(f).controller for f in flats]
     batch = ControllerBatch([builder.build_controller(f).controller for f in flats])

@@ -20,6 +20,7 @@ import numpy as np
 import pytest
 
 from uuv_smc.core.control.builder import load_controller_config
+from uuv_smc.core.control.gains import schema_prefix
 from uuv_smc.core.control.laws import validate_gains
 from uuv_smc.core.geometry.rotations import quat_angle
 from uuv_smc.core.geometry.rotations import quat_from_axis_angle
@@ -43,7 +44,7 @@ def wu():
 
 
 def _gains(ctype):
-    return CONFIG['pid' if ctype == 'pid' else 'smc']
+    return CONFIG[schema_prefix(ctype)]
 
 
 def _offset_start(center):

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.testing import assert_allclose
 import pytest
 
+from uuv_smc.core.control.gains import schema_prefix
 from uuv_smc.core.control.laws import ControllerConfigError
 from uuv_smc.core.control.laws import default_gains
 from uuv_smc.core.control.laws import GAIN_SCHEMAS
@@ -81,8 +82,7 @@ def test_schema_defaults_are_valid(schema):
             assert spec.min <= spec.default <= spec.max
         elif spec.kind == 'str':
             assert spec.default in spec.choices
-    ctype = 'pid' if schema == 'pid' else 'smc'
-    assert validate_gains(ctype, {}) == default_gains(ctype)
+    assert validate_gains(schema, {}) == default_gains(schema)   # 'smc' and 'pid' are types
 
 
 @pytest.mark.parametrize('ctype,gains,field', [
@@ -322,7 +322,7 @@ def test_shipped_configs_are_valid(name):
     assert cfg['controller_type'] in TYPES
     params = load_vehicle(cfg['vehicle_config'])
     for ctype in TYPES:
-        make_controller(ctype, params, cfg['pid' if ctype == 'pid' else 'smc'])
+        make_controller(ctype, params, cfg[schema_prefix(ctype)])
 
 
 def test_config_with_a_bad_gain_names_file_and_gain(tmp_path):

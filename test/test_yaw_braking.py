@@ -26,6 +26,7 @@ from uuv_smc.core.control import builder
 from uuv_smc.core.control import ops
 from uuv_smc.core.control.approach import yaw_braking_deceleration
 from uuv_smc.core.control.bounds import brake_yaw
+from uuv_smc.core.control.gains import schema_prefix
 from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.model.dynamics import VehicleModel
 from uuv_smc.core.model.vehicle_file import load_vehicle
@@ -110,7 +111,7 @@ def test_the_yaw_deceleration_is_the_fraction_of_the_moment_over_the_inertia(veh
 def _turn(ctype, dyaw, fraction):
     params = read_ros_params(resolve_config('smc_rexrov'))
     params['controller_type'] = ctype
-    params[f"{'pid' if ctype == 'pid' else 'smc'}.braking_fraction"] = fraction
+    params[f'{schema_prefix(ctype)}.braking_fraction'] = fraction
     b = builder.build_controller(params)
     plant = load_vehicle(read_ros_params(resolve_config('plant_rexrov'),
                                          'plant_simulator')['vehicle_config'])

@@ -27,6 +27,7 @@ from uuv_smc.core.control.builder import DEFAULT_CONTROLLER_TYPE
 from uuv_smc.core.control.builder import DEFAULT_VEHICLE
 from uuv_smc.core.control.builder import split_parameters
 from uuv_smc.core.control.builder import wrench_limits
+from uuv_smc.core.control.gains import schema_prefix  # noqa: F401 - re-exported
 from uuv_smc.core.control.laws import CONTROLLER_TYPES
 from uuv_smc.core.control.laws import GAIN_SCHEMAS
 from uuv_smc.core.control.laws import make_controller
@@ -46,11 +47,6 @@ WRENCH_OUTPUTS = ('stamped', 'plain')
 
 class SmcControllerError(UuvSmcError):
     """A smc_controller parameter is invalid (the message names the parameter)."""
-
-
-def schema_prefix(controller_type):
-    """Return the gain schema (``'smc'`` or ``'pid'``) of a controller type."""
-    return 'pid' if controller_type == 'pid' else 'smc'
 
 
 def declare_parameters(node):
@@ -274,6 +270,5 @@ def candidate(node, params):
                     limits)
     for prefix in GAIN_SCHEMAS:
         if prefix != schema_prefix(controller_type) and gains[prefix]:
-            make_controller('pid' if prefix == 'pid' else 'smc', vehicle,
-                            new_gains[prefix], limits)
+            make_controller(prefix, vehicle, new_gains[prefix], limits)
     return new_gains, (vehicle if vehicle_values else None), odom_timeout, allocation

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from uuv_smc.core.control.gains import schema_prefix
 from uuv_smc.core.control.laws import CONTROLLER_TYPES
 from uuv_smc.core.control.laws import GAIN_SCHEMAS
 from uuv_smc.core.control.laws import make_controller
@@ -200,7 +201,7 @@ def build_controller(params, controller_type=None):
     if ctype not in CONTROLLER_TYPES:
         raise ControllerConfigError(
             f'parameter controller_type: {ctype!r} is not one of {", ".join(CONTROLLER_TYPES)}')
-    gains = split_parameters(params)[0]['pid' if ctype == 'pid' else 'smc']
+    gains = split_parameters(params)[0][schema_prefix(ctype)]
     vehicle = nominal_vehicle(params)
     allocator, limits = wrench_limits(vehicle, params.get('thrusters.disabled') or ())
     controller = make_controller(ctype, vehicle, gains, limits, allocator)

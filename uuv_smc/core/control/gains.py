@@ -30,7 +30,7 @@ import numpy as np
 from uuv_smc.core.errors import ControllerConfigError
 
 __all__ = ['GainSpec', 'GAIN_SCHEMAS', 'CONTROLLER_TYPES', 'default_gains',
-           'validate_gains', 'schema']
+           'validate_gains', 'schema', 'schema_prefix']
 
 CONTROLLER_TYPES = ('smc', 'inverse_dynamics', 'pid')
 _KINDS = ('float', 'float6', 'bool', 'str')
@@ -176,12 +176,22 @@ GAIN_SCHEMAS = {
 }
 
 
+def schema_prefix(controller_type):
+    """
+    Return the gain schema's name (``'smc'`` or ``'pid'``) of a controller type.
+
+    The sliding mode laws (``smc``, ``inverse_dynamics``) share the ``smc`` gains; it is
+    also the prefix of their parameters (``smc.lambda``, ``pid.kp``).
+    """
+    return 'pid' if controller_type == 'pid' else 'smc'
+
+
 def schema(controller_type):
     """Return the gain schema of ``controller_type``: name -> :class:`GainSpec`."""
     if controller_type not in CONTROLLER_TYPES:
         raise ControllerConfigError(
             f'controller_type: {controller_type!r} is not one of {CONTROLLER_TYPES}')
-    return GAIN_SCHEMAS['pid' if controller_type == 'pid' else 'smc']
+    return GAIN_SCHEMAS[schema_prefix(controller_type)]
 
 
 def default_gains(controller_type):
@@ -255,7 +265,7 @@ def validate_gains(controller_type, gains, base=None):
 
     """
     specs = schema(controller_type)
-    prefix = 'pid' if controller_type == 'pid' else 'smc'
+    prefix = schema_prefix(controller_type)
     out = dict(default_gains(controller_type) if base is None else base)
     if gains is None:
         gains = {}

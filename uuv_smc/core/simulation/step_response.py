@@ -31,6 +31,7 @@ import numpy as np
 from uuv_smc.core.config import read_ros_params
 from uuv_smc.core.config import resolve_config
 from uuv_smc.core.control import builder
+from uuv_smc.core.control.gains import schema_prefix
 from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.geometry.rotations import quat_to_euler
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
@@ -389,7 +390,7 @@ def step_case(vehicle, ctype, direction, distance, dyaw, current=None, horizon=3
     # the linear law alone (approach_fraction 0: no bound, no braking, no tail), so that
     # the allowance does not move with the approach's own parameters
     plain = dict(overrides or {})
-    plain[f"{'pid' if ctype == 'pid' else 'smc'}.approach_fraction"] = 0.0
+    plain[f'{schema_prefix(ctype)}.approach_fraction'] = 0.0
     lin = _run(vehicle, ctype, plant, start, start + r_lin * direction, 0.0, current, 40.0,
                plain)[0]
     t_lin = lin['arrival_s']

@@ -46,6 +46,7 @@ import math
 import numpy as np
 
 from uuv_smc.core.control.gains import GAIN_SCHEMAS
+from uuv_smc.core.control.gains import schema_prefix
 from uuv_smc.core.control.gains import validate_gains
 from uuv_smc.core.simulation.study import variant_params
 from uuv_smc.core.simulation.study import VARIANTS
@@ -78,7 +79,7 @@ def gain_section(variant):
     """Return ``'smc'`` or ``'pid'``: the gains section of the params file ``variant`` tunes."""
     if variant not in VARIANTS:
         raise StudyError(f'unknown controller {variant!r} (known: {", ".join(VARIANTS)})')
-    return 'pid' if VARIANTS[variant][0] == 'pid' else 'smc'
+    return schema_prefix(VARIANTS[variant][0])
 
 
 def _inertia(nominal):
