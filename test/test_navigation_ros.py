@@ -61,7 +61,7 @@ def _hold_message():
     return msg
 
 
-def _fly(context, executor, bag):
+def _fly(context, executor, bag, plant_overrides=None):
     import rclpy
     from nav_msgs.msg import Odometry
     from rclpy.qos import QoSProfile
@@ -110,7 +110,7 @@ def _fly(context, executor, bag):
     plant_args = node_arguments('plant_rexrov', {
         'mode': 'lockstep', 'seed': 5, 'initial.position': list(START),
         'odom_rate': RATE, 'sensors.enabled': True,
-        'lockstep.wait_for_subscribers': wait + ['/odom:1']})
+        'lockstep.wait_for_subscribers': wait + ['/odom:1'], **(plant_overrides or {})})
     plant = PlantSimulator(cli_args=plant_args + ['-r', 'odom:=ground_truth'], **common)
     executor.add_node(plant)
     spin_until(executor, lambda: clock['t'] >= DURATION, 120.0, 0.05)
@@ -160,3 +160,21 @@ def test_controller_flies_on_the_estimator_and_the_bag_shows_both_errors(
     assert nav['attitude_rmse_deg'] < 2.0, nav['attitude_rmse_deg']
     assert abs(tracking['position_rmse_m'] - nav['position_rmse_m']) < 0.1
     assert estimator.published >= n - 1 and estimator.output_refused == 0
+
+
+def test_the_water_track_through_the_nodes_gives_the_current(ros_context, executor, tmp_path):
+    # The same stack in a steady 0.22 m/s current (ENU 0.2 east, 0.1 north) with the DVL's
+    # water track on: the estimator's current, world NED, within 20 % of the simulated one
+    # after 8 s of station keeping (issue 20's goal; the core loop's 40 s runs hold it on
+    # both vehicles, docs/estimation.md "The water track").
+    reached, plant, estimator = _fly(ros_context, executor, tmp_path / 'bag', {
+        'current.mean': [0.2, 0.1, 0.0], 'sensors.water_track.enabled': True})
+    assert reached >= DURATION and plant.timeouts == 0
+    # 2 Hz; the samples of t = 0 come before the step's AHRS sample (imu last) and wait
+    # for an attitude (attitude_unknown), none is gated
+    counts = estimator.estimator.counters['water_track']
+    assert counts['accepted'] >= 2 * (DURATION - 1.0), counts
+    assert set(estimator.estimator.rejections['water_track']) <= {'attitude_unknown'}
+    current = estimator.estimator.estimate(estimator.estimator.t).disturbance
+    truth = np.array([0.1, 0.2, 0.0])                  # NED: north, east, down
+    assert np.linalg.norm(current - truth) < 0.2 * np.linalg.norm(truth), current

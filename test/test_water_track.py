@@ -22,6 +22,7 @@ current, so a model-aided filter on a wrong model cannot tell the two apart
 
 from conftest import spin_until
 from estimator_msgs import dvl_msg
+from estimator_msgs import imu_msg
 from hostile import deliver
 from nav_msgs.msg import Odometry
 import numpy as np
@@ -42,6 +43,7 @@ from uuv_smc.core.estimation.updates import check_measurement
 from uuv_smc.core.estimation.updates import measurement_rows
 from uuv_smc.core.geometry.rotations import quat_from_euler
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
+from uuv_smc.core.model.measurements import ImuMeasurement
 from uuv_smc.core.model.measurements import WaterTrackMeasurement
 from uuv_smc.core.model.sensor_suite import SensorSuite
 from uuv_smc.core.model.vehicle_file import load_vehicle
@@ -96,7 +98,7 @@ def test_the_update_jacobian_matches_finite_differences():
     n = 12 + 3 + config.n_model_error
     s = FilterState(0.0, [1.0, 2.0, 3.0], quat_from_euler(0.2, -0.3, 1.1),
                     [0.4, -0.2, 0.1, 0.05, -0.02, 0.3], [0.25, -0.15, 0.0], np.zeros(0),
-                    np.eye(n), np.zeros(config.n_model_error))
+                    np.eye(n) * 1e-3, np.zeros(config.n_model_error))
     m = WaterTrackMeasurement(0.0, np.array([0.1, 0.2, -0.1]), np.eye(3) * 4e-4)
     _, _, values = check_measurement(m, config)
     r0, H, _ = measurement_rows('water_track', values, s, config)
@@ -112,6 +114,22 @@ def test_the_update_jacobian_matches_finite_differences():
         # r = v_m - h: a change of the state moves r by -H dx
         np.testing.assert_allclose(-(r_plus - r_minus) / (2 * eps), H[:, i], rtol=0.0,
                                    atol=1e-8, err_msg=f'column {i}')
+
+
+def _imu(t):
+    return ImuMeasurement(t, quat_from_euler(0.0, 0.0, 1.2), np.zeros(3), np.zeros(3),
+                          cov_q=np.eye(3) * 1e-4)
+
+
+def test_waits_for_an_attitude_then_fused():
+    # Started on its prior (attitude sigma 1 rad), the filter has no heading to refer the
+    # velocity through the water to; after one AHRS sample it has.
+    est = ModelAidedEstimator(None, EstimatorConfig())
+    m = WaterTrackMeasurement(0.0, np.array([0.2, -0.1, 0.0]), np.eye(3) * 4e-4)
+    assert est.update(m) is False
+    assert est.rejections['water_track'] == {'attitude_unknown': 1}
+    assert est.update(_imu(0.0)) is True
+    assert est.update(WaterTrackMeasurement(0.02, m.v, m.cov)) is True
 
 
 def test_refused_and_counted_without_a_current_in_the_state():
@@ -202,6 +220,7 @@ def test_estimator_node_fuses_the_water_track_topic(ros_context, disturbance, ac
     node = StateEstimator(context=ros_context, parameter_overrides=[
         Parameter('mode', value='lockstep'), Parameter('disturbance', value=disturbance)])
     try:
+        deliver(node, 'imu', imu_msg(_imu(0.0)))
         deliver(node, 'water_track', dvl_msg(WaterTrackMeasurement(
             0.0, np.array([0.3, -0.1, 0.0]), np.eye(3) * 4e-4)))
         counts = node.estimator.counters['water_track']

@@ -25,7 +25,9 @@ and a covariance ``R``:
 * water_track: ``v_m = v - R^T V_c + n_v`` (body, through the water; needs the current
   in the state); ``r = v_m - v + R^T V_c``, ``H = I`` on dv, ``-[R^T V_c]x`` on dtheta
   (``R = R_hat Exp(dtheta)``, so ``R^T V_c = R_hat^T V_c + [R_hat^T V_c]x dtheta``) and
-  ``-R^T`` on dV_c;
+  ``-R^T`` on dV_c; refused while the attitude is not known to
+  :data:`WATER_TRACK_MAX_ATTITUDE_SIGMA` (at ``V_c = 0`` the Jacobian has no attitude
+  term, so a first sample fused at a wrong heading would settle a wrong current);
 * depth: ``z_m = p_z + n_z``; ``r = z_m - p_z``, ``H = e_z`` on dp;
 * position_fix: ``p_m = p + n_p`` at the time it describes; ``r = p_m - p``, ``H = I`` on
   dp.
@@ -53,11 +55,16 @@ from uuv_smc.core.model.measurements import PositionFix
 from uuv_smc.core.model.measurements import WaterTrackMeasurement
 
 __all__ = ['Rejected', 'sensor_of', 'check_measurement', 'measurement_rows', 'kalman_update',
-           'MAX_POSITION', 'MAX_RATE']
+           'MAX_POSITION', 'MAX_RATE', 'WATER_TRACK_MAX_ATTITUDE_SIGMA']
 
 #: Largest accepted position or depth (m) and velocity or rate (m/s, rad/s).
 MAX_POSITION = 1e7
 MAX_RATE = 1e4
+#: Largest attitude standard deviation (rad, the largest of the three) at which a water
+#: track is fused: it refers the body velocity through the water to the world current, so
+#: an error of the heading turns the current by as much (0.1 rad: 3 cm/s of a 0.3 m/s
+#: current). A filter started on the prior (1 rad) passes it at its first AHRS sample.
+WATER_TRACK_MAX_ATTITUDE_SIGMA = 0.1
 
 _SENSOR = {ImuMeasurement: 'imu', DvlMeasurement: 'dvl', DepthMeasurement: 'depth',
            PositionFix: 'position_fix', WaterTrackMeasurement: 'water_track'}
@@ -178,6 +185,10 @@ def measurement_rows(sensor, values, s, config):
         H[:, V] = np.eye(3)
         blocks.append((values['v'] - s.nu[:3], H, values['cov']))
     elif sensor == 'water_track':
+        P_th = s.P[TH, TH]
+        if float(np.max(np.linalg.eigvalsh(0.5 * (P_th + P_th.T)))) \
+                > WATER_TRACK_MAX_ATTITUDE_SIGMA ** 2:
+            raise Rejected('attitude_unknown', 'no attitude yet to refer the water track to')
         Rt = quat_to_rotmat(s.q).T
         vc_b = Rt @ s.d
         H = np.zeros((3, n))

@@ -109,18 +109,9 @@ class WaterTrackMeasurement:
     A DVL in water-tracking mode ranges on the scatterers of a water layer a few metres
     below it instead of the seabed: it measures ``v_r = v - R^T V_c``, the velocity through
     the water (Fossen 2021 eq. 10.1, the current ``V_c`` taken uniform over the layer).
-
-    Attributes
-    ----------
-    t : float
-        Time described (s).
-    v : ndarray, shape (3,)
-        Body linear velocity relative to the water (m/s), body FRD.
-    cov : ndarray, shape (3, 3)
-        Its covariance ((m/s)^2).
-    arrival : float or None
-        When it was delivered (s); ``None``: at ``t``.
-
+    The fields are those of :class:`DvlMeasurement` (``t``, ``v`` body FRD, ``cov``,
+    ``arrival``), with ``v`` through the water instead of over ground; a separate type, so
+    that nothing fuses it as a bottom-track sample.
     """
 
     t: float
