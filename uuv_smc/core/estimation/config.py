@@ -31,7 +31,7 @@ from uuv_smc.core.errors import UuvSmcError
 
 __all__ = ['EstimatorConfig', 'EstimatorConfigError', 'EstimatorError', 'DISTURBANCES',
            'MODEL_ERRORS', 'SENSORS', 'DEFAULT_TIMEOUTS', 'WRENCH_BIAS_PRIOR',
-           'WRENCH_BIAS_WALK']
+           'WRENCH_BIAS_WALK', 'MAX_DAMPING_SCALE']
 
 #: Disturbance models: the world current (3, NED, m/s) in the relative velocity
 #: ``nu_r``; a generalised body force bias (6, FRD, N and N m) added to ``tau``; none.
@@ -52,6 +52,12 @@ MODEL_ERRORS = ('auto', 'none', 'damping', 'bias', 'damping_bias')
 #: through the water shows it body-fixed. The heave force and the roll and pitch moments
 #: (a buoyancy or trim error, which no horizontal current explains) keep wide ones.
 WRENCH_BIAS_PRIOR = (0.5, 0.5, 20.0, 5.0, 5.0, 0.2)
+#: Largest factor by which the damping scale may correct the nominal damping, either way:
+#: ``|eta| <= ln(MAX_DAMPING_SCALE)`` after every update (a projection of the state on its
+#: physical range). The [WU] set is 3-10x off; unbounded, a run of large innovations once
+#: drove ``eta`` to 4590 and made the model's damping so stiff that the 20 ms RK4
+#: prediction diverged (a study case on sensors: 1161 m/s of current, the vehicle lost).
+MAX_DAMPING_SCALE = 20.0
 WRENCH_BIAS_WALK = (0.02, 0.02, 0.5, 0.5, 0.5, 0.02)
 #: Age (s) beyond which a sensor is not live (:meth:`ModelAidedEstimator.sensor_status`).
 DEFAULT_TIMEOUTS = {'imu': 0.5, 'dvl': 1.0, 'water_track': 2.0, 'depth': 1.0,
@@ -292,6 +298,11 @@ class EstimatorConfig:
         self.timeouts = {s: _positive(f'timeouts[{s}]', self.timeouts.get(
             s, DEFAULT_TIMEOUTS[s])) for s in SENSORS}
         self._gates = self._gate_thresholds()
+
+    @property
+    def scales_damping(self):
+        """Return True when the model-error parameters start with the 6 damping scales."""
+        return self.model_error in ('damping', 'damping_bias')
 
     @property
     def n_model_error(self):

@@ -48,6 +48,7 @@ import numpy as np
 from uuv_smc.core.estimation.config import EstimatorConfig
 from uuv_smc.core.estimation.config import EstimatorConfigError
 from uuv_smc.core.estimation.config import EstimatorError
+from uuv_smc.core.estimation.config import MAX_DAMPING_SCALE
 from uuv_smc.core.estimation.config import SENSORS
 from uuv_smc.core.estimation.errorstate import FilterState
 from uuv_smc.core.estimation.errorstate import KINEMATIC
@@ -63,6 +64,7 @@ from uuv_smc.core.model.thrusters import ThrusterAllocator
 __all__ = ['ModelAidedEstimator', 'NavState']
 
 _COUNTERS = ('accepted', 'late', 'rejected')
+_MAX_LOG_SCALE = math.log(MAX_DAMPING_SCALE)
 
 
 @dataclass
@@ -358,6 +360,9 @@ class ModelAidedEstimator:
             # innovation, so that this measurement is taken nearly as it is.
             s.P = s.P + H.T @ np.diag(r * r) @ H
         kalman_update(s, r, H, R, math.inf if forced else self.config.gate(r.size))
+        if self.config.scales_damping:
+            # the damping scale's physical range (config.MAX_DAMPING_SCALE)
+            np.clip(s.e[:6], -_MAX_LOG_SCALE, _MAX_LOG_SCALE, out=s.e[:6])
         return forced
 
     def _event(self, t, kind, payload):
