@@ -58,6 +58,7 @@ from uuv_smc.core.estimation.updates import check_measurement
 from uuv_smc.core.estimation.updates import kalman_update
 from uuv_smc.core.estimation.updates import measurement_rows
 from uuv_smc.core.estimation.updates import Rejected
+from uuv_smc.core.estimation.updates import sensor_of
 from uuv_smc.core.model.dynamics import VehicleModel
 from uuv_smc.core.model.thrusters import ThrusterAllocator
 
@@ -301,10 +302,7 @@ class ModelAidedEstimator:
         try:
             sensor, t, values = check_measurement(measurement, self.config)
         except Rejected as exc:
-            sensor = {'ImuMeasurement': 'imu', 'DvlMeasurement': 'dvl',
-                      'WaterTrackMeasurement': 'water_track',
-                      'DepthMeasurement': 'depth', 'PositionFix': 'position_fix'}.get(
-                type(measurement).__name__)
+            sensor = sensor_of(measurement, default=None)
             if sensor is None:
                 raise EstimatorError(str(exc)) from None
             return self._refuse(sensor, exc.reason)

@@ -48,11 +48,7 @@ from uuv_smc.core.estimation.errorstate import W
 from uuv_smc.core.geometry.rotations import error_quaternion
 from uuv_smc.core.geometry.rotations import quat_to_rotmat
 from uuv_smc.core.geometry.rotations import skew
-from uuv_smc.core.model.measurements import DepthMeasurement
-from uuv_smc.core.model.measurements import DvlMeasurement
-from uuv_smc.core.model.measurements import ImuMeasurement
-from uuv_smc.core.model.measurements import PositionFix
-from uuv_smc.core.model.measurements import WaterTrackMeasurement
+from uuv_smc.core.model.measurements import MEASUREMENT_TYPES
 
 __all__ = ['Rejected', 'sensor_of', 'check_measurement', 'measurement_rows', 'kalman_update',
            'MAX_POSITION', 'MAX_RATE', 'WATER_TRACK_MAX_ATTITUDE_SIGMA']
@@ -66,8 +62,8 @@ MAX_RATE = 1e4
 #: current). A filter started on the prior (1 rad) passes it at its first AHRS sample.
 WATER_TRACK_MAX_ATTITUDE_SIGMA = 0.1
 
-_SENSOR = {ImuMeasurement: 'imu', DvlMeasurement: 'dvl', DepthMeasurement: 'depth',
-           PositionFix: 'position_fix', WaterTrackMeasurement: 'water_track'}
+_SENSOR = {cls: name for name, cls in MEASUREMENT_TYPES.items()}
+_RAISE = object()
 
 
 class Rejected(Exception):
@@ -78,9 +74,16 @@ class Rejected(Exception):
         self.reason = reason
 
 
-def sensor_of(measurement):
-    """Return the sensor name of a measurement object, or raise :class:`Rejected`."""
+def sensor_of(measurement, default=_RAISE):
+    """
+    Return the sensor name of a measurement object.
+
+    An object of no measurement type raises :class:`Rejected`, or gives ``default`` if one
+    is given.
+    """
     sensor = _SENSOR.get(type(measurement))
+    if sensor is None and default is not _RAISE:
+        return default
     if sensor is None:
         raise Rejected('unknown_type', f'not a measurement: {type(measurement).__name__}')
     return sensor

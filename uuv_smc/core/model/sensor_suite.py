@@ -172,10 +172,10 @@ class _Sensor:
 
     name = ''
 
-    def __init__(self, settings, gravity):
-        self.s = settings
-        self.gravity = gravity
-        self.rate = settings.rate
+    def __init__(self, config):
+        self.s = config.settings(self.name)
+        self.gravity = config.gravity
+        self.rate = self.s.rate
 
     def reset(self, seed):
         key = _KEYS[self.name]
@@ -289,9 +289,9 @@ class _Dvl(_Sensor):
 class _WaterTrack(_Sensor):
     name = 'water_track'
 
-    def __init__(self, settings, gravity, seabed_depth):
-        super().__init__(settings, gravity)
-        self.seabed_depth = seabed_depth
+    def __init__(self, config):
+        super().__init__(config)
+        self.seabed_depth = config.dvl.seabed_depth     # the scenario's seabed
 
     def reset_state(self):
         self.cov = np.eye(3) * self.s.sigma ** 2
@@ -367,15 +367,8 @@ class SensorSuite:
 
     def __init__(self, config=None, seed=None):
         self.config = config if isinstance(config, SensorConfig) else SensorConfig(config)
-        self._sensors = []
-        for name in SENSORS:
-            settings = self.config.settings(name)
-            if not settings.enabled:
-                continue
-            args = (settings, self.config.gravity)
-            if name == 'water_track':
-                args += (self.config.dvl.seabed_depth,)
-            self._sensors.append(_CLASSES[name](*args))
+        self._sensors = [_CLASSES[name](self.config) for name in SENSORS
+                         if self.config.settings(name).enabled]
         self.reset(seed)
 
     @property
